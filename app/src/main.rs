@@ -1,0 +1,337 @@
+//! `fabco`: the FABCO bench. Without a subcommand it runs a short session on the simulated
+//! bench; the subcommands collect robot-motion data and train and evaluate the dynamics models.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use fabco_hw::{BenchConfig, RandomMotion, RobotArm, sim_bench};
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::collect::collect_random_motion;
+use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, EpochReport, RobotDataset};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "fabco",
+    version,
+    about = "FABCO bench: feasibility-aware imitation learning from observation"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// Bench parameters (TOML); the built-in simulated bench when omitted.
+    #[arg(long, global = true)]
+    bench: Option<PathBuf>,
+    /// Learning backend: auto (wgpu on a hardware GPU, else CPU), cpu or wgpu.
+    /// Defaults to $FABCO_BACKEND, else auto.
+    #[arg(long, global = true)]
+    backend: Option<BackendChoice>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Collect random-motion data on the simulated bench (the paper's pi_track over 5 waypoints).
+    Collect(CollectArgs),
+    /// Train the inverse and forward dynamics models on collected data.
+    TrainDynamics(TrainArgs),
+    /// Validation errors of trained dynamics models, per dimension, in mm and degrees.
+    EvalDynamics(EvalArgs),
+    /// A short session on the simulated bench (what runs without a subcommand).
+    Demo,
+}
+
+#[derive(Args, Debug)]
+struct PresetArg {
+    /// paper (the paper's numbers, for a GPU), quick (minutes on 2 CPU cores), smoke (seconds).
+    #[arg(long, default_value = "quick")]
+    preset: String,
+}
+
+#[derive(Args, Debug)]
+struct CollectArgs {
+    #[command(flatten)]
+    preset: PresetArg,
+    /// Output CSV; default runs/<preset>/robot_motion.csv.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Number of trajectories (default: the preset's).
+    #[arg(long)]
+    trajectories: Option<usize>,
+    /// Seed of the random motion.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+#[derive(Args, Debug)]
+struct TrainArgs {
+    #[command(flatten)]
+    preset: PresetArg,
+    /// Robot-motion CSV; default runs/<preset>/robot_motion.csv.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Output folder of the models; default runs/<preset>/dynamics.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override the preset's number of epochs.
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// Seed of the train/validation split.
+    #[arg(long, default_value_t = 0)]
+    split_seed: u64,
+}
+
+#[derive(Args, Debug)]
+struct EvalArgs {
+    #[command(flatten)]
+    preset: PresetArg,
+    /// Robot-motion CSV the models were trained on; default runs/<preset>/robot_motion.csv.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Folder of the models; default runs/<preset>/dynamics.
+    #[arg(long)]
+    models: Option<PathBuf>,
+    /// Also write the evaluation as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+/// How the data was split, stored beside the models so evaluation uses the same split.
+#[derive(Debug, Serialize, Deserialize)]
+struct SplitInfo {
+    validation_fraction: f64,
+    seed: u64,
+    train_trajectories: usize,
+    validation_trajectories: usize,
+}
+
+fn main() -> Result<()> {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
+    let cli = Cli::parse();
+    let bench = match &cli.bench {
+        Some(p) => BenchConfig::load(p)?,
+        None => BenchConfig::default_sim(),
+    };
+    let backend_choice = match cli.backend {
+        Some(b) => b,
+        None => backend::choice_from_env()?,
+    };
+    match cli.command.unwrap_or(Command::Demo) {
+        Command::Collect(a) => collect(&bench, &a),
+        Command::TrainDynamics(a) => train(&a, backend_choice),
+        Command::EvalDynamics(a) => eval(&a, backend_choice),
+        Command::Demo => demo(&bench),
+    }
+}
+
+fn run_dir(preset: &str) -> PathBuf {
+    Path::new("runs").join(preset)
+}
+
+fn progress(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix:>14} [{bar:30}] {pos}/{len} {msg} (elapsed {elapsed}, ETA {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(what.to_owned());
+    bar
+}
+
+fn collect(bench: &BenchConfig, a: &CollectArgs) -> Result<()> {
+    let preset = DynamicsPreset::by_name(&a.preset.preset)?;
+    let n = a.trajectories.unwrap_or(preset.trajectories);
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| run_dir(&preset.name).join("robot_motion.csv"));
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let mut arm = sim_bench(bench)?;
+    println!("collecting {n} random-motion trajectories on the {}", arm.name());
+    let bar = progress(n as u64, "collect");
+    let motion = RandomMotion::new(bench);
+    let data = collect_random_motion(&mut arm, &motion, n, a.seed, &mut |done| {
+        bar.set_position(done as u64)
+    })?;
+    bar.finish();
+    data.save_csv(&out)?;
+    let samples: usize = data.trajectories.iter().map(|t| t.poses.len()).sum();
+    println!(
+        "wrote {} trajectories ({samples} samples) to {}",
+        data.trajectories.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+fn train(a: &TrainArgs, choice: BackendChoice) -> Result<()> {
+    let preset = DynamicsPreset::by_name(&a.preset.preset)?;
+    let data_path = a
+        .data
+        .clone()
+        .unwrap_or_else(|| run_dir(&preset.name).join("robot_motion.csv"));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| run_dir(&preset.name).join("dynamics"));
+    let data = RobotDataset::load_csv(&data_path).with_context(|| {
+        format!(
+            "loading robot-motion data (run `fabco collect --preset {}` first?)",
+            preset.name
+        )
+    })?;
+    let (train, val) = data.split(preset.validation_fraction, a.split_seed)?;
+    println!(
+        "{} trajectories: {} train / {} validation (split by trajectory, seed {})",
+        data.trajectories.len(),
+        train.len(),
+        val.len(),
+        a.split_seed
+    );
+    let selected = backend::select(choice)?;
+    println!("backend: {}", selected.description);
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    for (kind, mut settings) in [
+        (DynamicsKind::Idm, preset.idm.clone()),
+        (DynamicsKind::Fdm, preset.fdm.clone()),
+    ] {
+        if let Some(e) = a.epochs {
+            settings.train.epochs = e;
+        }
+        let bar = progress(settings.train.epochs as u64, kind.stem());
+        let mut on_epoch = |r: &EpochReport| {
+            bar.set_position(r.epoch as u64);
+            bar.set_message(format!(
+                "train L1 {:.5} val L1 {:.5}{}",
+                r.train_loss,
+                r.val_loss,
+                if r.is_best { " *" } else { "" }
+            ));
+        };
+        let model = DynamicsModel::train(kind, &train, &val, &settings, &selected, &mut on_epoch)?;
+        bar.finish();
+        model.save(&out)?;
+        let h = &model.meta.history;
+        println!(
+            "{}: best validation L1 {:.5} at epoch {} of {} ({} steps, {:.1} s, {:.1} steps/s) -> {}",
+            kind.stem(),
+            h.best_val_loss,
+            h.best_epoch,
+            settings.train.epochs,
+            h.steps,
+            h.wall_secs,
+            h.steps as f64 / h.wall_secs.max(1e-9),
+            out.display()
+        );
+    }
+    let split = SplitInfo {
+        validation_fraction: preset.validation_fraction,
+        seed: a.split_seed,
+        train_trajectories: train.len(),
+        validation_trajectories: val.len(),
+    };
+    std::fs::write(out.join("split.json"), serde_json::to_string_pretty(&split)?)?;
+    Ok(())
+}
+
+fn eval(a: &EvalArgs, choice: BackendChoice) -> Result<()> {
+    let preset = DynamicsPreset::by_name(&a.preset.preset)?;
+    let data_path = a
+        .data
+        .clone()
+        .unwrap_or_else(|| run_dir(&preset.name).join("robot_motion.csv"));
+    let dir = a
+        .models
+        .clone()
+        .unwrap_or_else(|| run_dir(&preset.name).join("dynamics"));
+    let split: SplitInfo = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("split.json"))
+            .with_context(|| format!("reading {}/split.json", dir.display()))?,
+    )?;
+    let data = RobotDataset::load_csv(&data_path)?;
+    let (train, val) = data.split(split.validation_fraction, split.seed)?;
+    if train.len() != split.train_trajectories || val.len() != split.validation_trajectories {
+        bail!(
+            "{} does not split like the data the models were trained on ({} / {} trajectories, expected {} / {})",
+            data_path.display(),
+            train.len(),
+            val.len(),
+            split.train_trajectories,
+            split.validation_trajectories
+        );
+    }
+    let selected = backend::select(choice)?;
+    let mut evals = Vec::new();
+    for kind in [DynamicsKind::Idm, DynamicsKind::Fdm] {
+        let model = DynamicsModel::load(&dir, kind, &selected.device)?;
+        let e = model.evaluate(&val)?;
+        let (unit_t, unit_r, what) = match kind {
+            DynamicsKind::Idm => ("mm/s", "deg/s", "action"),
+            DynamicsKind::Fdm => ("mm", "deg", "next pose"),
+        };
+        println!(
+            "\n{} on {} validation trajectories ({} rows): {what} error",
+            kind.stem().to_uppercase(),
+            val.len(),
+            e.rows
+        );
+        println!(
+            "{:>10} {:>12} {:>12} {:>14}",
+            "dim", "L1 (norm.)", "MAE", "mean |ref|"
+        );
+        let names = match kind {
+            DynamicsKind::Idm => ["vx", "vy", "vz", "wx", "wy", "wz"],
+            DynamicsKind::Fdm => ["x", "y", "z", "rx", "ry", "rz"],
+        };
+        let mae = e.mae_mm_deg();
+        let reference = e.reference_mm_deg();
+        for k in 0..6 {
+            let unit = if k < 3 { unit_t } else { unit_r };
+            println!(
+                "{:>10} {:>12.5} {:>8.3} {unit:<5} {:>8.3} {unit}",
+                names[k], e.l1_normalized[k], mae[k], reference[k]
+            );
+        }
+        evals.push(e);
+    }
+    if let Some(path) = &a.json {
+        std::fs::write(path, serde_json::to_string_pretty(&evals)?)?;
+    }
+    Ok(())
+}
+
+fn demo(bench: &BenchConfig) -> Result<()> {
+    let mut arm = sim_bench(bench)?;
+    println!(
+        "FABCO bench: {} (control period {} s)",
+        arm.name(),
+        arm.control_period_secs()
+    );
+    let motion = RandomMotion::new(bench);
+    let data = collect_random_motion(&mut arm, &motion, 3, 0, &mut |_| {})?;
+    for (i, t) in data.trajectories.iter().enumerate() {
+        let path_m: f64 = t
+            .poses
+            .windows(2)
+            .map(|w| {
+                ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2) + (w[1][2] - w[0][2]).powi(2))
+                    .sqrt()
+            })
+            .sum();
+        println!(
+            "random trajectory {i}: {} samples, path {:.0} mm",
+            t.poses.len(),
+            path_m * 1000.0
+        );
+    }
+    println!(
+        "\nnext: fabco collect --preset quick && fabco train-dynamics --preset quick && fabco eval-dynamics --preset quick"
+    );
+    Ok(())
+}

@@ -1,0 +1,309 @@
+//! Bench parameters, loaded from TOML (`assets/sim_bench.toml` is the default) and validated.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{HwError, HwResult};
+
+/// The default simulated bench shipped with the app.
+pub const DEFAULT_BENCH_TOML: &str = include_str!("../../assets/sim_bench.toml");
+
+/// Every parameter of the bench.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BenchConfig {
+    /// The arm and its controller.
+    pub arm: ArmConfig,
+    /// Workspace box and rotation limits.
+    pub workspace: WorkspaceConfig,
+    /// The random-motion generator used to collect dynamics data.
+    pub random_motion: RandomMotionConfig,
+}
+
+/// The arm, its kinematics and its dynamic limits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmConfig {
+    /// Period of the policy loop, seconds.
+    pub control_period_secs: f64,
+    /// Internal servo period, seconds; must divide the control period.
+    pub servo_period_secs: f64,
+    /// Delay of a command, in servo steps.
+    pub latency_servo_steps: usize,
+    /// First-order lag time constant of the TCP twist, seconds.
+    pub lag_time_constant_secs: f64,
+    /// Limit of the linear TCP speed, m/s.
+    pub tcp_speed_limit_mps: f64,
+    /// Limit of the angular TCP speed, rad/s.
+    pub tcp_angular_speed_limit_radps: f64,
+    /// Limit of the linear TCP acceleration, m/s².
+    pub tcp_accel_limit_mps2: f64,
+    /// Limit of the angular TCP acceleration, rad/s².
+    pub tcp_angular_accel_limit_radps2: f64,
+    /// Joint speed limits, rad/s.
+    pub joint_speed_limit_radps: [f64; 6],
+    /// Joint acceleration limits, rad/s².
+    pub joint_accel_limit_radps2: [f64; 6],
+    /// Damped-least-squares damping (m / rad).
+    pub dls_damping: f64,
+    /// TCP position in the flange frame, metres.
+    pub tcp_in_flange_m: [f64; 3],
+    /// Denavit-Hartenberg parameters.
+    pub dh: DhConfig,
+}
+
+/// Standard Denavit-Hartenberg parameters of a 6-joint arm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DhConfig {
+    /// Link offsets d, metres.
+    pub d_m: [f64; 6],
+    /// Link lengths a, metres.
+    pub a_m: [f64; 6],
+    /// Link twists alpha, radians.
+    pub alpha_rad: [f64; 6],
+    /// Start configuration for inverse kinematics, radians.
+    pub ik_seed_rad: [f64; 6],
+}
+
+/// The workspace of the task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorkspaceConfig {
+    /// Workspace centre in the robot base frame, metres.
+    pub centre_in_base_m: [f64; 3],
+    /// Box size along base x, y, z, metres.
+    pub size_m: [f64; 3],
+    /// Rotation limits about fixed x, y, z, degrees (symmetric).
+    pub rotation_limit_deg: [f64; 3],
+    /// Margin of the safety layer inside the box, metres.
+    pub safety_margin_m: f64,
+    /// Margin of the safety layer inside the rotation limits, degrees.
+    pub safety_margin_deg: f64,
+}
+
+/// Random-motion data collection (the paper's pi_track over random waypoints).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomMotionConfig {
+    /// Waypoints per trajectory.
+    pub waypoints: usize,
+    /// Pose samples (and actions) per trajectory.
+    pub samples_per_trajectory: usize,
+    /// Waypoints are drawn from the limits shrunk by this fraction.
+    pub inset_fraction: f64,
+    /// Proportional gain of pi_track.
+    pub tracking_gain: f64,
+    /// Exploration noise standard deviation as a fraction of the speed limits.
+    pub exploration_noise_fraction: f64,
+    /// Step-to-step correlation of the exploration noise, in [0, 1).
+    pub exploration_noise_correlation: f64,
+    /// Range of the random timing scale of a trajectory.
+    pub speed_scale_range: [f64; 2],
+}
+
+impl BenchConfig {
+    /// The default simulated bench (the TOML under `assets/`).
+    pub fn default_sim() -> Self {
+        Self::from_toml_str(DEFAULT_BENCH_TOML, "assets/sim_bench.toml")
+            .expect("the shipped assets/sim_bench.toml is valid (checked by a test)")
+    }
+
+    /// Parse and validate TOML; `origin` names the source in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> HwResult<Self> {
+        let cfg: Self = toml::from_str(text).map_err(|e| HwError::ConfigFile {
+            path: origin.to_owned(),
+            reason: e.to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Read, parse and validate a TOML file.
+    pub fn load(path: &Path) -> HwResult<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| HwError::ConfigFile {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> HwResult<()> {
+        let a = &self.arm;
+        positive("arm.control_period_secs", a.control_period_secs)?;
+        positive("arm.servo_period_secs", a.servo_period_secs)?;
+        let ratio = a.control_period_secs / a.servo_period_secs;
+        if (ratio - ratio.round()).abs() > 1e-6 || ratio.round() < 1.0 {
+            return Err(invalid(
+                "arm.servo_period_secs",
+                format!(
+                    "must divide arm.control_period_secs ({}), got {}",
+                    a.control_period_secs, a.servo_period_secs
+                ),
+            ));
+        }
+        if a.latency_servo_steps > 1000 {
+            return Err(invalid("arm.latency_servo_steps", "must be at most 1000"));
+        }
+        non_negative("arm.lag_time_constant_secs", a.lag_time_constant_secs)?;
+        positive("arm.tcp_speed_limit_mps", a.tcp_speed_limit_mps)?;
+        positive(
+            "arm.tcp_angular_speed_limit_radps",
+            a.tcp_angular_speed_limit_radps,
+        )?;
+        positive("arm.tcp_accel_limit_mps2", a.tcp_accel_limit_mps2)?;
+        positive(
+            "arm.tcp_angular_accel_limit_radps2",
+            a.tcp_angular_accel_limit_radps2,
+        )?;
+        for (i, v) in a.joint_speed_limit_radps.iter().enumerate() {
+            positive(&format!("arm.joint_speed_limit_radps[{i}]"), *v)?;
+        }
+        for (i, v) in a.joint_accel_limit_radps2.iter().enumerate() {
+            positive(&format!("arm.joint_accel_limit_radps2[{i}]"), *v)?;
+        }
+        non_negative("arm.dls_damping", a.dls_damping)?;
+        for (i, v) in a.tcp_in_flange_m.iter().enumerate() {
+            finite(&format!("arm.tcp_in_flange_m[{i}]"), *v)?;
+        }
+        for i in 0..6 {
+            finite(&format!("arm.dh.d_m[{i}]"), a.dh.d_m[i])?;
+            finite(&format!("arm.dh.a_m[{i}]"), a.dh.a_m[i])?;
+            finite(&format!("arm.dh.alpha_rad[{i}]"), a.dh.alpha_rad[i])?;
+            finite(&format!("arm.dh.ik_seed_rad[{i}]"), a.dh.ik_seed_rad[i])?;
+        }
+        let w = &self.workspace;
+        for i in 0..3 {
+            finite(&format!("workspace.centre_in_base_m[{i}]"), w.centre_in_base_m[i])?;
+            positive(&format!("workspace.size_m[{i}]"), w.size_m[i])?;
+            let r = w.rotation_limit_deg[i];
+            if !(r.is_finite() && r > 0.0 && r < 90.0) {
+                return Err(invalid(
+                    &format!("workspace.rotation_limit_deg[{i}]"),
+                    format!("must be in (0, 90) degrees, got {r}"),
+                ));
+            }
+        }
+        non_negative("workspace.safety_margin_m", w.safety_margin_m)?;
+        non_negative("workspace.safety_margin_deg", w.safety_margin_deg)?;
+        if w.size_m.iter().any(|s| 2.0 * w.safety_margin_m >= *s) {
+            return Err(invalid(
+                "workspace.safety_margin_m",
+                "leaves no room inside the box",
+            ));
+        }
+        if w.rotation_limit_deg.iter().any(|r| w.safety_margin_deg >= *r) {
+            return Err(invalid(
+                "workspace.safety_margin_deg",
+                "leaves no room inside the rotation limits",
+            ));
+        }
+        let r = &self.random_motion;
+        if r.waypoints < 2 {
+            return Err(invalid(
+                "random_motion.waypoints",
+                format!("must be at least 2, got {}", r.waypoints),
+            ));
+        }
+        if r.samples_per_trajectory < 3 {
+            return Err(invalid(
+                "random_motion.samples_per_trajectory",
+                format!("must be at least 3, got {}", r.samples_per_trajectory),
+            ));
+        }
+        if !(r.inset_fraction.is_finite() && (0.0..0.5).contains(&r.inset_fraction)) {
+            return Err(invalid("random_motion.inset_fraction", "must be in [0, 0.5)"));
+        }
+        positive("random_motion.tracking_gain", r.tracking_gain)?;
+        non_negative(
+            "random_motion.exploration_noise_fraction",
+            r.exploration_noise_fraction,
+        )?;
+        if !(r.exploration_noise_correlation.is_finite()
+            && (0.0..1.0).contains(&r.exploration_noise_correlation))
+        {
+            return Err(invalid(
+                "random_motion.exploration_noise_correlation",
+                "must be in [0, 1)",
+            ));
+        }
+        let [lo, hi] = r.speed_scale_range;
+        positive("random_motion.speed_scale_range[0]", lo)?;
+        if !(hi.is_finite() && hi >= lo) {
+            return Err(invalid("random_motion.speed_scale_range", "needs lo <= hi"));
+        }
+        Ok(())
+    }
+
+    /// Servo steps in one control period.
+    pub fn servo_steps_per_control(&self) -> usize {
+        (self.arm.control_period_secs / self.arm.servo_period_secs).round() as usize
+    }
+}
+
+fn invalid(field: &str, reason: impl Into<String>) -> HwError {
+    HwError::InvalidConfig {
+        field: field.to_owned(),
+        reason: reason.into(),
+    }
+}
+
+fn finite(field: &str, v: f64) -> HwResult<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be finite, got {v}")))
+    }
+}
+
+fn positive(field: &str, v: f64) -> HwResult<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be a positive number, got {v}")))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> HwResult<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be zero or positive, got {v}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_config_is_valid() {
+        let cfg = BenchConfig::from_toml_str(DEFAULT_BENCH_TOML, "default").expect("valid");
+        assert_eq!(cfg.random_motion.samples_per_trajectory, 50);
+        assert_eq!(cfg.servo_steps_per_control(), 10);
+    }
+
+    #[test]
+    fn bad_value_names_its_field() {
+        let text = DEFAULT_BENCH_TOML.replace("tcp_speed_limit_mps = 0.25", "tcp_speed_limit_mps = -1.0");
+        let err = BenchConfig::from_toml_str(&text, "t").unwrap_err().to_string();
+        assert!(err.contains("arm.tcp_speed_limit_mps"), "{err}");
+        let text = DEFAULT_BENCH_TOML.replace(
+            "rotation_limit_deg = [30.0, 30.0, 45.0]",
+            "rotation_limit_deg = [30.0, 95.0, 45.0]",
+        );
+        let err = BenchConfig::from_toml_str(&text, "t").unwrap_err().to_string();
+        assert!(err.contains("workspace.rotation_limit_deg[1]"), "{err}");
+    }
+
+    #[test]
+    fn unknown_or_missing_fields_are_errors() {
+        let text = DEFAULT_BENCH_TOML.replace("dls_damping", "dls_dampign");
+        let err = BenchConfig::from_toml_str(&text, "bench.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("bench.toml") && err.contains("dls_dampign"), "{err}");
+    }
+}

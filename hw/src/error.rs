@@ -1,0 +1,66 @@
+//! Errors of the bench layer.
+
+use thiserror::Error;
+
+/// Everything that can go wrong between the software and the bench (simulated or real).
+#[derive(Debug, Error)]
+pub enum HwError {
+    /// A pose or command carried NaN or infinity; nothing was sent to the arm but a stop.
+    #[error("non-finite value in {what}: {values:?}")]
+    NonFinite {
+        /// Which quantity was malformed.
+        what: &'static str,
+        /// The offending values, for the log.
+        values: Vec<f64>,
+    },
+    /// A configuration value was out of its valid range.
+    #[error("invalid configuration: `{field}` {reason}")]
+    InvalidConfig {
+        /// Dotted path of the field, e.g. `arm.tcp_speed_limit_mps`.
+        field: String,
+        /// Why the value is rejected.
+        reason: String,
+    },
+    /// The configuration file could not be read or parsed.
+    #[error("cannot read bench configuration {path}: {reason}")]
+    ConfigFile {
+        /// The file that was read.
+        path: String,
+        /// What failed.
+        reason: String,
+    },
+    /// A requested pose is outside the workspace or rotation limits.
+    #[error("pose outside the bench limits: {0}")]
+    OutsideLimits(String),
+    /// The kinematics could not reach a requested pose.
+    #[error("inverse kinematics failed to reach the pose (residual {residual:.2e})")]
+    Unreachable {
+        /// Remaining pose error (m + rad).
+        residual: f64,
+    },
+    /// A dimension did not match what was expected.
+    #[error("wrong dimension for {what}: expected {expected}, got {got}")]
+    Dimension {
+        /// Which quantity.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Received length.
+        got: usize,
+    },
+}
+
+/// Result alias of the bench layer.
+pub type HwResult<T> = Result<T, HwError>;
+
+/// Return an error naming `what` when any value is not finite.
+pub fn ensure_finite(what: &'static str, values: &[f64]) -> HwResult<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(HwError::NonFinite {
+            what,
+            values: values.to_vec(),
+        })
+    }
+}

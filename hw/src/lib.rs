@@ -1,0 +1,30 @@
+//! The FABCO bench: poses and twists, the robot-arm trait, the bench limits and the safety
+//! layer, and the built-in simulated bench (UR5e kinematics and controller model).
+//!
+//! This crate knows nothing of learning, rendering or the UI.
+
+pub mod arm;
+pub mod config;
+pub mod error;
+pub mod kinematics;
+pub mod limits;
+pub mod pose;
+pub mod random_motion;
+pub mod safety;
+pub mod sim;
+pub mod twist;
+
+pub use arm::RobotArm;
+pub use config::BenchConfig;
+pub use error::{HwError, HwResult};
+pub use limits::{PoseLimits, SpeedLimits};
+pub use pose::{POSE_DIM, Pose, Pose6, unwrap_angles};
+pub use random_motion::{RandomMotion, RobotTrajectory};
+pub use safety::{SafeArm, SafetyReport};
+pub use sim::SimArm;
+pub use twist::Twist;
+
+/// The simulated bench as used everywhere: a [`SimArm`] behind the [`SafeArm`] layer.
+pub fn sim_bench(cfg: &BenchConfig) -> HwResult<SafeArm<SimArm>> {
+    Ok(SafeArm::new(SimArm::new(cfg)?, cfg))
+}

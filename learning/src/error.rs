@@ -1,0 +1,71 @@
+//! Errors of the learning layer.
+
+use thiserror::Error;
+
+/// Everything that can go wrong while loading data, training or loading models.
+#[derive(Debug, Error)]
+pub enum LearningError {
+    /// File system error, with the path involved.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A data file is malformed.
+    #[error("{path}: malformed data at record {record}: {reason}")]
+    Malformed {
+        /// The file.
+        path: String,
+        /// 1-based record number (0 for the header or the file as a whole).
+        record: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A dimension does not match.
+    #[error("wrong dimension for {what}: expected {expected}, got {got}")]
+    Dimension {
+        /// Which quantity.
+        what: String,
+        /// Expected size.
+        expected: usize,
+        /// Received size.
+        got: usize,
+    },
+    /// Not enough data to do what was asked.
+    #[error("not enough data: {0}")]
+    NotEnoughData(String),
+    /// A stored model could not be loaded.
+    #[error("cannot load model {path}: {reason}")]
+    Model {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A requested backend is not available.
+    #[error("backend unavailable: {0}")]
+    Backend(String),
+    /// A setting is invalid.
+    #[error("invalid setting `{field}`: {reason}")]
+    InvalidSetting {
+        /// The setting.
+        field: String,
+        /// Why.
+        reason: String,
+    },
+    /// The bench failed while collecting data.
+    #[error(transparent)]
+    Hw(#[from] fabco_hw::HwError),
+}
+
+/// Result alias of the learning layer.
+pub type LearningResult<T> = Result<T, LearningError>;
+
+pub(crate) fn io_err(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> LearningError + '_ {
+    move |source| LearningError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}

@@ -1,0 +1,63 @@
+//! Named experiment sizes: `paper` (the paper's numbers, for a GPU), `quick` (minutes on two
+//! CPU cores), `smoke` (seconds, what the tests run).
+
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{DynamicsSettings, FdmTarget};
+use crate::error::{LearningError, LearningResult};
+use crate::train::TrainSettings;
+
+/// Hidden widths of the paper's IDM and FDM.
+pub const PAPER_DYNAMICS_HIDDEN: [usize; 5] = [256, 1024, 2048, 1024, 256];
+
+/// Sizes of a dynamics experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DynamicsPreset {
+    /// Preset name.
+    pub name: String,
+    /// Random-motion trajectories to collect.
+    pub trajectories: usize,
+    /// Fraction of trajectories held out for validation (paper: 500 of 2500).
+    pub validation_fraction: f64,
+    /// IDM settings.
+    pub idm: DynamicsSettings,
+    /// FDM settings.
+    pub fdm: DynamicsSettings,
+}
+
+/// Names accepted by [`DynamicsPreset::by_name`].
+pub const PRESET_NAMES: [&str; 3] = ["paper", "quick", "smoke"];
+
+impl DynamicsPreset {
+    /// Look a preset up by name.
+    pub fn by_name(name: &str) -> LearningResult<Self> {
+        let (trajectories, hidden, epochs, fdm_target): (usize, Vec<usize>, usize, FdmTarget) = match name {
+            "paper" => (2500, PAPER_DYNAMICS_HIDDEN.to_vec(), 2000, FdmTarget::NextPose),
+            "quick" => (1000, vec![256, 256, 256], 60, FdmTarget::Delta),
+            "smoke" => (40, vec![64, 64], 6, FdmTarget::Delta),
+            other => {
+                return Err(LearningError::InvalidSetting {
+                    field: "preset".into(),
+                    reason: format!("unknown preset `{other}` (use {})", PRESET_NAMES.join(", ")),
+                });
+            }
+        };
+        let settings = |seed| DynamicsSettings {
+            hidden: hidden.clone(),
+            train: TrainSettings {
+                epochs,
+                batch_size: 256,
+                learning_rate: 1e-3,
+                seed,
+            },
+            fdm_target,
+        };
+        Ok(Self {
+            name: name.to_owned(),
+            trajectories,
+            validation_fraction: 0.2,
+            idm: settings(1),
+            fdm: settings(2),
+        })
+    }
+}

@@ -1,0 +1,229 @@
+//! The supervised training loop shared by every model: Adam, (weighted) L1 loss, mini-batches,
+//! seeded shuffling, validation after every epoch and the best-validation checkpoint.
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+
+use crate::data::Samples;
+use crate::error::{LearningError, LearningResult};
+use crate::mlp::{Mlp, MlpConfig};
+
+/// Optimisation settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainSettings {
+    /// Full passes over the training rows.
+    pub epochs: usize,
+    /// Rows per step.
+    pub batch_size: usize,
+    /// Adam learning rate.
+    pub learning_rate: f64,
+    /// Seed of the initialisation and the shuffling.
+    pub seed: u64,
+}
+
+impl TrainSettings {
+    /// Check the settings.
+    pub fn validate(&self) -> LearningResult<()> {
+        let bad = |field: &str, reason: &str| {
+            Err(LearningError::InvalidSetting {
+                field: field.into(),
+                reason: reason.into(),
+            })
+        };
+        if self.epochs == 0 {
+            return bad("epochs", "must be at least 1");
+        }
+        if self.batch_size == 0 {
+            return bad("batch_size", "must be at least 1");
+        }
+        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
+            return bad("learning_rate", "must be a positive number");
+        }
+        Ok(())
+    }
+}
+
+/// One epoch's numbers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpochReport {
+    /// 1-based epoch.
+    pub epoch: usize,
+    /// Of how many.
+    pub epochs: usize,
+    /// Mean training loss of the epoch.
+    pub train_loss: f64,
+    /// Mean validation L1 (normalised units).
+    pub val_loss: f64,
+    /// True when this epoch is the best so far (and so the kept checkpoint).
+    pub is_best: bool,
+}
+
+/// What training did.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrainHistory {
+    /// Every epoch.
+    pub epochs: Vec<EpochReport>,
+    /// Epoch of the kept checkpoint.
+    pub best_epoch: usize,
+    /// Its validation loss.
+    pub best_val_loss: f64,
+    /// Training steps taken.
+    pub steps: usize,
+    /// Wall time, seconds.
+    pub wall_secs: f64,
+}
+
+/// Train `config` on `train` with per-row weights (`None`: all 1), keeping the checkpoint with
+/// the lowest validation L1 (unweighted). The loss is `mean_rows(w * mean_dims |pred - y|)`.
+pub fn fit(
+    config: &MlpConfig,
+    train: &Samples,
+    train_weights: Option<&[f32]>,
+    val: &Samples,
+    settings: &TrainSettings,
+    device: &Device,
+    on_epoch: &mut dyn FnMut(&EpochReport),
+) -> LearningResult<(Mlp, TrainHistory)> {
+    settings.validate()?;
+    check_dims(config, train, "training")?;
+    check_dims(config, val, "validation")?;
+    if train.is_empty() || val.is_empty() {
+        return Err(LearningError::NotEnoughData(format!(
+            "{} training and {} validation rows",
+            train.len(),
+            val.len()
+        )));
+    }
+    if let Some(w) = train_weights {
+        if w.len() != train.len() {
+            return Err(LearningError::Dimension {
+                what: "training weights".into(),
+                expected: train.len(),
+                got: w.len(),
+            });
+        }
+        if w.iter().any(|v| !v.is_finite() || *v < 0.0) {
+            return Err(LearningError::InvalidSetting {
+                field: "training weights".into(),
+                reason: "must be finite and non-negative".into(),
+            });
+        }
+    }
+    let start = std::time::Instant::now();
+    device.seed(settings.seed);
+    let ad = device.clone().autodiff();
+    let mut model = config.init(&ad);
+    let mut optim = AdamConfig::new().init();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(settings.seed ^ 0x5EED);
+    let mut order: Vec<usize> = (0..train.len()).collect();
+    let mut history = TrainHistory {
+        best_val_loss: f64::INFINITY,
+        ..TrainHistory::default()
+    };
+    let mut best = model.valid();
+    for epoch in 1..=settings.epochs {
+        order.shuffle(&mut rng);
+        let mut loss_sum: Option<Tensor<1>> = None;
+        let mut rows = 0usize;
+        for chunk in order.chunks(settings.batch_size) {
+            let (x, y) = train.gather(chunk);
+            let b = chunk.len();
+            let x = Tensor::<2>::from_data(TensorData::new(x, [b, train.input_dim]), &ad);
+            let y = Tensor::<2>::from_data(TensorData::new(y, [b, train.target_dim]), &ad);
+            let per_row = (model.forward(x) - y).abs().mean_dim(1); // [b, 1]
+            let loss = match train_weights {
+                Some(w) => {
+                    let w: Vec<f32> = chunk.iter().map(|&i| w[i]).collect();
+                    let w = Tensor::<2>::from_data(TensorData::new(w, [b, 1]), &ad);
+                    (per_row * w).mean()
+                }
+                None => per_row.mean(),
+            };
+            let detached = loss.clone().detach().mul_scalar(b as f32);
+            loss_sum = Some(match loss_sum {
+                Some(s) => s + detached,
+                None => detached,
+            });
+            rows += b;
+            let grads = GradientsParams::from_grads(loss.backward(), &model);
+            model = optim.step(settings.learning_rate, model, grads);
+            history.steps += 1;
+        }
+        let train_loss = loss_sum.map_or(0.0, |s| f64::from(s.into_scalar::<f32>())) / rows.max(1) as f64;
+        let snapshot = model.valid();
+        let val_loss = mean_l1(&snapshot, val, device).iter().sum::<f64>() / val.target_dim as f64;
+        let is_best = val_loss < history.best_val_loss;
+        if is_best {
+            history.best_val_loss = val_loss;
+            history.best_epoch = epoch;
+            best = snapshot;
+        }
+        let report = EpochReport {
+            epoch,
+            epochs: settings.epochs,
+            train_loss,
+            val_loss,
+            is_best,
+        };
+        on_epoch(&report);
+        history.epochs.push(report);
+    }
+    history.wall_secs = start.elapsed().as_secs_f64();
+    Ok((best, history))
+}
+
+fn check_dims(config: &MlpConfig, s: &Samples, what: &str) -> LearningResult<()> {
+    if s.input_dim != config.input_dim {
+        return Err(LearningError::Dimension {
+            what: format!("{what} inputs"),
+            expected: config.input_dim,
+            got: s.input_dim,
+        });
+    }
+    if s.target_dim != config.output_dim {
+        return Err(LearningError::Dimension {
+            what: format!("{what} targets"),
+            expected: config.output_dim,
+            got: s.target_dim,
+        });
+    }
+    Ok(())
+}
+
+/// Rows per forward pass when evaluating.
+const EVAL_CHUNK: usize = 4096;
+
+/// Run a (validation-mode) network on row-major inputs; returns row-major outputs.
+pub fn predict(model: &Mlp, inputs: &[f32], input_dim: usize, device: &Device) -> Vec<f32> {
+    let n = inputs.len() / input_dim.max(1);
+    let mut out = Vec::new();
+    for start in (0..n).step_by(EVAL_CHUNK) {
+        let end = (start + EVAL_CHUNK).min(n);
+        let x = Tensor::<2>::from_data(
+            TensorData::new(
+                inputs[start * input_dim..end * input_dim].to_vec(),
+                [end - start, input_dim],
+            ),
+            device,
+        );
+        let y = model.forward(x).into_data();
+        out.extend(y.try_into_vec::<f32>().unwrap_or_default());
+    }
+    out
+}
+
+/// Mean absolute error per output dimension (normalised units).
+pub fn mean_l1(model: &Mlp, s: &Samples, device: &Device) -> Vec<f64> {
+    let pred = predict(model, &s.inputs, s.input_dim, device);
+    let d = s.target_dim;
+    let mut sum = vec![0.0_f64; d];
+    for (i, (p, t)) in pred.iter().zip(&s.targets).enumerate() {
+        sum[i % d] += f64::from((p - t).abs());
+    }
+    let n = s.len().max(1) as f64;
+    sum.iter().map(|v| v / n).collect()
+}

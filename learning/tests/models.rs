@@ -1,0 +1,173 @@
+//! Training, storing and loading models; both backends.
+
+use burn::tensor::Device;
+use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
+use fabco_learning::backend::{self, BackendChoice, BackendKind};
+use fabco_learning::dynamics::{DynamicsSettings, FdmTarget, model_paths};
+use fabco_learning::train::{TrainSettings, fit};
+use fabco_learning::{DynamicsKind, DynamicsModel, MlpConfig, RobotDataset, Samples};
+
+fn small_data(n: usize) -> RobotDataset {
+    let cfg = BenchConfig::default_sim();
+    let mut arm = sim_bench(&cfg).expect("sim");
+    fabco_learning::collect::collect_random_motion(&mut arm, &RandomMotion::new(&cfg), n, 11, &mut |_| {})
+        .expect("collect")
+}
+
+fn tiny_settings(epochs: usize) -> DynamicsSettings {
+    DynamicsSettings {
+        hidden: vec![16, 16],
+        train: TrainSettings {
+            epochs,
+            batch_size: 64,
+            learning_rate: 1e-3,
+            seed: 3,
+        },
+        fdm_target: FdmTarget::Delta,
+    }
+}
+
+fn cpu() -> fabco_learning::SelectedBackend {
+    backend::select(BackendChoice::Cpu).expect("cpu")
+}
+
+#[test]
+fn save_and_load_give_the_same_predictions() {
+    let data = small_data(6);
+    let (tr, va) = data.split(0.34, 0).expect("split");
+    let b = cpu();
+    let dir = tempfile::tempdir().expect("tmp");
+    for kind in [DynamicsKind::Idm, DynamicsKind::Fdm] {
+        let m = DynamicsModel::train(kind, &tr, &va, &tiny_settings(2), &b, &mut |_| {}).expect("train");
+        m.save(dir.path()).expect("save");
+        let back = DynamicsModel::load(dir.path(), kind, &b.device).expect("load");
+        assert_eq!(back.meta, m.meta);
+        let e1 = m.evaluate(&va).expect("eval");
+        let e2 = back.evaluate(&va).expect("eval");
+        assert_eq!(e1, e2);
+    }
+}
+
+#[test]
+fn loading_bad_models_is_a_clear_error() {
+    let data = small_data(4);
+    let (tr, va) = data.split(0.25, 0).expect("split");
+    let b = cpu();
+    let dir = tempfile::tempdir().expect("tmp");
+    let m =
+        DynamicsModel::train(DynamicsKind::Idm, &tr, &va, &tiny_settings(1), &b, &mut |_| {}).expect("train");
+    m.save(dir.path()).expect("save");
+    let (record, meta) = model_paths(dir.path(), DynamicsKind::Idm);
+
+    // Metadata claiming other widths than the record holds: a shape mismatch.
+    let text = std::fs::read_to_string(&meta).expect("read");
+    let mut json: serde_json::Value = serde_json::from_str(&text).expect("json");
+    json["mlp"]["hidden"] = serde_json::json!([32, 16]);
+    std::fs::write(&meta, json.to_string()).expect("write");
+    let e = DynamicsModel::load(dir.path(), DynamicsKind::Idm, &b.device)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("idm.bpk"), "{e}");
+
+    // A corrupt record.
+    std::fs::write(&meta, &text).expect("restore");
+    std::fs::write(&record, b"not a burnpack file at all").expect("corrupt");
+    let e = DynamicsModel::load(dir.path(), DynamicsKind::Idm, &b.device)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("idm.bpk"), "{e}");
+
+    // Corrupt metadata, and asking for the wrong kind.
+    std::fs::write(&meta, "{ truncated").expect("corrupt");
+    let e = DynamicsModel::load(dir.path(), DynamicsKind::Idm, &b.device)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("idm.json"), "{e}");
+    assert!(DynamicsModel::load(dir.path(), DynamicsKind::Fdm, &b.device).is_err());
+}
+
+#[test]
+fn wrong_dimensions_are_rejected() {
+    let config = MlpConfig {
+        input_dim: 4,
+        hidden: vec![8],
+        output_dim: 2,
+        sigmoid_output: true,
+    };
+    let mut s = Samples::new(3, 2);
+    s.inputs = vec![0.0; 6];
+    s.targets = vec![0.0; 4];
+    let settings = tiny_settings(1).train;
+    let e = fit(&config, &s, None, &s, &settings, &Device::flex(), &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("expected 4, got 3"), "{e}");
+}
+
+#[test]
+fn all_ones_weights_train_exactly_like_no_weights() {
+    let config = MlpConfig {
+        input_dim: 3,
+        hidden: vec![8],
+        output_dim: 2,
+        sigmoid_output: true,
+    };
+    let mut s = Samples::new(3, 2);
+    for i in 0..200 {
+        let x = i as f32 / 200.0;
+        s.inputs.extend([x, 1.0 - x, x * x]);
+        s.targets.extend([0.5 * x + 0.2, 0.8 - 0.3 * x]);
+    }
+    let settings = tiny_settings(3).train;
+    let ones = vec![1.0_f32; s.len()];
+    let (_, a) = fit(&config, &s, None, &s, &settings, &Device::flex(), &mut |_| {}).expect("fit");
+    let (_, b) = fit(
+        &config,
+        &s,
+        Some(&ones),
+        &s,
+        &settings,
+        &Device::flex(),
+        &mut |_| {},
+    )
+    .expect("fit");
+    for (x, y) in a.epochs.iter().zip(&b.epochs) {
+        assert!((x.train_loss - y.train_loss).abs() < 1e-6, "{x:?} {y:?}");
+        assert!((x.val_loss - y.val_loss).abs() < 1e-6, "{x:?} {y:?}");
+    }
+    // Training reduced the loss.
+    assert!(a.best_val_loss < a.epochs[0].val_loss || a.best_epoch > 1);
+}
+
+/// The wgpu backend really runs (on lavapipe in CI, a GPU elsewhere): it trains a tiny model
+/// and agrees with the CPU backend on the predictions of the same weights.
+#[test]
+fn wgpu_backend_trains_and_matches_cpu() {
+    let adapters = backend::adapters();
+    assert!(
+        !adapters.is_empty(),
+        "no wgpu adapter: install mesa-vulkan-drivers (scripts/test does) to run the wgpu path"
+    );
+    let gpu = backend::select(BackendChoice::Wgpu).expect("wgpu");
+    assert_eq!(gpu.kind, BackendKind::Wgpu);
+    let data = small_data(4);
+    let (tr, va) = data.split(0.25, 0).expect("split");
+    let mut settings = tiny_settings(1);
+    settings.hidden = vec![8];
+    settings.train.batch_size = 128;
+    let m = DynamicsModel::train(DynamicsKind::Fdm, &tr, &va, &settings, &gpu, &mut |_| {})
+        .expect("train on wgpu");
+    assert!(m.meta.history.best_val_loss.is_finite());
+    let dir = tempfile::tempdir().expect("tmp");
+    m.save(dir.path()).expect("save");
+    let on_cpu = DynamicsModel::load(dir.path(), DynamicsKind::Fdm, &Device::flex()).expect("load cpu");
+    let on_gpu = DynamicsModel::load(dir.path(), DynamicsKind::Fdm, &gpu.device).expect("load wgpu");
+    let a = on_cpu.evaluate(&va).expect("eval");
+    let b = on_gpu.evaluate(&va).expect("eval");
+    for k in 0..6 {
+        assert!(
+            (a.l1_normalized[k] - b.l1_normalized[k]).abs() < 1e-4,
+            "{a:?} {b:?}"
+        );
+    }
+}

@@ -1,0 +1,1 @@
+//! The feedback-view renderer. Built in the feedback-view issue; empty in the foundation.
