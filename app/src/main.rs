@@ -12,6 +12,8 @@ use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, EpochReport, R
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
+mod view;
+
 #[derive(Parser, Debug)]
 #[command(
     name = "fabco",
@@ -38,8 +40,41 @@ enum Command {
     TrainDynamics(TrainArgs),
     /// Validation errors of trained dynamics models, per dimension, in mm and degrees.
     EvalDynamics(EvalArgs),
+    /// Render the feedback view of a pose sequence to PNG (or an animated turntable).
+    Render(RenderArgs),
     /// A short session on the simulated bench (what runs without a subcommand).
     Demo,
+}
+
+#[derive(Args, Debug)]
+struct RenderArgs {
+    /// A robot-motion CSV, a pose CSV (x_m,y_m,z_m[,rx_rad,ry_rad,rz_rad],scalar) or a JSON
+    /// sequence ({"points": [[x,y,z],...], "scalars": [...], "scalar_name": "..."}).
+    input: PathBuf,
+    /// Output PNG (an animated PNG with --turntable).
+    #[arg(long)]
+    out: PathBuf,
+    /// Time on the auto-rotation, seconds.
+    #[arg(long, default_value_t = 0.0)]
+    time: f32,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "960x720")]
+    size: String,
+    /// Write an animated turntable of this many frames over one rotation.
+    #[arg(long)]
+    turntable: Option<usize>,
+    /// Which trajectory of a robot-motion CSV.
+    #[arg(long, default_value_t = 0)]
+    trajectory: usize,
+    /// Draw the pipette at this step (default: the last).
+    #[arg(long)]
+    pipette_step: Option<usize>,
+    /// Draw orientation axes every this many steps.
+    #[arg(long)]
+    axes_every: Option<usize>,
+    /// MSAA samples (1 or 4).
+    #[arg(long, default_value_t = 4)]
+    msaa: u32,
 }
 
 #[derive(Args, Debug)]
@@ -121,6 +156,7 @@ fn main() -> Result<()> {
         Command::Collect(a) => collect(&bench, &a),
         Command::TrainDynamics(a) => train(&a, backend_choice),
         Command::EvalDynamics(a) => eval(&a, backend_choice),
+        Command::Render(a) => render(&bench, &a),
         Command::Demo => demo(&bench),
     }
 }
@@ -302,6 +338,64 @@ fn eval(a: &EvalArgs, choice: BackendChoice) -> Result<()> {
     }
     if let Some(path) = &a.json {
         std::fs::write(path, serde_json::to_string_pretty(&evals)?)?;
+    }
+    Ok(())
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("size `{s}` is not WIDTHxHEIGHT"))?;
+    let w: u32 = w.trim().parse().with_context(|| format!("width in `{s}`"))?;
+    let h: u32 = h.trim().parse().with_context(|| format!("height in `{s}`"))?;
+    if w == 0 || h == 0 {
+        bail!("size `{s}` must be positive");
+    }
+    Ok((w, h))
+}
+
+fn render(bench: &BenchConfig, a: &RenderArgs) -> Result<()> {
+    use fabco_render::{OffscreenTarget, OrbitCamera, RenderContext, Renderer, export};
+    if ![1, 4].contains(&a.msaa) {
+        bail!("--msaa must be 1 or 4, got {}", a.msaa);
+    }
+    let (w, h) = parse_size(&a.size)?;
+    let seq = view::ScalarSequence::load(&a.input, a.trajectory, bench)?;
+    let opts = view::ViewOptions {
+        pipette_step: a.pipette_step,
+        axes_every: a.axes_every,
+    };
+    let scene = view::feedback_scene(bench, &seq, &[], opts);
+    let bounds = scene.bounds().context("nothing to draw")?;
+    let camera = OrbitCamera::framing(&bounds, w as f32 / h as f32);
+    let ctx = RenderContext::headless()?;
+    let renderer = Renderer::new(&ctx.device, fabco_render::offscreen::OFFSCREEN_FORMAT, a.msaa);
+    let target = OffscreenTarget::new(&ctx.device, w, h, a.msaa)?;
+    match a.turntable {
+        None => {
+            let img = target.render(&ctx, &renderer, &scene, &camera, a.time)?;
+            export::save_png(&img, &a.out)?;
+            println!(
+                "wrote {} ({w}x{h}, t = {} s, {} poses) on {}",
+                a.out.display(),
+                a.time,
+                seq.positions_m.len(),
+                ctx.adapter_info.name
+            );
+        }
+        Some(0) => bail!("--turntable needs at least one frame"),
+        Some(n) => {
+            let period_secs = std::f32::consts::TAU / camera.spin_radps;
+            let frame_secs = period_secs / n as f32;
+            let frames = (0..n)
+                .map(|k| target.render(&ctx, &renderer, &scene, &camera, a.time + k as f32 * frame_secs))
+                .collect::<Result<Vec<_>, _>>()?;
+            export::save_apng(&frames, frame_secs, &a.out)?;
+            println!(
+                "wrote {} ({n}-frame turntable, {w}x{h}, {frame_secs:.2} s per frame)",
+                a.out.display()
+            );
+        }
     }
     Ok(())
 }

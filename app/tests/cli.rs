@@ -83,3 +83,55 @@ fn runs_without_a_subcommand() {
     let out = fabco(&[], dir.path());
     assert!(out.contains("random trajectory 2: 50 samples"), "{out}");
 }
+
+#[test]
+fn renders_a_pose_csv_and_a_turntable() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut csv = String::from("x_m,y_m,z_m,w\n");
+    for i in 0..30 {
+        let t = i as f64 / 29.0;
+        csv.push_str(&format!(
+            "{},{},{},{}\n",
+            0.1 * (t * 6.0).cos(),
+            0.1 * (t * 6.0).sin(),
+            -0.1 + 0.2 * t,
+            t
+        ));
+    }
+    std::fs::write(dir.path().join("path.csv"), csv).expect("write");
+    let out = fabco(
+        &[
+            "render", "path.csv", "--out", "view.png", "--size", "160x120", "--time", "2",
+        ],
+        dir.path(),
+    );
+    assert!(out.contains("wrote view.png (160x120"), "{out}");
+    let img = fabco_render::export::load_png(&dir.path().join("view.png")).expect("png");
+    assert_eq!((img.width, img.height), (160, 120));
+    let out = fabco(
+        &[
+            "render",
+            "path.csv",
+            "--out",
+            "spin.png",
+            "--size",
+            "80x60",
+            "--turntable",
+            "4",
+        ],
+        dir.path(),
+    );
+    assert!(out.contains("4-frame turntable"), "{out}");
+    let bytes = std::fs::read(dir.path().join("spin.png")).expect("apng");
+    // An animated PNG carries an animation-control chunk.
+    assert!(bytes.windows(4).any(|w| w == b"acTL"));
+    // A NaN pose is a clear error.
+    std::fs::write(dir.path().join("bad.csv"), "x_m,y_m,z_m,w\n0,0,0,1\nNaN,0,0,1\n").expect("write");
+    let out = Command::new(env!("CARGO_BIN_EXE_fabco"))
+        .args(["render", "bad.csv", "--out", "x.png"])
+        .current_dir(dir.path())
+        .output()
+        .expect("run");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("pose 1 is not finite"));
+}

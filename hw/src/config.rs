@@ -19,6 +19,22 @@ pub struct BenchConfig {
     pub workspace: WorkspaceConfig,
     /// The random-motion generator used to collect dynamics data.
     pub random_motion: RandomMotionConfig,
+    /// The task scene (vial and pipette).
+    pub scene: SceneConfig,
+}
+
+/// The pipette-insertion scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneConfig {
+    /// Bottom centre of the vial in the workspace frame, metres.
+    pub vial_base_m: [f64; 3],
+    /// Diameter of the vial opening, metres (the paper: 20 mm).
+    pub vial_opening_diameter_m: f64,
+    /// Height of the vial, metres.
+    pub vial_height_m: f64,
+    /// Distance from the grip (TCP) to the pipette tip along the tool axis, metres (195 mm).
+    pub pipette_length_m: f64,
 }
 
 /// The arm, its kinematics and its dynamic limits.
@@ -234,6 +250,13 @@ impl BenchConfig {
         if !(hi.is_finite() && hi >= lo) {
             return Err(invalid("random_motion.speed_scale_range", "needs lo <= hi"));
         }
+        let sc = &self.scene;
+        for i in 0..3 {
+            finite(&format!("scene.vial_base_m[{i}]"), sc.vial_base_m[i])?;
+        }
+        positive("scene.vial_opening_diameter_m", sc.vial_opening_diameter_m)?;
+        positive("scene.vial_height_m", sc.vial_height_m)?;
+        positive("scene.pipette_length_m", sc.pipette_length_m)?;
         Ok(())
     }
 

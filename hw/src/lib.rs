@@ -15,7 +15,7 @@ pub mod sim;
 pub mod twist;
 
 pub use arm::RobotArm;
-pub use config::BenchConfig;
+pub use config::{BenchConfig, SceneConfig};
 pub use error::{HwError, HwResult};
 pub use limits::{PoseLimits, SpeedLimits};
 pub use pose::{POSE_DIM, Pose, Pose6, unwrap_angles};

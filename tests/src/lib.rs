@@ -1,1 +1,3 @@
-//! End-to-end tests live in tests/.
+//! Shared helpers of the end-to-end tests: image snapshots.
+
+pub mod snapshot;

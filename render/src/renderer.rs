@@ -1,0 +1,261 @@
+//! The renderer: long-lived pipelines, per-frame draw data, drawing into any texture view
+//! (a window's surface, an egui paint callback's pass or an offscreen texture).
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use wgpu::util::DeviceExt;
+
+use crate::camera::OrbitCamera;
+use crate::geometry::{self, LineInstance, MeshVertex, OverlayVertex};
+use crate::scene::Scene;
+
+/// The WGSL source of every pipeline.
+pub const SCENE_WGSL: &str = include_str!("../shaders/scene.wgsl");
+
+/// Depth buffer format.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct Globals {
+    view_proj: [[f32; 4]; 4],
+    viewport_px: [f32; 4],
+    light_dir: [f32; 4],
+}
+
+/// Pipelines for one colour format and sample count.
+#[derive(Debug)]
+pub struct Renderer {
+    line: wgpu::RenderPipeline,
+    mesh: wgpu::RenderPipeline,
+    overlay: wgpu::RenderPipeline,
+    globals_layout: wgpu::BindGroupLayout,
+    color_format: wgpu::TextureFormat,
+    sample_count: u32,
+}
+
+/// GPU buffers of one frame.
+#[derive(Debug)]
+pub struct FrameData {
+    bind_group: wgpu::BindGroup,
+    lines: Option<(wgpu::Buffer, u32)>,
+    mesh: Option<(wgpu::Buffer, u32)>,
+    overlay: Option<(wgpu::Buffer, u32)>,
+    /// Clear colour of the frame (linear).
+    pub clear: wgpu::Color,
+}
+
+impl Renderer {
+    /// Build the pipelines.
+    pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat, sample_count: u32) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("scene.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SCENE_WGSL.into()),
+        });
+        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene"),
+            bind_group_layouts: &[Some(&globals_layout)],
+            immediate_size: 0,
+        });
+        let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x4, 4 => Float32];
+        let mesh_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
+        let overlay_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
+        let make = |label: &str,
+                    vs: &str,
+                    fs: &str,
+                    buffer: wgpu::VertexBufferLayout<'_>,
+                    depth: bool,
+                    cull: Option<wgpu::Face>| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(buffer)],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: cull,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(depth),
+                    depth_compare: Some(if depth {
+                        wgpu::CompareFunction::LessEqual
+                    } else {
+                        wgpu::CompareFunction::Always
+                    }),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: sample_count,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: color_format,
+                        blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let line = make(
+            "lines",
+            "vs_line",
+            "fs_flat",
+            wgpu::VertexBufferLayout {
+                array_stride: size_of::<LineInstance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &line_attrs,
+            },
+            true,
+            None,
+        );
+        let mesh = make(
+            "mesh",
+            "vs_mesh",
+            "fs_mesh",
+            wgpu::VertexBufferLayout {
+                array_stride: size_of::<MeshVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &mesh_attrs,
+            },
+            true,
+            None,
+        );
+        let overlay = make(
+            "overlay",
+            "vs_overlay",
+            "fs_flat",
+            wgpu::VertexBufferLayout {
+                array_stride: size_of::<OverlayVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &overlay_attrs,
+            },
+            false,
+            None,
+        );
+        Self {
+            line,
+            mesh,
+            overlay,
+            globals_layout,
+            color_format,
+            sample_count,
+        }
+    }
+
+    /// Colour format the pipelines draw into.
+    pub fn color_format(&self) -> wgpu::TextureFormat {
+        self.color_format
+    }
+
+    /// MSAA sample count.
+    pub fn sample_count(&self) -> u32 {
+        self.sample_count
+    }
+
+    /// Upload one frame: the scene seen by `camera` at time `t_secs`, for a target of the
+    /// given size in pixels.
+    pub fn prepare(
+        &self,
+        device: &wgpu::Device,
+        scene: &Scene,
+        camera: &OrbitCamera,
+        t_secs: f32,
+        width_px: u32,
+        height_px: u32,
+    ) -> FrameData {
+        let aspect = width_px as f32 / height_px.max(1) as f32;
+        let eye = camera.eye_at(t_secs);
+        let light = (eye - camera.target).normalize_or_zero() + Vec3::new(0.0, 0.0, 0.6);
+        let globals = Globals {
+            view_proj: camera.view_proj(aspect, t_secs).to_cols_array_2d(),
+            viewport_px: [width_px as f32, height_px as f32, 0.0, 0.0],
+            light_dir: light.normalize_or_zero().extend(0.0).to_array(),
+        };
+        let globals_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("globals"),
+            contents: bytemuck::bytes_of(&globals),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &self.globals_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals_buf.as_entire_binding(),
+            }],
+        });
+        let geom = geometry::build(scene, width_px, height_px);
+        let upload = |label: &str, bytes: &[u8], count: usize| {
+            (count > 0).then(|| {
+                (
+                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(label),
+                        contents: bytes,
+                        usage: wgpu::BufferUsages::VERTEX,
+                    }),
+                    count as u32,
+                )
+            })
+        };
+        let bg = crate::scene::srgb_rgba(scene.background_srgb, 1.0);
+        FrameData {
+            bind_group,
+            lines: upload("lines", bytemuck::cast_slice(&geom.lines), geom.lines.len()),
+            mesh: upload("mesh", bytemuck::cast_slice(&geom.mesh), geom.mesh.len()),
+            overlay: upload("overlay", bytemuck::cast_slice(&geom.overlay), geom.overlay.len()),
+            clear: wgpu::Color {
+                r: f64::from(bg[0]),
+                g: f64::from(bg[1]),
+                b: f64::from(bg[2]),
+                a: 1.0,
+            },
+        }
+    }
+
+    /// Record the draws of a prepared frame into a render pass (which must have a
+    /// [`DEPTH_FORMAT`] depth attachment and this renderer's colour format and sample count).
+    pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>, frame: &FrameData) {
+        pass.set_bind_group(0, &frame.bind_group, &[]);
+        if let Some((buf, n)) = &frame.mesh {
+            pass.set_pipeline(&self.mesh);
+            pass.set_vertex_buffer(0, buf.slice(..));
+            pass.draw(0..*n, 0..1);
+        }
+        if let Some((buf, n)) = &frame.lines {
+            pass.set_pipeline(&self.line);
+            pass.set_vertex_buffer(0, buf.slice(..));
+            pass.draw(0..6, 0..*n);
+        }
+        if let Some((buf, n)) = &frame.overlay {
+            pass.set_pipeline(&self.overlay);
+            pass.set_vertex_buffer(0, buf.slice(..));
+            pass.draw(0..*n, 0..1);
+        }
+    }
+}
