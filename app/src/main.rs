@@ -165,6 +165,19 @@ fn run_dir(preset: &str) -> PathBuf {
     Path::new("runs").join(preset)
 }
 
+/// The robot-motion CSV and the models folder: as given, else under runs/<preset>/.
+fn dynamics_paths(
+    preset: &DynamicsPreset,
+    data: Option<&PathBuf>,
+    models: Option<&PathBuf>,
+) -> (PathBuf, PathBuf) {
+    let dir = run_dir(&preset.name);
+    (
+        data.cloned().unwrap_or_else(|| dir.join("robot_motion.csv")),
+        models.cloned().unwrap_or_else(|| dir.join("dynamics")),
+    )
+}
+
 fn progress(len: u64, what: &str) -> ProgressBar {
     let bar = ProgressBar::new(len);
     bar.set_style(
@@ -208,14 +221,7 @@ fn collect(bench: &BenchConfig, a: &CollectArgs) -> Result<()> {
 
 fn train(a: &TrainArgs, choice: BackendChoice) -> Result<()> {
     let preset = DynamicsPreset::by_name(&a.preset.preset)?;
-    let data_path = a
-        .data
-        .clone()
-        .unwrap_or_else(|| run_dir(&preset.name).join("robot_motion.csv"));
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| run_dir(&preset.name).join("dynamics"));
+    let (data_path, out) = dynamics_paths(&preset, a.data.as_ref(), a.out.as_ref());
     let data = RobotDataset::load_csv(&data_path).with_context(|| {
         format!(
             "loading robot-motion data (run `fabco collect --preset {}` first?)",
@@ -278,14 +284,7 @@ fn train(a: &TrainArgs, choice: BackendChoice) -> Result<()> {
 
 fn eval(a: &EvalArgs, choice: BackendChoice) -> Result<()> {
     let preset = DynamicsPreset::by_name(&a.preset.preset)?;
-    let data_path = a
-        .data
-        .clone()
-        .unwrap_or_else(|| run_dir(&preset.name).join("robot_motion.csv"));
-    let dir = a
-        .models
-        .clone()
-        .unwrap_or_else(|| run_dir(&preset.name).join("dynamics"));
+    let (data_path, dir) = dynamics_paths(&preset, a.data.as_ref(), a.models.as_ref());
     let split: SplitInfo = serde_json::from_str(
         &std::fs::read_to_string(dir.join("split.json"))
             .with_context(|| format!("reading {}/split.json", dir.display()))?,

@@ -455,23 +455,16 @@ impl DynamicsEval {
     /// Mean absolute error: translation part scaled by 1000 (mm or mm/s), rotation part in
     /// degrees (deg or deg/s).
     pub fn mae_mm_deg(&self) -> [f64; 6] {
-        std::array::from_fn(|k| {
-            if k < 3 {
-                self.mae_physical[k] * 1000.0
-            } else {
-                self.mae_physical[k].to_degrees()
-            }
-        })
+        mm_deg(&self.mae_physical)
     }
 
     /// The reference scale in the same units as [`DynamicsEval::mae_mm_deg`].
     pub fn reference_mm_deg(&self) -> [f64; 6] {
-        std::array::from_fn(|k| {
-            if k < 3 {
-                self.mean_abs_reference[k] * 1000.0
-            } else {
-                self.mean_abs_reference[k].to_degrees()
-            }
-        })
+        mm_deg(&self.mean_abs_reference)
     }
+}
+
+/// Translation components (m) to mm, rotation components (rad) to degrees.
+fn mm_deg(v: &[f64; 6]) -> [f64; 6] {
+    std::array::from_fn(|k| if k < 3 { v[k] * 1000.0 } else { v[k].to_degrees() })
 }
