@@ -76,9 +76,10 @@ impl Renderer {
         let make = |label: &str,
                     vs: &str,
                     fs: &str,
-                    buffer: wgpu::VertexBufferLayout<'_>,
-                    depth: bool,
-                    cull: Option<wgpu::Face>| {
+                    array_stride: usize,
+                    step_mode: wgpu::VertexStepMode,
+                    attributes: &[wgpu::VertexAttribute],
+                    depth: bool| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
@@ -86,11 +87,15 @@ impl Renderer {
                     module: &module,
                     entry_point: Some(vs),
                     compilation_options: Default::default(),
-                    buffers: &[Some(buffer)],
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: array_stride as u64,
+                        step_mode,
+                        attributes,
+                    })],
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: cull,
+                    cull_mode: None,
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
@@ -126,37 +131,28 @@ impl Renderer {
             "lines",
             "vs_line",
             "fs_flat",
-            wgpu::VertexBufferLayout {
-                array_stride: size_of::<LineInstance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &line_attrs,
-            },
+            size_of::<LineInstance>(),
+            wgpu::VertexStepMode::Instance,
+            &line_attrs,
             true,
-            None,
         );
         let mesh = make(
             "mesh",
             "vs_mesh",
             "fs_mesh",
-            wgpu::VertexBufferLayout {
-                array_stride: size_of::<MeshVertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &mesh_attrs,
-            },
+            size_of::<MeshVertex>(),
+            wgpu::VertexStepMode::Vertex,
+            &mesh_attrs,
             true,
-            None,
         );
         let overlay = make(
             "overlay",
             "vs_overlay",
             "fs_flat",
-            wgpu::VertexBufferLayout {
-                array_stride: size_of::<OverlayVertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &overlay_attrs,
-            },
+            size_of::<OverlayVertex>(),
+            wgpu::VertexStepMode::Vertex,
+            &overlay_attrs,
             false,
-            None,
         );
         Self {
             line,
