@@ -42,8 +42,40 @@ enum Command {
     EvalDynamics(EvalArgs),
     /// Render the feedback view of a pose sequence to PNG (or an animated turntable).
     Render(RenderArgs),
+    /// Run the paper's whole study on the simulated bench: robot data, IDM/FDM, synthetic
+    /// participants' demonstrations with and without feedback, the four policies, 30 trials
+    /// each; prints and writes Table I, the feasibility comparison, its transition and sigma_w.
+    Study(StudyArgs),
     /// A short session on the simulated bench (what runs without a subcommand).
     Demo,
+}
+
+#[derive(Args, Debug)]
+struct StudyArgs {
+    /// paper (the paper's sizes, for a GPU), quick (~15 min on 2 CPU cores), smoke (seconds).
+    #[arg(long, default_value = "quick")]
+    preset: String,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Participant files (TOML); the four shipped participants when omitted.
+    #[arg(long, num_args = 1..)]
+    participants: Vec<PathBuf>,
+    /// Output folder; default runs/study-<preset>.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// sigma_w of the feasibility (paper: 0.15).
+    #[arg(long, default_value_t = fabco_learning::feasibility::PAPER_SIGMA_W)]
+    sigma_w: f64,
+    /// Norm of the feasibility residual: l1 (default) or l2.
+    #[arg(long, default_value = "l1")]
+    norm: String,
+    /// Demonstrations per participant and condition (default: the preset's).
+    #[arg(long)]
+    demonstrations: Option<usize>,
+    /// Trials per method and participant (default: the preset's).
+    #[arg(long)]
+    trials: Option<usize>,
 }
 
 #[derive(Args, Debug)]
@@ -157,6 +189,7 @@ fn main() -> Result<()> {
         Command::TrainDynamics(a) => train(&a, backend_choice),
         Command::EvalDynamics(a) => eval(&a, backend_choice),
         Command::Render(a) => render(&bench, &a),
+        Command::Study(a) => study(&bench, &a, backend_choice),
         Command::Demo => demo(&bench),
     }
 }
@@ -426,5 +459,82 @@ fn demo(bench: &BenchConfig) -> Result<()> {
     println!(
         "\nnext: fabco collect --preset quick && fabco train-dynamics --preset quick && fabco eval-dynamics --preset quick"
     );
+    Ok(())
+}
+
+fn study(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice) -> Result<()> {
+    use fabco_hw::sim::ParticipantConfig;
+    use fabco_learning::feasibility::{FeasibilitySettings, ResidualNorm};
+    use fabco_learning::study::StudyEvent;
+    use fabco_learning::{StudyConfig, StudyPreset, run_study};
+
+    let mut preset = StudyPreset::by_name(&a.preset)?;
+    if let Some(n) = a.demonstrations {
+        preset.demonstrations_per_condition = n;
+    }
+    if let Some(n) = a.trials {
+        preset.trials = n;
+    }
+    let participants = if a.participants.is_empty() {
+        ParticipantConfig::shipped()
+    } else {
+        a.participants
+            .iter()
+            .map(|p| ParticipantConfig::load(p))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    let feasibility = FeasibilitySettings {
+        sigma_w: a.sigma_w,
+        norm: a.norm.parse::<ResidualNorm>()?,
+    };
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("runs").join(format!("study-{}", preset.name)));
+    let backend = backend::select(choice)?;
+    let cfg = StudyConfig {
+        preset,
+        seed: a.seed,
+        participants,
+        feasibility,
+    };
+    let bar = progress(1, "study");
+    let mut current = String::new();
+    let results = run_study(bench, &cfg, &backend, &mut |e| match e {
+        StudyEvent::Stage(s) => {
+            bar.println(format!("== {s}"));
+            bar.set_message(s);
+        }
+        StudyEvent::Epoch { what, epoch, epochs } => {
+            if what != current {
+                current.clone_from(&what);
+                bar.set_prefix(what);
+                bar.set_length(epochs as u64);
+            }
+            bar.set_position(epoch as u64);
+        }
+        StudyEvent::Demonstration {
+            participant,
+            feedback,
+            index,
+            mean_w,
+        } => {
+            bar.set_message(format!(
+                "{participant} {} #{index}: mean w {mean_w:.3}",
+                if feedback { "with FB" } else { "without FB" }
+            ));
+        }
+        StudyEvent::Rejected { participant, reason } => {
+            bar.println(format!("{participant}: {reason}"));
+        }
+    })?;
+    bar.finish_and_clear();
+    println!("{}", results.markdown());
+    let written = results
+        .write(&out)
+        .with_context(|| format!("writing the study to {}", out.display()))?;
+    for p in written {
+        println!("wrote {}", p.display());
+    }
     Ok(())
 }

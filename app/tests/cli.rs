@@ -135,3 +135,47 @@ fn renders_a_pose_csv_and_a_turntable() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("pose 1 is not finite"));
 }
+
+#[test]
+fn smoke_study_writes_all_four_outputs() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = fabco(&["study", "--preset", "smoke", "--seed", "1", "--out", "study"], dir.path());
+    // Printed: Table I, the feasibility comparison, the transition, sigma_w.
+    for section in [
+        "## Table I",
+        "| P1 |",
+        "| P4 |",
+        "## Feasibility of demonstrations with vs without feedback",
+        "## Feasibility transition",
+        "## sigma_w",
+        "calibrated:",
+    ] {
+        assert!(out.contains(section), "missing `{section}` in:\n{out}");
+    }
+    let read = |name: &str| std::fs::read_to_string(dir.path().join("study").join(name)).expect(name);
+    let table1 = read("table1.csv");
+    // 4 participants x 4 methods, each with 4 trials.
+    assert_eq!(table1.lines().count(), 1 + 16, "{table1}");
+    for line in table1.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[3], "4", "{line}");
+        let rate: f64 = f[4].parse().expect("rate");
+        let (lo, hi): (f64, f64) = (f[5].parse().expect("lo"), f[6].parse().expect("hi"));
+        assert!((0.0..=1.0).contains(&rate) && lo <= rate && rate <= hi, "{line}");
+    }
+    let feas = read("feasibility.csv");
+    assert_eq!(feas.lines().count(), 1 + 4, "{feas}");
+    for line in feas.lines().skip(1) {
+        let p: f64 = line.rsplit(',').next().expect("p").parse().expect("p value");
+        assert!((0.0..=1.0).contains(&p) || p.is_nan(), "{line}");
+    }
+    let transition = read("transition.csv");
+    assert_eq!(transition.lines().count(), 1 + 6, "{transition}");
+    let sigma = read("sigma_w.csv");
+    let row: Vec<f64> = sigma.lines().nth(1).expect("row").split(',').map(|v| v.parse().expect("num")).collect();
+    assert!((row[0] - 0.15).abs() < 1e-12 && row[2] > 0.0, "{sigma}");
+    assert!(read("report.md").contains("## Table I"));
+    // Every demonstration step and every rollout step is kept.
+    assert!(read("demonstrations.csv").lines().count() > 4 * 2 * 6 * 20);
+    assert!(read("rollouts.csv").lines().count() > 16 * 4);
+}

@@ -21,6 +21,59 @@ pub struct BenchConfig {
     pub random_motion: RandomMotionConfig,
     /// The task scene (vial and pipette).
     pub scene: SceneConfig,
+    /// The pipette-insertion task: start area, success criteria, episode length.
+    pub task: TaskConfig,
+    /// The motion-capture system and how demonstrations are resampled from it.
+    pub mocap: MocapConfig,
+}
+
+/// The pipette-insertion task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskConfig {
+    /// Centre of the start area (TCP / interface position) in the workspace frame, metres.
+    pub start_area_centre_m: [f64; 3],
+    /// Start positions are drawn uniformly within ± this of the centre on each axis, metres.
+    pub start_position_jitter_m: f64,
+    /// Start orientations are drawn uniformly within ± this about each fixed axis, degrees.
+    pub start_rotation_jitter_deg: f64,
+    /// Radius of the pipette tip, metres: the tip must pass the opening by this clearance.
+    pub tip_radius_m: f64,
+    /// Depth below the rim the tip must reach for a success, metres.
+    pub insertion_depth_m: f64,
+    /// Largest tilt of the pipette axis from vertical at the success depth, degrees.
+    pub max_tilt_deg: f64,
+    /// Control steps a policy rollout may take.
+    pub episode_steps: usize,
+    /// The grip position along the pipette varies per episode by ± this, metres.
+    pub grasp_offset_along_axis_m: f64,
+    /// The pipette sits in the gripper tilted by up to ± this about x and y, degrees.
+    pub grasp_tilt_deg: f64,
+}
+
+/// The motion-capture system (OptiTrack on the real bench, simulated here) and the rules for
+/// turning its frames into a demonstration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MocapConfig {
+    /// Frame rate, Hz.
+    pub rate_hz: f64,
+    /// Standard deviation of the position noise per axis, metres.
+    pub position_noise_m: f64,
+    /// Standard deviation of the rotation noise per axis, degrees.
+    pub rotation_noise_deg: f64,
+    /// Probability per frame and rigid body that a dropout (occlusion) starts.
+    pub dropout_start_probability: f64,
+    /// Mean length of a dropout, frames (geometric distribution).
+    pub dropout_mean_frames: f64,
+    /// A control step is interpolated only between tracked frames at most this far apart, seconds.
+    pub max_interpolation_gap_secs: f64,
+    /// A demonstration with more untracked control steps than this fraction is rejected.
+    pub max_invalid_step_fraction: f64,
+    /// A demonstration with more lost frames than this fraction is rejected.
+    pub max_lost_frame_fraction: f64,
+    /// Standard deviation of the interface's finger-opening encoder, metres.
+    pub gripper_noise_m: f64,
 }
 
 /// The pipette-insertion scene.
@@ -257,6 +310,49 @@ impl BenchConfig {
         positive("scene.vial_opening_diameter_m", sc.vial_opening_diameter_m)?;
         positive("scene.vial_height_m", sc.vial_height_m)?;
         positive("scene.pipette_length_m", sc.pipette_length_m)?;
+        let t = &self.task;
+        for i in 0..3 {
+            finite(&format!("task.start_area_centre_m[{i}]"), t.start_area_centre_m[i])?;
+        }
+        non_negative("task.start_position_jitter_m", t.start_position_jitter_m)?;
+        non_negative("task.start_rotation_jitter_deg", t.start_rotation_jitter_deg)?;
+        positive("task.tip_radius_m", t.tip_radius_m)?;
+        if 2.0 * t.tip_radius_m >= sc.vial_opening_diameter_m {
+            return Err(invalid(
+                "task.tip_radius_m",
+                "the tip does not fit through scene.vial_opening_diameter_m",
+            ));
+        }
+        positive("task.insertion_depth_m", t.insertion_depth_m)?;
+        if t.insertion_depth_m >= sc.vial_height_m {
+            return Err(invalid("task.insertion_depth_m", "must be less than scene.vial_height_m"));
+        }
+        positive("task.max_tilt_deg", t.max_tilt_deg)?;
+        if t.episode_steps < 2 {
+            return Err(invalid("task.episode_steps", "must be at least 2"));
+        }
+        non_negative("task.grasp_offset_along_axis_m", t.grasp_offset_along_axis_m)?;
+        non_negative("task.grasp_tilt_deg", t.grasp_tilt_deg)?;
+        let m = &self.mocap;
+        positive("mocap.rate_hz", m.rate_hz)?;
+        non_negative("mocap.position_noise_m", m.position_noise_m)?;
+        non_negative("mocap.rotation_noise_deg", m.rotation_noise_deg)?;
+        if !(m.dropout_start_probability.is_finite() && (0.0..1.0).contains(&m.dropout_start_probability)) {
+            return Err(invalid("mocap.dropout_start_probability", "must be in [0, 1)"));
+        }
+        if !(m.dropout_mean_frames.is_finite() && m.dropout_mean_frames >= 1.0) {
+            return Err(invalid("mocap.dropout_mean_frames", "must be at least 1"));
+        }
+        positive("mocap.max_interpolation_gap_secs", m.max_interpolation_gap_secs)?;
+        for (field, v) in [
+            ("mocap.max_invalid_step_fraction", m.max_invalid_step_fraction),
+            ("mocap.max_lost_frame_fraction", m.max_lost_frame_fraction),
+        ] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                return Err(invalid(field, format!("must be in [0, 1], got {v}")));
+            }
+        }
+        non_negative("mocap.gripper_noise_m", m.gripper_noise_m)?;
         Ok(())
     }
 

@@ -38,6 +38,12 @@ pub enum HwError {
         /// Remaining pose error (m + rad).
         residual: f64,
     },
+    /// Motion capture lost too much of a demonstration to use it.
+    #[error("demonstration rejected: {0}")]
+    DemonstrationRejected(String),
+    /// The pose tracker sent something unusable.
+    #[error("pose tracker: {0}")]
+    Tracker(String),
     /// A dimension did not match what was expected.
     #[error("wrong dimension for {what}: expected {expected}, got {got}")]
     Dimension {

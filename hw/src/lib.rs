@@ -5,6 +5,7 @@
 
 pub mod arm;
 pub mod config;
+pub mod demonstration;
 pub mod error;
 pub mod kinematics;
 pub mod limits;
@@ -12,10 +13,13 @@ pub mod pose;
 pub mod random_motion;
 pub mod safety;
 pub mod sim;
+pub mod task;
 pub mod twist;
 
 pub use arm::RobotArm;
-pub use config::{BenchConfig, SceneConfig};
+pub use demonstration::{Demonstration, PoseTracker, TrackerFrame, TrackingStats, record_demonstration};
+pub use task::{GraspOffset, InsertionMonitor, Outcome, TaskScene, TaskStart};
+pub use config::{BenchConfig, MocapConfig, SceneConfig, TaskConfig};
 pub use error::{HwError, HwResult};
 pub use limits::{PoseLimits, SpeedLimits};
 pub use pose::{POSE_DIM, Pose, Pose6, unwrap_angles};

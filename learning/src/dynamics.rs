@@ -347,8 +347,11 @@ impl DynamicsModel {
             .map(|(r, (p, _))| match self.meta.settings.fdm_target {
                 FdmTarget::NextPose => to6(&n.pose.denormalize(r)),
                 FdmTarget::Delta => {
+                    // The robot never ends up outside the range its own motion covered (the
+                    // paper's next-pose FDM cannot say otherwise either: its sigmoid output
+                    // spans exactly that range), so the predicted pose is clamped to it.
                     let d = n.pose_delta.denormalize(r);
-                    std::array::from_fn(|k| p[k] + d[k])
+                    std::array::from_fn(|k| (p[k] + d[k]).clamp(n.pose.min[k], n.pose.max[k]))
                 }
             })
             .collect())

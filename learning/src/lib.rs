@@ -1,5 +1,6 @@
 //! FABCO learning: robot-motion datasets, the inverse and forward dynamics models and their
-//! training on burn (wgpu on a GPU, flex on the CPU).
+//! training on burn (wgpu on a GPU, flex on the CPU), feasibility, feasibility-weighted
+//! policies, their evaluation, and the simulated study.
 //!
 //! This crate knows nothing of windows or the UI.
 
@@ -8,8 +9,13 @@ pub mod collect;
 pub mod data;
 pub mod dynamics;
 pub mod error;
+pub mod evaluate;
+pub mod feasibility;
 pub mod mlp;
+pub mod policy;
 pub mod presets;
+pub mod stats;
+pub mod study;
 pub mod train;
 
 pub use backend::{BackendChoice, BackendKind, SelectedBackend};
@@ -18,4 +24,8 @@ pub use dynamics::{DynamicsEval, DynamicsKind, DynamicsModel, DynamicsSettings, 
 pub use error::{LearningError, LearningResult};
 pub use mlp::{Mlp, MlpConfig};
 pub use presets::DynamicsPreset;
+pub use evaluate::{Rollout, evaluate_policy, trial_starts};
+pub use feasibility::{FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration};
+pub use policy::{Method, Policy, PolicyData, PolicySettings};
+pub use study::{StudyConfig, StudyPreset, StudyResults, run_study};
 pub use train::{EpochReport, TrainHistory, TrainSettings};

@@ -88,7 +88,47 @@ pub fn fit(
     device: &Device,
     on_epoch: &mut dyn FnMut(&EpochReport),
 ) -> LearningResult<(Mlp, TrainHistory)> {
+    fit_weighted(config, train, train_weights, val, None, settings, device, on_epoch)
+}
+
+fn check_weights(w: Option<&[f32]>, rows: usize, what: &str) -> LearningResult<()> {
+    if let Some(w) = w {
+        if w.len() != rows {
+            return Err(LearningError::Dimension {
+                what: format!("{what} weights"),
+                expected: rows,
+                got: w.len(),
+            });
+        }
+        if w.iter().any(|v| !v.is_finite() || *v < 0.0) {
+            return Err(LearningError::InvalidSetting {
+                field: format!("{what} weights"),
+                reason: "must be finite and non-negative".into(),
+            });
+        }
+        if w.iter().all(|v| *v == 0.0) {
+            return Err(LearningError::NotEnoughData(format!("every {what} weight is zero")));
+        }
+    }
+    Ok(())
+}
+
+/// [`fit`] with validation weights as well: the kept checkpoint has the lowest weighted
+/// validation L1, `sum(w * mean_dims |pred - y|) / sum(w)` (the weighted methods of the paper
+/// select their checkpoint on the loss they optimise).
+#[allow(clippy::too_many_arguments)]
+pub fn fit_weighted(
+    config: &MlpConfig,
+    train: &Samples,
+    train_weights: Option<&[f32]>,
+    val: &Samples,
+    val_weights: Option<&[f32]>,
+    settings: &TrainSettings,
+    device: &Device,
+    on_epoch: &mut dyn FnMut(&EpochReport),
+) -> LearningResult<(Mlp, TrainHistory)> {
     settings.validate()?;
+    check_weights(val_weights, val.len(), "validation")?;
     check_dims(config, train, "training")?;
     check_dims(config, val, "validation")?;
     if train.is_empty() || val.is_empty() {
@@ -98,21 +138,7 @@ pub fn fit(
             val.len()
         )));
     }
-    if let Some(w) = train_weights {
-        if w.len() != train.len() {
-            return Err(LearningError::Dimension {
-                what: "training weights".into(),
-                expected: train.len(),
-                got: w.len(),
-            });
-        }
-        if w.iter().any(|v| !v.is_finite() || *v < 0.0) {
-            return Err(LearningError::InvalidSetting {
-                field: "training weights".into(),
-                reason: "must be finite and non-negative".into(),
-            });
-        }
-    }
+    check_weights(train_weights, train.len(), "training")?;
     let start = std::time::Instant::now();
     device.seed(settings.seed);
     let ad = device.clone().autodiff();
@@ -155,7 +181,10 @@ pub fn fit(
         }
         let train_loss = loss_sum.map_or(0.0, |s| f64::from(s.into_scalar::<f32>())) / rows.max(1) as f64;
         let snapshot = model.valid();
-        let val_loss = mean_l1(&snapshot, val, device).iter().sum::<f64>() / val.target_dim as f64;
+        let val_loss = match val_weights {
+            Some(w) => weighted_l1(&snapshot, val, w, device),
+            None => mean_l1(&snapshot, val, device).iter().sum::<f64>() / val.target_dim as f64,
+        };
         let is_best = val_loss < history.best_val_loss;
         if is_best {
             history.best_val_loss = val_loss;
@@ -226,4 +255,22 @@ pub fn mean_l1(model: &Mlp, s: &Samples, device: &Device) -> Vec<f64> {
     }
     let n = s.len().max(1) as f64;
     sum.iter().map(|v| v / n).collect()
+}
+
+/// Weighted mean L1: `sum_rows(w * mean_dims |pred - y|) / sum(w)` (normalised units).
+pub fn weighted_l1(model: &Mlp, s: &Samples, weights: &[f32], device: &Device) -> f64 {
+    let pred = predict(model, &s.inputs, s.input_dim, device);
+    weighted_l1_of(&pred, &s.targets, s.target_dim, weights)
+}
+
+/// The weighted L1 of predictions against targets (row-major, `dim` values per row).
+pub fn weighted_l1_of(pred: &[f32], targets: &[f32], dim: usize, weights: &[f32]) -> f64 {
+    let mut num = 0.0_f64;
+    let mut den = 0.0_f64;
+    for ((p, t), w) in pred.chunks(dim).zip(targets.chunks(dim)).zip(weights) {
+        let row: f64 = p.iter().zip(t).map(|(a, b)| f64::from((a - b).abs())).sum::<f64>() / dim as f64;
+        num += f64::from(*w) * row;
+        den += f64::from(*w);
+    }
+    if den > 0.0 { num / den } else { f64::NAN }
 }

@@ -1,0 +1,661 @@
+//! Synthetic demonstrators: a participant is a set of motion habits (traits) and a rule for
+//! changing them after seeing the feasibility of a demonstration.
+//!
+//! **The model.** A person inserts the pipette as the paper describes: from the randomised
+//! start pose they (optionally) snap the pipette upright, carry it to a hover point above the
+//! vial along a minimum-jerk path whose peak speed is `haste` times the robot's speed limits,
+//! with a wrist excursion of `rotation_excursion_deg` on the way, then descend towards the rim
+//! while correcting their aim error (`aim_error_m`) in corrections lasting `correction_secs`
+//! each (short = abrupt), insert to depth, and hold. Descent and insertion speeds scale with
+//! haste too. Physiological tremor (6–11 Hz) is added
+//! on top. Every demonstration draws its actual traits around the current ones (`variability`).
+//!
+//! What the robot cannot follow, and so what the feasibility can flag: speeds above the TCP
+//! limits (haste, abrupt corrections, the start snap: a person turns the wrist far faster
+//! than 0.6 rad/s), and rotations beyond the bench's angle limits (excursions).
+//!
+//! **Adaptation** (only with feedback). After a demonstration the person is shown w_t along
+//! the path. They attribute the low-feasibility steps to what they were doing then (the phase
+//! of the motion) and, where the view says which axes failed, to translation or rotation.
+//! Each trait moves towards the participant's `best` value by
+//! `learning_rate * min(1, infeasibility / infeasibility_scale)` of the remaining distance,
+//! where infeasibility = mean(1 - w) over the steps of its phase. **Without feedback** nothing
+//! tells them what the robot cannot do: they drift back to their habits by
+//! `habit_return_per_demo` of the distance per demonstration (this is what makes an order
+//! with feedback first still show the effect, and is an assumption of this model).
+
+use std::path::Path;
+
+use glam::{DQuat, DVec3};
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+use crate::config::BenchConfig;
+use crate::error::{HwError, HwResult};
+use crate::pose::Pose;
+use crate::sim::mocap::MotionSource;
+use crate::task::{GraspOffset, TaskScene, TaskStart};
+
+/// The participants shipped with the app (`assets/participants/*.toml`).
+pub const SHIPPED_PARTICIPANTS: [(&str, &str); 4] = [
+    (
+        "assets/participants/p1_hasty.toml",
+        include_str!("../../../assets/participants/p1_hasty.toml"),
+    ),
+    (
+        "assets/participants/p2_careful.toml",
+        include_str!("../../../assets/participants/p2_careful.toml"),
+    ),
+    (
+        "assets/participants/p3_wrist.toml",
+        include_str!("../../../assets/participants/p3_wrist.toml"),
+    ),
+    (
+        "assets/participants/p4_shaky.toml",
+        include_str!("../../../assets/participants/p4_shaky.toml"),
+    ),
+];
+
+/// The habits that decide how feasible a demonstration is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Traits {
+    /// Peak transport speed as a multiple of the robot's TCP speed limits.
+    pub haste: f64,
+    /// Tremor amplitude of the hand position, metres.
+    pub tremor_m: f64,
+    /// Tremor amplitude of the wrist rotation, degrees.
+    pub tremor_deg: f64,
+    /// Lateral aim error at the hover point (standard deviation per axis), metres.
+    pub aim_error_m: f64,
+    /// Duration of one aiming correction near the vial, seconds (short = abrupt).
+    pub correction_secs: f64,
+    /// Wrist overshoot during the transport, degrees about `style.excursion_axis`.
+    pub rotation_excursion_deg: f64,
+    /// Fraction of the start-orientation error removed abruptly (in `style.snap_secs`) before
+    /// moving; 0 = the rotation is blended into the transport.
+    pub start_snap_fraction: f64,
+}
+
+impl Traits {
+    fn fields(&self) -> [f64; 7] {
+        [
+            self.haste,
+            self.tremor_m,
+            self.tremor_deg,
+            self.aim_error_m,
+            self.correction_secs,
+            self.rotation_excursion_deg,
+            self.start_snap_fraction,
+        ]
+    }
+
+    fn from_fields(f: [f64; 7]) -> Self {
+        Self {
+            haste: f[0],
+            tremor_m: f[1],
+            tremor_deg: f[2],
+            aim_error_m: f[3],
+            correction_secs: f[4],
+            rotation_excursion_deg: f[5],
+            start_snap_fraction: f[6],
+        }
+    }
+
+    const NAMES: [&'static str; 7] = [
+        "haste",
+        "tremor_m",
+        "tremor_deg",
+        "aim_error_m",
+        "correction_secs",
+        "rotation_excursion_deg",
+        "start_snap_fraction",
+    ];
+
+    fn validate(&self, section: &str, origin: &str) -> HwResult<()> {
+        for (name, v) in Self::NAMES.iter().zip(self.fields()) {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(origin, &format!("{section}.{name}"), format!("must be zero or positive, got {v}")));
+            }
+        }
+        if self.haste <= 0.0 {
+            return Err(bad(origin, &format!("{section}.haste"), "must be positive".into()));
+        }
+        if self.correction_secs < 0.02 {
+            return Err(bad(origin, &format!("{section}.correction_secs"), "must be at least 0.02 s".into()));
+        }
+        if self.start_snap_fraction > 1.0 {
+            return Err(bad(origin, &format!("{section}.start_snap_fraction"), "must be in [0, 1]".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Parts of the motion that do not adapt.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Style {
+    /// Rest before moving, seconds.
+    pub reaction_secs: f64,
+    /// Duration of the start snap, seconds.
+    pub snap_secs: f64,
+    /// Height of the hover point (tip above the rim), metres.
+    pub hover_above_rim_m: f64,
+    /// Descent speed from the hover point to the rim, m/s.
+    pub approach_speed_mps: f64,
+    /// Insertion speed below the rim, m/s.
+    pub insertion_speed_mps: f64,
+    /// How far past the required depth they insert, metres.
+    pub extra_depth_m: f64,
+    /// Rest at the end, seconds.
+    pub hold_secs: f64,
+    /// Aiming corrections on the way down.
+    pub corrections: usize,
+    /// Each correction overshoots by this fraction of the error it corrects.
+    pub correction_overshoot: f64,
+    /// Axis of the wrist excursion: "x", "y" or "z".
+    pub excursion_axis: String,
+    /// Fraction of the start yaw (rz) they keep when aligning the pipette.
+    pub yaw_keep_fraction: f64,
+}
+
+/// How the participant learns from feedback.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Adaptation {
+    /// Largest fraction of the distance to `best` closed after one demonstration.
+    pub learning_rate: f64,
+    /// Infeasibility (mean 1 - w of a phase) at which the full learning rate applies.
+    pub infeasibility_scale: f64,
+    /// Without feedback: fraction of the distance back to the habits per demonstration.
+    pub habit_return_per_demo: f64,
+}
+
+/// A participant as stored in TOML.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticipantConfig {
+    /// Short name ("P1").
+    pub name: String,
+    /// What kind of demonstrator this is.
+    pub description: String,
+    /// Relative standard deviation of each trait from one demonstration to the next.
+    pub variability: f64,
+    /// Habits without feedback.
+    pub habits: Traits,
+    /// The best they reach with feedback.
+    pub best: Traits,
+    /// Learning rule.
+    pub adaptation: Adaptation,
+    /// Motion style.
+    pub style: Style,
+}
+
+fn bad(origin: &str, field: &str, reason: String) -> HwError {
+    HwError::InvalidConfig {
+        field: format!("{origin}: {field}"),
+        reason,
+    }
+}
+
+impl ParticipantConfig {
+    /// Parse and validate; `origin` names the source in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> HwResult<Self> {
+        let cfg: Self = toml::from_str(text).map_err(|e| HwError::ConfigFile {
+            path: origin.to_owned(),
+            reason: e.to_string(),
+        })?;
+        cfg.validate(origin)?;
+        Ok(cfg)
+    }
+
+    /// Read a participant file.
+    pub fn load(path: &Path) -> HwResult<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| HwError::ConfigFile {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The four shipped participants.
+    pub fn shipped() -> Vec<Self> {
+        SHIPPED_PARTICIPANTS
+            .iter()
+            .map(|(origin, text)| {
+                Self::from_toml_str(text, origin).expect("shipped participant files are valid (tested)")
+            })
+            .collect()
+    }
+
+    fn validate(&self, origin: &str) -> HwResult<()> {
+        if self.name.trim().is_empty() {
+            return Err(bad(origin, "name", "must not be empty".into()));
+        }
+        self.habits.validate("habits", origin)?;
+        self.best.validate("best", origin)?;
+        if !(self.variability.is_finite() && (0.0..1.0).contains(&self.variability)) {
+            return Err(bad(origin, "variability", "must be in [0, 1)".into()));
+        }
+        let a = &self.adaptation;
+        for (name, v) in [
+            ("adaptation.learning_rate", a.learning_rate),
+            ("adaptation.habit_return_per_demo", a.habit_return_per_demo),
+        ] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                return Err(bad(origin, name, format!("must be in [0, 1], got {v}")));
+            }
+        }
+        if !(a.infeasibility_scale.is_finite() && a.infeasibility_scale > 0.0) {
+            return Err(bad(origin, "adaptation.infeasibility_scale", "must be positive".into()));
+        }
+        let s = &self.style;
+        for (name, v) in [
+            ("style.reaction_secs", s.reaction_secs),
+            ("style.snap_secs", s.snap_secs),
+            ("style.hover_above_rim_m", s.hover_above_rim_m),
+            ("style.extra_depth_m", s.extra_depth_m),
+            ("style.hold_secs", s.hold_secs),
+            ("style.correction_overshoot", s.correction_overshoot),
+            ("style.yaw_keep_fraction", s.yaw_keep_fraction),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(origin, name, format!("must be zero or positive, got {v}")));
+            }
+        }
+        for (name, v) in [
+            ("style.approach_speed_mps", s.approach_speed_mps),
+            ("style.insertion_speed_mps", s.insertion_speed_mps),
+            ("style.snap_secs", s.snap_secs),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(origin, name, format!("must be positive, got {v}")));
+            }
+        }
+        if !["x", "y", "z"].contains(&s.excursion_axis.as_str()) {
+            return Err(bad(origin, "style.excursion_axis", format!("must be x, y or z, got `{}`", s.excursion_axis)));
+        }
+        Ok(())
+    }
+}
+
+/// What a person was doing at a moment of a demonstration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionPhase {
+    /// Waiting at the start.
+    Rest,
+    /// Snapping the pipette upright.
+    Snap,
+    /// Carrying it to the vial.
+    Transport,
+    /// Descending to the rim, correcting the aim.
+    Approach,
+    /// Inserting.
+    Insertion,
+    /// Holding still at the end.
+    Hold,
+}
+
+#[derive(Debug, Clone)]
+struct Segment {
+    t0: f64,
+    t1: f64,
+    from: Pose,
+    to: Pose,
+    phase: MotionPhase,
+    excursion: Option<(DVec3, f64)>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Correction {
+    t0: f64,
+    secs: f64,
+    delta_m: DVec3,
+}
+
+/// One demonstration's hand motion as a continuous function of time.
+#[derive(Debug, Clone)]
+pub struct HandMotion {
+    scene: TaskScene,
+    grasp: GraspOffset,
+    segments: Vec<Segment>,
+    corrections: Vec<Correction>,
+    tremor: Vec<(DVec3, DVec3, f64, f64)>,
+    opening_m: f64,
+    /// The traits this demonstration was made with.
+    pub traits: Traits,
+    /// Where it started.
+    pub start: TaskStart,
+}
+
+fn min_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+impl HandMotion {
+    /// The phase at time `t_secs`.
+    pub fn phase_at(&self, t_secs: f64) -> MotionPhase {
+        self.segments
+            .iter()
+            .find(|s| t_secs < s.t1)
+            .map_or(MotionPhase::Hold, |s| s.phase)
+    }
+
+    /// The grip pose without tremor.
+    fn grip(&self, t: f64) -> Pose {
+        let seg = self
+            .segments
+            .iter()
+            .find(|s| t < s.t1)
+            .or(self.segments.last())
+            .expect("a motion has segments");
+        let s = min_jerk((t - seg.t0) / (seg.t1 - seg.t0).max(1e-9));
+        let mut pose = seg.from.lerp(&seg.to, s);
+        if let Some((axis, amp)) = seg.excursion {
+            let bump = amp * (std::f64::consts::PI * s).sin();
+            pose.rotation = (DQuat::from_axis_angle(axis, bump) * pose.rotation).normalize();
+        }
+        for c in &self.corrections {
+            pose.position_m += c.delta_m * min_jerk((t - c.t0) / c.secs);
+        }
+        pose
+    }
+}
+
+impl MotionSource for HandMotion {
+    fn duration_secs(&self) -> f64 {
+        self.segments.last().map_or(0.0, |s| s.t1)
+    }
+
+    fn sample(&self, t_secs: f64) -> (Pose, Pose, f64) {
+        let mut grip = self.grip(t_secs);
+        for (amp_pos, amp_rot, freq, phase) in &self.tremor {
+            let s = (std::f64::consts::TAU * freq * t_secs + phase).sin();
+            grip.position_m += *amp_pos * s;
+            grip.rotation = (DQuat::from_scaled_axis(*amp_rot * s) * grip.rotation).normalize();
+        }
+        let pipette = self.scene.pipette_pose(&grip, &self.grasp);
+        (grip, pipette, self.opening_m)
+    }
+}
+
+/// A synthetic participant with their current traits.
+#[derive(Debug, Clone)]
+pub struct Participant {
+    /// Their configuration.
+    pub config: ParticipantConfig,
+    current: Traits,
+    linear_limit_mps: f64,
+    angular_limit_radps: f64,
+    rotation_limit_rad: DVec3,
+}
+
+impl Participant {
+    /// A participant at the bench `bench` (they were told its speed and angle limits).
+    pub fn new(config: ParticipantConfig, bench: &BenchConfig) -> Self {
+        Self {
+            current: config.habits,
+            config,
+            linear_limit_mps: bench.arm.tcp_speed_limit_mps,
+            angular_limit_radps: bench.arm.tcp_angular_speed_limit_radps,
+            rotation_limit_rad: DVec3::from_array(bench.workspace.rotation_limit_deg).map(f64::to_radians),
+        }
+    }
+
+    /// The traits they would demonstrate with now.
+    pub fn current(&self) -> Traits {
+        self.current
+    }
+
+    /// Plan one demonstration from `start`.
+    pub fn demonstrate(&self, scene: &TaskScene, start: &TaskStart, rng: &mut impl Rng) -> HandMotion {
+        let cfg = &self.config;
+        let st = &cfg.style;
+        // This demonstration's traits: the current ones, varied.
+        let vary = Normal::new(0.0, cfg.variability).expect("validated variability");
+        let f = self.current.fields().map(|v| (v * (1.0 + vary.sample(rng))).max(0.0));
+        let mut tr = Traits::from_fields(f);
+        tr.haste = tr.haste.max(0.05);
+        tr.correction_secs = tr.correction_secs.max(0.02);
+        tr.start_snap_fraction = tr.start_snap_fraction.min(1.0);
+
+        let grasp = start.grasp;
+        let r0 = start.pose.rotation;
+        // The pipette upright, keeping part of the start yaw, with a small residual tilt.
+        let tilt_sd = Normal::new(0.0, 0.5_f64.to_radians()).expect("constant");
+        let yaw = start.pose.euler_xyz_rad().z * st.yaw_keep_fraction;
+        let pipette_target =
+            Pose::from_position_euler(DVec3::ZERO, DVec3::new(tilt_sd.sample(rng), tilt_sd.sample(rng), yaw)).rotation;
+        let r_target = (pipette_target * grasp.tilt.conjugate()).normalize();
+
+        let mut segments = Vec::new();
+        let mut t = 0.0;
+        let push = |segments: &mut Vec<Segment>, t: &mut f64, secs: f64, from: Pose, to: Pose, phase, exc| {
+            segments.push(Segment {
+                t0: *t,
+                t1: *t + secs,
+                from,
+                to,
+                phase,
+                excursion: exc,
+            });
+            *t += secs;
+        };
+        let p0 = start.pose;
+        push(&mut segments, &mut t, st.reaction_secs.max(0.05), p0, p0, MotionPhase::Rest, None);
+        let mut p1 = p0;
+        if tr.start_snap_fraction > 0.01 {
+            p1.rotation = r0.slerp(r_target, tr.start_snap_fraction).normalize();
+            push(&mut segments, &mut t, st.snap_secs, p0, p1, MotionPhase::Snap, None);
+        }
+        // Hover point with the aim error.
+        let aim = Normal::new(0.0, tr.aim_error_m.max(1e-9)).expect("finite");
+        let e0 = DVec3::new(aim.sample(rng), aim.sample(rng), 0.0);
+        let centre = scene.opening_centre_m();
+        let hover_tip = centre + DVec3::new(0.0, 0.0, st.hover_above_rim_m) + e0;
+        let p2 = scene.grip_for_tip(hover_tip, r_target, &grasp);
+        // Transport: min-jerk, peak speed = 1.875 x mean speed = haste x limit.
+        let d_lin = p1.distance_m(&p2);
+        let d_ang = p1.rotation_to(&p2).length();
+        let excursion_rad = tr.rotation_excursion_deg.to_radians();
+        let transport_secs = (1.875
+            * (d_lin / (tr.haste * self.linear_limit_mps))
+                .max((d_ang + 2.0 * excursion_rad) / (tr.haste * self.angular_limit_radps)))
+        .max(0.25);
+        let axis = match st.excursion_axis.as_str() {
+            "x" => DVec3::X,
+            "y" => DVec3::Y,
+            _ => DVec3::Z,
+        };
+        let exc = (excursion_rad > 0.0).then_some((axis, excursion_rad));
+        push(&mut segments, &mut t, transport_secs, p1, p2, MotionPhase::Transport, exc);
+        // Approach: descend to just above the rim while correcting the aim error.
+        let rim_tip = centre + DVec3::new(0.0, 0.0, 0.003) + e0;
+        let p3 = scene.grip_for_tip(rim_tip, r_target, &grasp);
+        let n = st.corrections;
+        // Haste applies to the whole motion: a hurried person also descends and inserts faster.
+        let approach_secs = ((st.hover_above_rim_m - 0.003) / (st.approach_speed_mps * tr.haste))
+            .max(n as f64 * tr.correction_secs * 1.15 + 0.1);
+        let approach_t0 = t;
+        push(&mut segments, &mut t, approach_secs, p2, p3, MotionPhase::Approach, None);
+        let mut corrections = Vec::new();
+        let mut err = e0;
+        for i in 0..n {
+            let next = if i + 1 == n {
+                DVec3::new(aim.sample(rng), aim.sample(rng), 0.0) * 0.08
+            } else {
+                -err * st.correction_overshoot
+            };
+            corrections.push(Correction {
+                t0: approach_t0 + (approach_secs - tr.correction_secs) * (i as f64 + 0.5) / n as f64 * 0.9,
+                secs: tr.correction_secs,
+                delta_m: next - err,
+            });
+            err = next;
+        }
+        // Insert and hold.
+        let depth = scene.task.insertion_depth_m + st.extra_depth_m;
+        let bottom_tip = centre - DVec3::new(0.0, 0.0, depth) + e0;
+        let p4 = scene.grip_for_tip(bottom_tip, r_target, &grasp);
+        push(
+            &mut segments,
+            &mut t,
+            (depth + 0.003) / (st.insertion_speed_mps * tr.haste),
+            p3,
+            p4,
+            MotionPhase::Insertion,
+            None,
+        );
+        push(&mut segments, &mut t, st.hold_secs.max(0.05), p4, p4, MotionPhase::Hold, None);
+        // Tremor: three sinusoids per demonstration, 6-11 Hz, random directions.
+        let tremor = (0..3)
+            .map(|_| {
+                let dir = |rng: &mut dyn rand::RngCore| {
+                    DVec3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    )
+                    .normalize_or_zero()
+                };
+                (
+                    dir(rng) * tr.tremor_m / 3f64.sqrt(),
+                    dir(rng) * tr.tremor_deg.to_radians() / 3f64.sqrt(),
+                    rng.random_range(6.0..11.0),
+                    rng.random_range(0.0..std::f64::consts::TAU),
+                )
+            })
+            .collect();
+        HandMotion {
+            scene: scene.clone(),
+            grasp,
+            segments,
+            corrections,
+            tremor,
+            opening_m: 0.008,
+            traits: tr,
+            start: *start,
+        }
+    }
+
+    /// Learn from the feasibility shown after a demonstration: `step_times_secs[k]` is the
+    /// time of step k, `w[k]` its feasibility and `residual[k]` the per-axis residual
+    /// (translation 0..3, rotation 3..6) the view shows.
+    pub fn see_feedback(&mut self, motion: &HandMotion, step_times_secs: &[f64], w: &[f64], residual: &[[f64; 6]]) {
+        let mut sum = [0.0_f64; 6];
+        let mut count = [0usize; 6];
+        let mut rot_share = [0.0_f64; 6];
+        let index = |p: MotionPhase| match p {
+            MotionPhase::Rest => 0,
+            MotionPhase::Snap => 1,
+            MotionPhase::Transport => 2,
+            MotionPhase::Approach => 3,
+            MotionPhase::Insertion => 4,
+            MotionPhase::Hold => 5,
+        };
+        for (k, (&t, &wk)) in step_times_secs.iter().zip(w).enumerate() {
+            if !wk.is_finite() {
+                continue;
+            }
+            let i = index(motion.phase_at(t));
+            sum[i] += 1.0 - wk;
+            count[i] += 1;
+            if let Some(r) = residual.get(k) {
+                let lin: f64 = r[..3].iter().sum();
+                let rot: f64 = r[3..].iter().sum();
+                if lin + rot > 0.0 {
+                    rot_share[i] += (1.0 - wk) * rot / (lin + rot);
+                }
+            }
+        }
+        let a = self.config.adaptation;
+        let infeasibility = |i: usize| if count[i] > 0 { sum[i] / count[i] as f64 } else { 0.0 };
+        let rate = |u: f64| a.learning_rate * (u / a.infeasibility_scale).min(1.0);
+        let share = |i: usize| if sum[i] > 0.0 { rot_share[i] / sum[i] } else { 0.5 };
+        let overall = (0..6).map(|i| sum[i]).sum::<f64>() / (0..6).map(|i| count[i]).sum::<usize>().max(1) as f64;
+        let cur = self.current.fields();
+        let best = self.config.best.fields();
+        // Per trait: how much of the learning rate applies.
+        let transport = infeasibility(2);
+        let rot = share(2);
+        let near_vial = infeasibility(3).max(infeasibility(4));
+        let step = [
+            rate(transport) * (1.0 - 0.5 * rot),
+            rate(overall) * 0.5,
+            rate(overall) * 0.5,
+            rate(near_vial),
+            rate(near_vial),
+            rate(transport) * rot,
+            rate(infeasibility(1).max(infeasibility(0))),
+        ];
+        let next: [f64; 7] = std::array::from_fn(|k| best[k] + (cur[k] - best[k]) * (1.0 - step[k].clamp(0.0, 1.0)));
+        self.current = Traits::from_fields(next);
+    }
+
+    /// A demonstration without feedback: drift back towards the habits.
+    pub fn no_feedback(&mut self) {
+        let r = self.config.adaptation.habit_return_per_demo;
+        let cur = self.current.fields();
+        let habits = self.config.habits.fields();
+        self.current = Traits::from_fields(std::array::from_fn(|k| cur[k] + (habits[k] - cur[k]) * r));
+    }
+
+    /// The rotation limits they were told about (for reports).
+    pub fn rotation_limit_rad(&self) -> DVec3 {
+        self.rotation_limit_rad
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn shipped_participants_parse_and_differ() {
+        let ps = ParticipantConfig::shipped();
+        assert_eq!(ps.len(), 4);
+        for (i, a) in ps.iter().enumerate() {
+            for b in &ps[i + 1..] {
+                assert_ne!(a.habits, b.habits, "{} and {}", a.name, b.name);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_participant_file_names_the_field() {
+        let text = SHIPPED_PARTICIPANTS[0].1.replacen("haste = ", "haste = -", 1);
+        let err = ParticipantConfig::from_toml_str(&text, "p.toml").unwrap_err().to_string();
+        assert!(err.contains("p.toml") && err.contains("habits.haste"), "{err}");
+    }
+
+    #[test]
+    fn demonstration_reaches_into_the_vial_and_adaptation_needs_feedback() {
+        let bench = BenchConfig::default_sim();
+        let scene = TaskScene::new(&bench);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        for cfg in ParticipantConfig::shipped() {
+            let mut p = Participant::new(cfg, &bench);
+            let start = scene.random_start(&mut rng);
+            let m = p.demonstrate(&scene, &start, &mut rng);
+            let (_, tip, _) = m.sample(m.duration_secs());
+            let c = scene.opening_centre_m();
+            assert!(tip.position_m.z < c.z - scene.task.insertion_depth_m, "{}: {tip:?}", p.config.name);
+            let before = p.current();
+            p.no_feedback();
+            assert_eq!(p.current(), before, "no feedback, no change from the habits");
+            let times: Vec<f64> = (0..40).map(|k| k as f64 * 0.1).collect();
+            let low = vec![0.1; 40];
+            let res = vec![[0.01; 6]; 40];
+            p.see_feedback(&m, &times, &low, &res);
+            assert!(p.current().haste <= before.haste, "{}", p.config.name);
+            let high = vec![1.0; 40];
+            let after = p.current();
+            p.see_feedback(&m, &times, &high, &res);
+            assert_eq!(p.current(), after, "feasible feedback leaves the traits");
+        }
+    }
+}

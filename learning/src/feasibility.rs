@@ -1,0 +1,340 @@
+//! Feasibility of a demonstrated pose sequence (the paper's eq. 3):
+//!
+//! `w_t = exp(-|FDM(p_t, IDM(p_{t-1}, p_t, p_{t+1})) - p_{t+1}| / (2 sigma_w^2))`
+//!
+//! computed in the normalised pose space (each axis divided by the width of its min-max range
+//! from the robot data). `|.|` is the L1 norm over the six axes by default (as in the paper's
+//! losses); the Euclidean norm is a setting. The per-axis residual of every step is kept, so a
+//! view can say which axis the robot could not follow.
+//!
+//! **Ends of a sequence.** `w_t` judges the transition `p_t -> p_{t+1}`, so a sequence of T poses
+//! has T-1 transitions. The first transition has no `p_{-1}`: it is taken as `p_0`, i.e. the
+//! motion starts at rest (as the robot's own trajectories do, and as a demonstration from the
+//! start area does). Per pose (for colouring a path) pose t gets the w of the transition
+//! leaving it, and the last pose, which has no successor, gets the w of the transition entering
+//! it. Transitions touching an untracked step are invalid: their w is 0 and they are excluded
+//! from means and from policy learning.
+//!
+//! **Calibrating sigma_w.** Rule: the `quantile` (0.95) of the residuals of the robot's own
+//! held-out motion maps to w = `w_at_quantile` (0.5): motion the robot itself produced is
+//! at least half feasible 95 % of the time. `sigma_w = sqrt(r_q / (2 ln(1 / w_q)))`.
+
+use fabco_hw::{POSE_DIM, Pose6, RobotTrajectory};
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{DynamicsKind, DynamicsModel};
+use crate::error::{LearningError, LearningResult};
+
+/// The paper's sigma_w.
+pub const PAPER_SIGMA_W: f64 = 0.15;
+
+/// Norm of the residual vector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ResidualNorm {
+    /// Sum of absolute values (default).
+    #[default]
+    L1,
+    /// Euclidean norm.
+    L2,
+}
+
+impl std::str::FromStr for ResidualNorm {
+    type Err = LearningError;
+    fn from_str(s: &str) -> LearningResult<Self> {
+        match s {
+            "l1" | "L1" => Ok(Self::L1),
+            "l2" | "L2" => Ok(Self::L2),
+            other => Err(LearningError::InvalidSetting {
+                field: "feasibility norm".into(),
+                reason: format!("`{other}` (use l1 or l2)"),
+            }),
+        }
+    }
+}
+
+/// Settings of the feasibility.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FeasibilitySettings {
+    /// Scale of the feasibility (paper: 0.15), normalised pose units.
+    pub sigma_w: f64,
+    /// Norm of the residual.
+    pub norm: ResidualNorm,
+}
+
+impl Default for FeasibilitySettings {
+    fn default() -> Self {
+        Self {
+            sigma_w: PAPER_SIGMA_W,
+            norm: ResidualNorm::L1,
+        }
+    }
+}
+
+impl FeasibilitySettings {
+    /// Check the settings.
+    pub fn validate(&self) -> LearningResult<()> {
+        if !(self.sigma_w.is_finite() && self.sigma_w > 0.0) {
+            return Err(LearningError::InvalidSetting {
+                field: "sigma_w".into(),
+                reason: format!("must be a positive number, got {}", self.sigma_w),
+            });
+        }
+        Ok(())
+    }
+
+    /// w for a residual norm.
+    pub fn weight(&self, residual_norm: f64) -> f64 {
+        (-residual_norm / (2.0 * self.sigma_w * self.sigma_w)).exp()
+    }
+
+    /// The norm of a per-axis residual.
+    pub fn norm_of(&self, r: &[f64; POSE_DIM]) -> f64 {
+        match self.norm {
+            ResidualNorm::L1 => r.iter().sum(),
+            ResidualNorm::L2 => r.iter().map(|v| v * v).sum::<f64>().sqrt(),
+        }
+    }
+}
+
+/// The feasibility of one pose sequence.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FeasibilityReport {
+    /// w of each transition t -> t+1 (T-1 values; 0 where invalid).
+    pub transition_w: Vec<f64>,
+    /// |FDM(p_t, IDM(..)) - p_{t+1}| per pose axis, normalised units (T-1 rows).
+    pub residual: Vec<[f64; POSE_DIM]>,
+    /// The IDM's action for each transition, physical units (m/s, rad/s): the action label of
+    /// policy learning.
+    pub idm_actions: Vec<[f64; 6]>,
+    /// False where a transition touches an untracked step.
+    pub valid: Vec<bool>,
+    /// One w per pose (T values) for colouring a path (see the module docs).
+    pub pose_w: Vec<f64>,
+}
+
+/// Names of the pose axes, for "which axis failed".
+pub const POSE_AXIS_NAMES: [&str; POSE_DIM] = ["x", "y", "z", "rx", "ry", "rz"];
+
+impl FeasibilityReport {
+    /// Mean w over the valid transitions (the feasibility of the demonstration).
+    pub fn mean_w(&self) -> f64 {
+        let (sum, n) = self
+            .transition_w
+            .iter()
+            .zip(&self.valid)
+            .filter(|(_, v)| **v)
+            .fold((0.0, 0usize), |(s, n), (w, _)| (s + w, n + 1));
+        if n == 0 { f64::NAN } else { sum / n as f64 }
+    }
+
+    /// The pose axis with the largest residual in transition `t`.
+    pub fn worst_axis(&self, t: usize) -> Option<usize> {
+        let r = self.residual.get(t)?;
+        (0..POSE_DIM).max_by(|&a, &b| r[a].total_cmp(&r[b]))
+    }
+
+    /// The per-pose residual (T rows), aligned like [`FeasibilityReport::pose_w`].
+    pub fn pose_residual(&self) -> Vec<[f64; POSE_DIM]> {
+        let mut out = self.residual.clone();
+        if let Some(last) = self.residual.last() {
+            out.push(*last);
+        }
+        out
+    }
+}
+
+/// The IDM and FDM together, scoring pose sequences.
+#[derive(Debug, Clone)]
+pub struct FeasibilityModel {
+    idm: DynamicsModel,
+    fdm: DynamicsModel,
+    /// Settings in use.
+    pub settings: FeasibilitySettings,
+    span: [f64; POSE_DIM],
+}
+
+impl FeasibilityModel {
+    /// Combine a trained IDM and FDM.
+    pub fn new(idm: DynamicsModel, fdm: DynamicsModel, settings: FeasibilitySettings) -> LearningResult<Self> {
+        settings.validate()?;
+        if idm.kind() != DynamicsKind::Idm || fdm.kind() != DynamicsKind::Fdm {
+            return Err(LearningError::InvalidSetting {
+                field: "feasibility models".into(),
+                reason: format!("need an IDM and an FDM, got {:?} and {:?}", idm.kind(), fdm.kind()),
+            });
+        }
+        let s = fdm.meta.normalization.pose.span();
+        let span = std::array::from_fn(|k| s.get(k).copied().unwrap_or(1.0));
+        Ok(Self {
+            idm,
+            fdm,
+            settings,
+            span,
+        })
+    }
+
+    /// The IDM.
+    pub fn idm(&self) -> &DynamicsModel {
+        &self.idm
+    }
+
+    /// The FDM.
+    pub fn fdm(&self) -> &DynamicsModel {
+        &self.fdm
+    }
+
+    /// Score one sequence (`tracked`: per-pose tracking flags, `None` = all tracked).
+    pub fn score(&self, poses: &[Pose6], tracked: Option<&[bool]>) -> LearningResult<FeasibilityReport> {
+        let mut out = self.score_many(&[(poses, tracked)])?;
+        out.pop()
+            .ok_or_else(|| LearningError::NotEnoughData("nothing scored".into()))
+    }
+
+    /// Score many sequences in one batched pass of the IDM and one of the FDM.
+    pub fn score_many(&self, seqs: &[(&[Pose6], Option<&[bool]>)]) -> LearningResult<Vec<FeasibilityReport>> {
+        let mut windows = Vec::new();
+        for (i, (poses, tracked)) in seqs.iter().enumerate() {
+            if poses.len() < 2 {
+                return Err(LearningError::NotEnoughData(format!(
+                    "sequence {i} has {} poses; feasibility needs at least 2",
+                    poses.len()
+                )));
+            }
+            if let Some(t) = tracked
+                && t.len() != poses.len()
+            {
+                return Err(LearningError::Dimension {
+                    what: format!("tracking flags of sequence {i}"),
+                    expected: poses.len(),
+                    got: t.len(),
+                });
+            }
+            if let Some((k, _)) = poses.iter().enumerate().find(|(_, p)| p.iter().any(|v| !v.is_finite())) {
+                return Err(LearningError::InvalidSetting {
+                    field: format!("sequence {i} pose {k}"),
+                    reason: "is not finite".into(),
+                });
+            }
+            for t in 0..poses.len() - 1 {
+                let prev = if t == 0 { poses[0] } else { poses[t - 1] };
+                windows.push([prev, poses[t], poses[t + 1]]);
+            }
+        }
+        let actions = self.idm.actions(&windows)?;
+        let pairs: Vec<(Pose6, [f64; 6])> = windows.iter().zip(&actions).map(|(w, a)| (w[1], *a)).collect();
+        let predicted = self.fdm.next_poses(&pairs)?;
+        let mut out = Vec::with_capacity(seqs.len());
+        let mut row = 0usize;
+        for (poses, tracked) in seqs {
+            let n = poses.len() - 1;
+            let mut rep = FeasibilityReport {
+                transition_w: Vec::with_capacity(n),
+                residual: Vec::with_capacity(n),
+                idm_actions: actions[row..row + n].to_vec(),
+                valid: Vec::with_capacity(n),
+                pose_w: Vec::with_capacity(n + 1),
+            };
+            for t in 0..n {
+                let pred = &predicted[row + t];
+                let truth = &poses[t + 1];
+                let r: [f64; POSE_DIM] = std::array::from_fn(|k| (pred[k] - truth[k]).abs() / self.span[k]);
+                let ok = tracked.is_none_or(|f| f[t] && f[t + 1] && (t == 0 || f[t - 1]));
+                let w = if ok { self.settings.weight(self.settings.norm_of(&r)) } else { 0.0 };
+                rep.residual.push(r);
+                rep.transition_w.push(w);
+                rep.valid.push(ok);
+            }
+            rep.pose_w = rep.transition_w.clone();
+            rep.pose_w.push(rep.transition_w[n - 1]);
+            row += n;
+            out.push(rep);
+        }
+        Ok(out)
+    }
+
+    /// Calibrate sigma_w on the robot's own held-out trajectories (see the module docs).
+    pub fn calibrate_sigma_w(
+        &self,
+        robot: &[RobotTrajectory],
+        quantile: f64,
+        w_at_quantile: f64,
+    ) -> LearningResult<SigmaCalibration> {
+        if !(quantile > 0.0 && quantile < 1.0 && w_at_quantile > 0.0 && w_at_quantile < 1.0) {
+            return Err(LearningError::InvalidSetting {
+                field: "calibration".into(),
+                reason: format!("quantile {quantile} and w {w_at_quantile} must be in (0, 1)"),
+            });
+        }
+        let seqs: Vec<(&[Pose6], Option<&[bool]>)> = robot.iter().map(|t| (t.poses.as_slice(), None)).collect();
+        let reports = self.score_many(&seqs)?;
+        let mut norms: Vec<f64> = reports
+            .iter()
+            .flat_map(|r| r.residual.iter().map(|v| self.settings.norm_of(v)))
+            .collect();
+        if norms.is_empty() {
+            return Err(LearningError::NotEnoughData("no robot transitions to calibrate on".into()));
+        }
+        norms.sort_by(f64::total_cmp);
+        let r_q = quantile_sorted(&norms, quantile);
+        let sigma_w = (r_q / (2.0 * (1.0 / w_at_quantile).ln())).sqrt();
+        let mean_w = |sigma: f64| {
+            let s = FeasibilitySettings {
+                sigma_w: sigma,
+                norm: self.settings.norm,
+            };
+            norms.iter().map(|r| s.weight(*r)).sum::<f64>() / norms.len() as f64
+        };
+        Ok(SigmaCalibration {
+            rule: format!(
+                "the {:.0}th percentile of the residual norm of the robot's held-out motion maps to w = {w_at_quantile}",
+                100.0 * quantile
+            ),
+            quantile,
+            w_at_quantile,
+            residual_at_quantile: r_q,
+            median_residual: quantile_sorted(&norms, 0.5),
+            transitions: norms.len(),
+            sigma_w,
+            mean_robot_w_at_calibrated: mean_w(sigma_w),
+            sigma_w_in_use: self.settings.sigma_w,
+            mean_robot_w_in_use: mean_w(self.settings.sigma_w),
+        })
+    }
+}
+
+/// Linear-interpolated quantile of sorted values.
+pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
+}
+
+/// sigma_w derived from data, next to the one in use.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SigmaCalibration {
+    /// The rule, in words.
+    pub rule: String,
+    /// Quantile of the robot residuals.
+    pub quantile: f64,
+    /// w it maps to.
+    pub w_at_quantile: f64,
+    /// The residual norm at that quantile, normalised units.
+    pub residual_at_quantile: f64,
+    /// Median residual norm, for scale.
+    pub median_residual: f64,
+    /// Robot transitions used.
+    pub transitions: usize,
+    /// The calibrated sigma_w.
+    pub sigma_w: f64,
+    /// Mean w of the robot's held-out motion with the calibrated sigma_w.
+    pub mean_robot_w_at_calibrated: f64,
+    /// The sigma_w in use (paper: 0.15).
+    pub sigma_w_in_use: f64,
+    /// Mean w of the robot's held-out motion with the sigma_w in use.
+    pub mean_robot_w_in_use: f64,
+}

@@ -1,0 +1,272 @@
+//! Feasibility-weighted behaviour cloning from observation (the paper's eq. 4) and the four
+//! methods it is compared with.
+//!
+//! State `s_t` = interface (robot) pose (6) + pipette pose (6); action = 6-D TCP twist. The
+//! action label of step t is the IDM's action for the demonstrated transition (kept in the
+//! [`FeasibilityReport`]), the loss is `sum_t w_t |label_t - pi(s_t)|` (mean over a batch), and
+//! the checkpoint with the lowest (equally weighted) validation loss is kept. States are min-max
+//! normalised on the training demonstrations; actions use the IDM's action normalisation and
+//! the network ends in a sigmoid, so its output never leaves the range of the robot's own
+//! commands (the paper writes ReLU for its output layer; with [0, 1] targets the sigmoid is the
+//! bounded equivalent). Whatever it outputs still passes the safety layer on the arm.
+
+use burn::tensor::Device;
+use fabco_hw::Demonstration;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+
+use crate::backend::SelectedBackend;
+use crate::data::{MinMax, Samples};
+use crate::dynamics::NORMALIZATION_PADDING;
+use crate::error::{LearningError, LearningResult};
+use crate::feasibility::FeasibilityReport;
+use crate::mlp::{Mlp, MlpConfig};
+use crate::train::{EpochReport, TrainHistory, TrainSettings, fit_weighted, predict};
+
+/// Width of the policy state: interface pose + pipette pose.
+pub const STATE_DIM: usize = 12;
+
+/// Hidden widths of the paper's policy.
+pub const PAPER_POLICY_HIDDEN: [usize; 2] = [256, 128];
+
+/// The methods of the paper's comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Demonstrations with feedback, feasibility-weighted loss.
+    Fabco,
+    /// Demonstrations with feedback, w = 1.
+    FabcoNoWeighting,
+    /// Demonstrations without feedback, feasibility-weighted loss.
+    FabcoNoFeedback,
+    /// Demonstrations without feedback, w = 1 (behavioural cloning from observation).
+    Bco,
+}
+
+impl Method {
+    /// All four, in the paper's column order.
+    pub const ALL: [Self; 4] = [Self::Fabco, Self::FabcoNoWeighting, Self::FabcoNoFeedback, Self::Bco];
+
+    /// The paper's name.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Fabco => "FABCO",
+            Self::FabcoNoWeighting => "FABCO w/o weighting",
+            Self::FabcoNoFeedback => "FABCO w/o FB",
+            Self::Bco => "BCO",
+        }
+    }
+
+    /// A file-name-safe name.
+    pub fn slug(self) -> &'static str {
+        match self {
+            Self::Fabco => "fabco",
+            Self::FabcoNoWeighting => "fabco_no_weighting",
+            Self::FabcoNoFeedback => "fabco_no_feedback",
+            Self::Bco => "bco",
+        }
+    }
+
+    /// True when it learns from the demonstrations made with feedback.
+    pub fn uses_feedback_demonstrations(self) -> bool {
+        matches!(self, Self::Fabco | Self::FabcoNoWeighting)
+    }
+
+    /// True when the loss is weighted by feasibility.
+    pub fn weighted(self) -> bool {
+        matches!(self, Self::Fabco | Self::FabcoNoFeedback)
+    }
+}
+
+/// Settings of policy learning.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicySettings {
+    /// Hidden widths (paper: 256, 128).
+    pub hidden: Vec<usize>,
+    /// Optimisation (paper: Adam, batch 256, 2000 epochs).
+    pub train: TrainSettings,
+    /// Fraction of demonstrations held out for validation.
+    pub validation_fraction: f64,
+}
+
+/// Rows for policy learning: (state, IDM action, weight), from valid transitions only.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PolicyData {
+    /// 12-D states.
+    pub states: Vec<[f64; STATE_DIM]>,
+    /// Action labels, m/s and rad/s.
+    pub actions: Vec<[f64; 6]>,
+    /// Loss weights.
+    pub weights: Vec<f64>,
+    /// Which demonstration each row came from.
+    pub demonstration: Vec<usize>,
+}
+
+impl PolicyData {
+    /// Build from demonstrations and their feasibility; `weighted = false` sets every w to 1.
+    pub fn from_demonstrations(
+        demos: &[Demonstration],
+        reports: &[FeasibilityReport],
+        weighted: bool,
+    ) -> LearningResult<Self> {
+        if demos.len() != reports.len() {
+            return Err(LearningError::Dimension {
+                what: "feasibility reports".into(),
+                expected: demos.len(),
+                got: reports.len(),
+            });
+        }
+        let mut out = Self::default();
+        for (i, (d, r)) in demos.iter().zip(reports).enumerate() {
+            if r.transition_w.len() + 1 != d.len() {
+                return Err(LearningError::Dimension {
+                    what: format!("feasibility of demonstration {i}"),
+                    expected: d.len().saturating_sub(1),
+                    got: r.transition_w.len(),
+                });
+            }
+            for t in 0..d.len() - 1 {
+                if !r.valid[t] {
+                    continue;
+                }
+                out.states.push(d.state(t));
+                out.actions.push(r.idm_actions[t]);
+                out.weights.push(if weighted { r.transition_w[t] } else { 1.0 });
+                out.demonstration.push(i);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.states.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.states.is_empty()
+    }
+}
+
+/// What is stored about a trained policy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyMeta {
+    /// The method.
+    pub method: Method,
+    /// Network shape.
+    pub mlp: MlpConfig,
+    /// Settings.
+    pub settings: PolicySettings,
+    /// State normalisation (fitted on the training demonstrations).
+    pub state_norm: MinMax,
+    /// Action normalisation (the IDM's).
+    pub action_norm: MinMax,
+    /// Training history.
+    pub history: TrainHistory,
+    /// Demonstrations used for training / validation.
+    pub demonstrations: [usize; 2],
+}
+
+/// A trained policy.
+#[derive(Debug, Clone)]
+pub struct Policy {
+    /// Metadata.
+    pub meta: PolicyMeta,
+    net: Mlp,
+    device: Device,
+}
+
+impl Policy {
+    /// Train on `data` (split by demonstration). `action_norm` is the IDM's action range.
+    pub fn train(
+        data: &PolicyData,
+        method: Method,
+        settings: &PolicySettings,
+        action_norm: &MinMax,
+        backend: &SelectedBackend,
+        on_epoch: &mut dyn FnMut(&EpochReport),
+    ) -> LearningResult<Self> {
+        let n_demos = data.demonstration.iter().copied().max().map_or(0, |m| m + 1);
+        let mut ids: Vec<usize> = (0..n_demos).filter(|i| data.demonstration.contains(i)).collect();
+        if ids.len() < 2 {
+            return Err(LearningError::NotEnoughData(format!(
+                "{} usable demonstrations; a policy needs at least 2 (one for validation)",
+                ids.len()
+            )));
+        }
+        ids.shuffle(&mut rand::rngs::StdRng::seed_from_u64(settings.train.seed ^ 0xDE40));
+        let n_val = ((ids.len() as f64 * settings.validation_fraction).round() as usize).clamp(1, ids.len() - 1);
+        let val_ids = &ids[ids.len() - n_val..];
+        let is_val: Vec<bool> = (0..n_demos).map(|i| val_ids.contains(&i)).collect();
+        let state_norm = MinMax::fit(
+            data.states
+                .iter()
+                .zip(&data.demonstration)
+                .filter(|(_, d)| !is_val[**d])
+                .map(|(s, _)| s.as_slice()),
+            STATE_DIM,
+            NORMALIZATION_PADDING,
+        )?;
+        let mut train = Samples::new(STATE_DIM, 6);
+        let mut val = Samples::new(STATE_DIM, 6);
+        let mut train_w = Vec::new();
+        let mut val_w = Vec::new();
+        for i in 0..data.len() {
+            let (s, w) = if is_val[data.demonstration[i]] {
+                (&mut val, &mut val_w)
+            } else {
+                (&mut train, &mut train_w)
+            };
+            state_norm.normalize_into(&data.states[i], &mut s.inputs);
+            action_norm.normalize_into(&data.actions[i], &mut s.targets);
+            w.push(data.weights[i] as f32);
+        }
+        let mlp = MlpConfig {
+            input_dim: STATE_DIM,
+            hidden: settings.hidden.clone(),
+            output_dim: 6,
+            sigmoid_output: true,
+        };
+        let weighted = method.weighted();
+        let (net, history) = fit_weighted(
+            &mlp,
+            &train,
+            weighted.then_some(train_w.as_slice()),
+            &val,
+            weighted.then_some(val_w.as_slice()),
+            &settings.train,
+            &backend.device,
+            on_epoch,
+        )?;
+        Ok(Self {
+            meta: PolicyMeta {
+                method,
+                mlp,
+                settings: settings.clone(),
+                state_norm,
+                action_norm: action_norm.clone(),
+                history,
+                demonstrations: [ids.len() - n_val, n_val],
+            },
+            net,
+            device: backend.device.clone(),
+        })
+    }
+
+    /// Actions for a batch of states (one forward pass).
+    pub fn act(&self, states: &[[f64; STATE_DIM]]) -> Vec<[f64; 6]> {
+        let mut x = Vec::with_capacity(states.len() * STATE_DIM);
+        for s in states {
+            self.meta.state_norm.normalize_into(s, &mut x);
+        }
+        let y = predict(&self.net, &x, STATE_DIM, &self.device);
+        y.chunks(6)
+            .map(|r| {
+                let a = self.meta.action_norm.denormalize(r);
+                std::array::from_fn(|k| a.get(k).copied().unwrap_or(f64::NAN))
+            })
+            .collect()
+    }
+}

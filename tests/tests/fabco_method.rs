@@ -1,0 +1,216 @@
+//! The FABCO method on the simulated bench: feasibility of robot motion vs motion faster than
+//! the arm, the weighted loss, demonstrations through motion capture, policies through the
+//! safety layer. The dynamics models are trained once (small, seconds) and shared.
+
+use std::sync::OnceLock;
+
+use fabco_hw::sim::{MotionSource, Participant, ParticipantConfig, SimTracker, capture_demonstration};
+use fabco_hw::{BenchConfig, HwError, Pose, PoseLimits, RandomMotion, RobotTrajectory, TaskScene, sim_bench};
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::collect::collect_random_motion;
+use fabco_learning::dynamics::{DynamicsSettings, FdmTarget};
+use fabco_learning::feasibility::FeasibilityReport;
+use fabco_learning::train::{fit, fit_weighted, weighted_l1_of};
+use fabco_learning::{
+    DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, Method, MlpConfig, Policy, PolicyData,
+    PolicySettings, Samples, TrainSettings, evaluate_policy, trial_starts,
+};
+use rand::SeedableRng;
+
+struct Trained {
+    scorer: FeasibilityModel,
+    val: Vec<RobotTrajectory>,
+}
+
+fn trained() -> &'static Trained {
+    static T: OnceLock<Trained> = OnceLock::new();
+    T.get_or_init(|| {
+        let cfg = BenchConfig::default_sim();
+        let mut arm = sim_bench(&cfg).expect("sim");
+        let data = collect_random_motion(&mut arm, &RandomMotion::new(&cfg), 150, 11, &mut |_| {}).expect("collect");
+        let (train, val) = data.split(0.2, 0).expect("split");
+        let b = backend::select(BackendChoice::Cpu).expect("cpu");
+        let settings = |seed| DynamicsSettings {
+            hidden: vec![128, 128],
+            train: TrainSettings {
+                epochs: 25,
+                batch_size: 256,
+                learning_rate: 2e-3,
+                seed,
+            },
+            fdm_target: FdmTarget::Delta,
+        };
+        let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &b, &mut |_| {}).expect("idm");
+        let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &settings(2), &b, &mut |_| {}).expect("fdm");
+        Trained {
+            scorer: FeasibilityModel::new(idm, fdm, FeasibilitySettings::default()).expect("scorer"),
+            val,
+        }
+    })
+}
+
+fn mean_w(reports: &[FeasibilityReport]) -> f64 {
+    reports.iter().map(FeasibilityReport::mean_w).sum::<f64>() / reports.len() as f64
+}
+
+#[test]
+fn robot_motion_is_feasible_and_motion_faster_than_the_arm_is_not() {
+    let t = trained();
+    let seqs: Vec<_> = t.val.iter().map(|r| (r.poses.as_slice(), None)).collect();
+    let own = mean_w(&t.scorer.score_many(&seqs).expect("score"));
+    // The same paths played 3x faster: every third pose, i.e. up to ~4x the speed limits.
+    let fast: Vec<Vec<[f64; 6]>> = t.val.iter().map(|r| r.poses.iter().step_by(3).copied().collect()).collect();
+    let seqs: Vec<_> = fast.iter().map(|p| (p.as_slice(), None)).collect();
+    let faster = mean_w(&t.scorer.score_many(&seqs).expect("score"));
+    println!("mean w: robot's own held-out motion {own:.3}, played 3x faster {faster:.3}");
+    assert!(own > ROBOT_MIN_MEAN_W, "robot motion mean w {own:.3}");
+    assert!(faster < FAST_MAX_MEAN_W, "3x motion mean w {faster:.3}");
+    assert!(own - faster > 0.3, "{own:.3} vs {faster:.3}");
+
+    // The calibrated sigma_w puts the 95th percentile of robot residuals at w = 0.5.
+    let c = t.scorer.calibrate_sigma_w(&t.val, 0.95, 0.5).expect("calibrate");
+    println!("calibrated sigma_w {:.4} (in use {:.2}); robot mean w {:.3} / {:.3}", c.sigma_w, c.sigma_w_in_use, c.mean_robot_w_at_calibrated, c.mean_robot_w_in_use);
+    let s = FeasibilitySettings {
+        sigma_w: c.sigma_w,
+        ..FeasibilitySettings::default()
+    };
+    assert!((s.weight(c.residual_at_quantile) - 0.5).abs() < 1e-9);
+    assert!(c.sigma_w.is_finite() && c.sigma_w > 0.0);
+}
+
+/// Thresholds from measurements (150 training trajectories, 128-128 nets, 25 epochs, sigma_w
+/// 0.15, L1): the robot's own held-out motion scored 0.51, the 3x playback 0.07.
+const ROBOT_MIN_MEAN_W: f64 = 0.4;
+const FAST_MAX_MEAN_W: f64 = 0.2;
+
+#[test]
+fn feasibility_has_one_weight_per_pose_and_flags_untracked_steps() {
+    let t = trained();
+    let poses = &t.val[0].poses;
+    let mut tracked = vec![true; poses.len()];
+    tracked[10] = false;
+    let r = t.scorer.score(poses, Some(&tracked)).expect("score");
+    assert_eq!(r.transition_w.len(), poses.len() - 1);
+    assert_eq!(r.pose_w.len(), poses.len());
+    assert_eq!(r.pose_w[poses.len() - 1], r.transition_w[poses.len() - 2]);
+    // Transitions 9 (10 is its successor), 10 (its start) and 11 (10 is its predecessor).
+    for k in [9, 10, 11] {
+        assert!(!r.valid[k] && r.transition_w[k] == 0.0, "{k}");
+    }
+    assert!(r.valid[8] && r.valid[12]);
+    assert!(r.worst_axis(3).is_some());
+    let bad = vec![[f64::NAN; 6]; 5];
+    assert!(t.scorer.score(&bad, None).is_err());
+    assert!(t.scorer.score(&poses[..1], None).is_err());
+}
+
+#[test]
+fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
+    let mut s = Samples::new(3, 2);
+    for i in 0..300 {
+        let x = i as f32 / 300.0;
+        s.inputs.extend([x, 1.0 - x, x * x]);
+        s.targets.extend([0.5 * x, 0.2 + 0.3 * x]);
+    }
+    let config = MlpConfig {
+        input_dim: 3,
+        hidden: vec![16],
+        output_dim: 2,
+        sigmoid_output: true,
+    };
+    let settings = TrainSettings {
+        epochs: 4,
+        batch_size: 64,
+        learning_rate: 1e-2,
+        seed: 3,
+    };
+    let dev = burn::tensor::Device::flex();
+    let ones = vec![1.0_f32; s.len()];
+    let (_, a) = fit(&config, &s, None, &s, &settings, &dev, &mut |_| {}).expect("fit");
+    let (_, b) = fit_weighted(&config, &s, Some(&ones), &s, Some(&ones), &settings, &dev, &mut |_| {}).expect("fit");
+    for (x, y) in a.epochs.iter().zip(&b.epochs) {
+        assert!((x.train_loss - y.train_loss).abs() < 1e-6, "{x:?} vs {y:?}");
+        assert!((x.val_loss - y.val_loss).abs() < 1e-6, "{x:?} vs {y:?}");
+    }
+    // The weighted L1 itself: unit weights give the plain mean; zero weight removes a row.
+    let pred = [0.0_f32, 0.0, 1.0, 1.0];
+    let target = [1.0_f32, 1.0, 1.0, 1.0];
+    assert!((weighted_l1_of(&pred, &target, 2, &[1.0, 1.0]) - 0.5).abs() < 1e-12);
+    assert!(weighted_l1_of(&pred, &target, 2, &[0.0, 1.0]).abs() < 1e-12);
+    // Weights that do not fit are errors.
+    assert!(fit_weighted(&config, &s, Some(&ones[1..]), &s, None, &settings, &dev, &mut |_| {}).is_err());
+}
+
+#[test]
+fn demonstrations_with_long_dropouts_are_rejected_and_short_ones_kept() {
+    let mut bench = BenchConfig::default_sim();
+    let scene = TaskScene::new(&bench);
+    let person = Participant::new(ParticipantConfig::shipped().remove(1), &bench);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(4);
+    let start = scene.random_start(&mut rng);
+    let motion = person.demonstrate(&scene, &start, &mut rng);
+    let demo = capture_demonstration(&motion, &bench, 1).expect("the default tracker keeps it");
+    assert!(demo.tracked.iter().filter(|t| !**t).count() as f64 <= 0.1 * demo.len() as f64);
+    assert!((demo.len() as f64 - motion.duration_secs() / 0.1).abs() <= 1.5);
+    // Occlusions that start often and last long (0.4 s on average).
+    bench.mocap.dropout_start_probability = 0.02;
+    bench.mocap.dropout_mean_frames = 50.0;
+    let mut tracker = SimTracker::new(&motion, &bench.mocap, rand::rngs::StdRng::seed_from_u64(2));
+    let err = fabco_hw::record_demonstration(&mut tracker, 0.1, &bench.mocap).unwrap_err();
+    assert!(matches!(err, HwError::DemonstrationRejected(_)), "{err}");
+    println!("{err}");
+}
+
+#[test]
+fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
+    let t = trained();
+    let bench = BenchConfig::default_sim();
+    let scene = TaskScene::new(&bench);
+    let mut person = Participant::new(ParticipantConfig::shipped().remove(0), &bench);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+    let mut demos = Vec::new();
+    for k in 0..8 {
+        let start = scene.random_start(&mut rng);
+        let motion = person.demonstrate(&scene, &start, &mut rng);
+        // Motion capture may reject a take for dropouts; the demonstrator then repeats it.
+        let d = (0..10)
+            .find_map(|attempt| capture_demonstration(&motion, &bench, 100 * k + attempt).ok())
+            .expect("a take without long dropouts");
+        person.no_feedback();
+        demos.push(d);
+    }
+    let reports: Vec<_> = demos
+        .iter()
+        .map(|d| t.scorer.score(&d.interface, Some(&d.tracked)).expect("score"))
+        .collect();
+    let data = PolicyData::from_demonstrations(&demos, &reports, true).expect("data");
+    assert!(data.weights.iter().all(|w| (0.0..=1.0).contains(w)));
+    let settings = PolicySettings {
+        hidden: vec![64, 32],
+        train: TrainSettings {
+            epochs: 30,
+            batch_size: 256,
+            learning_rate: 3e-3,
+            seed: 1,
+        },
+        validation_fraction: 0.25,
+    };
+    let b = backend::select(BackendChoice::Cpu).expect("cpu");
+    let norm = t.scorer.idm().meta.normalization.action.clone();
+    let policy = Policy::train(&data, Method::Fabco, &settings, &norm, &b, &mut |_| {}).expect("train");
+    let h = &policy.meta.history;
+    assert!(h.epochs.last().expect("epochs").train_loss < h.epochs[0].train_loss, "{h:?}");
+    let starts = trial_starts(&scene, 3, 5);
+    let rollouts = evaluate_policy(&policy, &bench, &starts, 0).expect("rollouts");
+    let limits = PoseLimits::from_config(&bench);
+    for r in &rollouts {
+        assert!(r.requested.iter().flatten().all(|v| v.is_finite()));
+        for p in &r.tcp {
+            let pose = Pose::from_pose6(p).expect("finite");
+            assert!(limits.contains(&pose), "{}", limits.describe_violation(&pose));
+        }
+    }
+    // The same starts give the same rollouts (paired comparisons are reproducible).
+    let again = evaluate_policy(&policy, &bench, &starts, 0).expect("rollouts");
+    assert_eq!(rollouts, again);
+}
