@@ -76,6 +76,10 @@ struct StudyArgs {
     /// Trials per method and participant (default: the preset's).
     #[arg(long)]
     trials: Option<usize>,
+    /// Retrain the IDM/FDM even when <out>/dynamics holds models made with the same bench,
+    /// preset and seed.
+    #[arg(long)]
+    retrain_dynamics: bool,
 }
 
 #[derive(Args, Debug)]
@@ -492,17 +496,27 @@ fn study(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice) -> Result<()
         .clone()
         .unwrap_or_else(|| Path::new("runs").join(format!("study-{}", preset.name)));
     let backend = backend::select(choice)?;
+    let dynamics_dir = out.join("dynamics");
+    if a.retrain_dynamics && dynamics_dir.exists() {
+        std::fs::remove_dir_all(&dynamics_dir)
+            .with_context(|| format!("removing {}", dynamics_dir.display()))?;
+    }
     let cfg = StudyConfig {
         preset,
         seed: a.seed,
         participants,
         feasibility,
+        dynamics_cache: Some(dynamics_dir),
     };
     let bar = progress(1, "study");
     let mut current = String::new();
     let results = run_study(bench, &cfg, &backend, &mut |e| match e {
         StudyEvent::Stage(s) => {
-            bar.println(format!("== {s}"));
+            if bar.is_hidden() {
+                eprintln!("== {s}");
+            } else {
+                bar.println(format!("== {s}"));
+            }
             bar.set_message(s);
         }
         StudyEvent::Epoch { what, epoch, epochs } => {
@@ -525,7 +539,7 @@ fn study(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice) -> Result<()
             ));
         }
         StudyEvent::Rejected { participant, reason } => {
-            bar.println(format!("{participant}: {reason}"));
+            log::info!("{participant}: {reason}");
         }
     })?;
     bar.finish_and_clear();

@@ -139,7 +139,10 @@ fn renders_a_pose_csv_and_a_turntable() {
 #[test]
 fn smoke_study_writes_all_four_outputs() {
     let dir = tempfile::tempdir().expect("tmp");
-    let out = fabco(&["study", "--preset", "smoke", "--seed", "1", "--out", "study"], dir.path());
+    let out = fabco(
+        &["study", "--preset", "smoke", "--seed", "1", "--out", "study"],
+        dir.path(),
+    );
     // Printed: Table I, the feasibility comparison, the transition, sigma_w.
     for section in [
         "## Table I",
@@ -172,7 +175,13 @@ fn smoke_study_writes_all_four_outputs() {
     let transition = read("transition.csv");
     assert_eq!(transition.lines().count(), 1 + 6, "{transition}");
     let sigma = read("sigma_w.csv");
-    let row: Vec<f64> = sigma.lines().nth(1).expect("row").split(',').map(|v| v.parse().expect("num")).collect();
+    let row: Vec<f64> = sigma
+        .lines()
+        .nth(1)
+        .expect("row")
+        .split(',')
+        .map(|v| v.parse().expect("num"))
+        .collect();
     assert!((row[0] - 0.15).abs() < 1e-12 && row[2] > 0.0, "{sigma}");
     assert!(read("report.md").contains("## Table I"));
     // Every demonstration step and every rollout step is kept.

@@ -37,6 +37,8 @@ pub struct TaskConfig {
     pub start_position_jitter_m: f64,
     /// Start orientations are drawn uniformly within ± this about each fixed axis, degrees.
     pub start_rotation_jitter_deg: f64,
+    /// Demonstrations start from the start area widened by this factor (diverse starts).
+    pub demonstration_start_spread: f64,
     /// Radius of the pipette tip, metres: the tip must pass the opening by this clearance.
     pub tip_radius_m: f64,
     /// Depth below the rim the tip must reach for a success, metres.
@@ -312,10 +314,29 @@ impl BenchConfig {
         positive("scene.pipette_length_m", sc.pipette_length_m)?;
         let t = &self.task;
         for i in 0..3 {
-            finite(&format!("task.start_area_centre_m[{i}]"), t.start_area_centre_m[i])?;
+            finite(
+                &format!("task.start_area_centre_m[{i}]"),
+                t.start_area_centre_m[i],
+            )?;
         }
         non_negative("task.start_position_jitter_m", t.start_position_jitter_m)?;
         non_negative("task.start_rotation_jitter_deg", t.start_rotation_jitter_deg)?;
+        if !(t.demonstration_start_spread.is_finite() && t.demonstration_start_spread >= 1.0) {
+            return Err(invalid("task.demonstration_start_spread", "must be at least 1"));
+        }
+        if t.start_rotation_jitter_deg * t.demonstration_start_spread
+            >= self
+                .workspace
+                .rotation_limit_deg
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+        {
+            return Err(invalid(
+                "task.demonstration_start_spread",
+                "puts demonstration starts outside the rotation limits",
+            ));
+        }
         positive("task.tip_radius_m", t.tip_radius_m)?;
         if 2.0 * t.tip_radius_m >= sc.vial_opening_diameter_m {
             return Err(invalid(
@@ -325,7 +346,10 @@ impl BenchConfig {
         }
         positive("task.insertion_depth_m", t.insertion_depth_m)?;
         if t.insertion_depth_m >= sc.vial_height_m {
-            return Err(invalid("task.insertion_depth_m", "must be less than scene.vial_height_m"));
+            return Err(invalid(
+                "task.insertion_depth_m",
+                "must be less than scene.vial_height_m",
+            ));
         }
         positive("task.max_tilt_deg", t.max_tilt_deg)?;
         if t.episode_steps < 2 {

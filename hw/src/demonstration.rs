@@ -208,8 +208,12 @@ pub fn record_demonstration(
         while cursor + 1 < frames.len() && frames[cursor + 1].time_secs <= t {
             cursor += 1;
         }
-        let i = interpolate(&frames, cursor, t, rules.max_interpolation_gap_secs, |f| f.interface);
-        let p = interpolate(&frames, cursor, t, rules.max_interpolation_gap_secs, |f| f.pipette);
+        let i = interpolate(&frames, cursor, t, rules.max_interpolation_gap_secs, |f| {
+            f.interface
+        });
+        let p = interpolate(&frames, cursor, t, rules.max_interpolation_gap_secs, |f| {
+            f.pipette
+        });
         let g = interpolate_scalar(&frames, cursor, t, rules.max_interpolation_gap_secs);
         out.time_secs.push(t - t0);
         out.tracked.push(i.is_some() && p.is_some());
@@ -259,7 +263,12 @@ pub fn record_demonstration(
     };
     out.interface = fill(&interface);
     out.pipette = fill(&pipette);
-    let mut last_g = out.gripper_opening_m.iter().copied().find(|g| g.is_finite()).unwrap_or(0.0);
+    let mut last_g = out
+        .gripper_opening_m
+        .iter()
+        .copied()
+        .find(|g| g.is_finite())
+        .unwrap_or(0.0);
     for g in &mut out.gripper_opening_m {
         if g.is_finite() {
             last_g = *g;
@@ -284,7 +293,13 @@ fn describe_runs(idx: &[usize]) -> String {
     let shown: Vec<String> = runs
         .iter()
         .take(4)
-        .map(|(a, b)| if a == b { format!("{a}") } else { format!("{a}-{b}") })
+        .map(|(a, b)| {
+            if a == b {
+                format!("{a}")
+            } else {
+                format!("{a}-{b}")
+            }
+        })
         .collect();
     format!(
         " (steps {}{})",
@@ -318,7 +333,9 @@ fn interpolate(
 }
 
 fn interpolate_scalar(frames: &[TrackerFrame], cursor: usize, t: f64, max_gap_secs: f64) -> Option<f64> {
-    let before = (0..=cursor).rev().find(|&i| frames[i].gripper_opening_m.is_some())?;
+    let before = (0..=cursor)
+        .rev()
+        .find(|&i| frames[i].gripper_opening_m.is_some())?;
     let gb = frames[before].gripper_opening_m?;
     let tb = frames[before].time_secs;
     let Some(after) = (cursor + 1..frames.len()).find(|&i| frames[i].gripper_opening_m.is_some()) else {
@@ -394,7 +411,10 @@ mod tests {
         let err = record_demonstration(&mut take(301, |i| (100..160).contains(&i)), 0.1, &rules).unwrap_err();
         let msg = err.to_string();
         assert!(matches!(err, HwError::DemonstrationRejected(_)), "{msg}");
-        assert!(msg.contains("60 of 301 frames") && msg.contains("repeat"), "{msg}");
+        assert!(
+            msg.contains("60 of 301 frames") && msg.contains("repeat"),
+            "{msg}"
+        );
         assert!(msg.contains("steps 10-15"), "{msg}");
     }
 

@@ -17,15 +17,15 @@ pub mod task;
 pub mod twist;
 
 pub use arm::RobotArm;
-pub use demonstration::{Demonstration, PoseTracker, TrackerFrame, TrackingStats, record_demonstration};
-pub use task::{GraspOffset, InsertionMonitor, Outcome, TaskScene, TaskStart};
 pub use config::{BenchConfig, MocapConfig, SceneConfig, TaskConfig};
+pub use demonstration::{Demonstration, PoseTracker, TrackerFrame, TrackingStats, record_demonstration};
 pub use error::{HwError, HwResult};
 pub use limits::{PoseLimits, SpeedLimits};
 pub use pose::{POSE_DIM, Pose, Pose6, unwrap_angles};
 pub use random_motion::{RandomMotion, RobotTrajectory};
 pub use safety::{SafeArm, SafetyReport};
 pub use sim::SimArm;
+pub use task::{GraspOffset, InsertionMonitor, Outcome, TaskScene, TaskStart};
 pub use twist::Twist;
 
 /// The simulated bench as used everywhere: a [`SimArm`] behind the [`SafeArm`] layer.

@@ -74,7 +74,11 @@ impl TaskScene {
 
     /// Centre of the vial opening (on the rim plane).
     pub fn opening_centre_m(&self) -> DVec3 {
-        DVec3::new(self.scene.vial_base_m[0], self.scene.vial_base_m[1], self.rim_z_m())
+        DVec3::new(
+            self.scene.vial_base_m[0],
+            self.scene.vial_base_m[1],
+            self.rim_z_m(),
+        )
     }
 
     /// Largest distance of the tip centre from the vial axis that clears the opening, metres.
@@ -82,12 +86,22 @@ impl TaskScene {
         0.5 * self.scene.vial_opening_diameter_m - self.task.tip_radius_m
     }
 
-    /// A random start: position in the start area, orientation within the jitter about each
-    /// axis, and a random grasp.
+    /// A random start of a policy trial: position in the start area, orientation within the
+    /// jitter about each axis, and a random grasp.
     pub fn random_start(&self, rng: &mut impl Rng) -> TaskStart {
+        self.random_start_spread(rng, 1.0)
+    }
+
+    /// A random start of a demonstration: the demonstrators are asked to start from diverse
+    /// poses (the paper), i.e. from the start area widened by `task.demonstration_start_spread`.
+    pub fn random_demonstration_start(&self, rng: &mut impl Rng) -> TaskStart {
+        self.random_start_spread(rng, self.task.demonstration_start_spread)
+    }
+
+    fn random_start_spread(&self, rng: &mut impl Rng, spread: f64) -> TaskStart {
         let t = &self.task;
-        let j = t.start_position_jitter_m;
-        let r = t.start_rotation_jitter_deg.to_radians();
+        let j = t.start_position_jitter_m * spread;
+        let r = t.start_rotation_jitter_deg.to_radians() * spread;
         let mut u = |a: f64| if a > 0.0 { rng.random_range(-a..=a) } else { 0.0 };
         let position = DVec3::from_array(t.start_area_centre_m) + DVec3::new(u(j), u(j), u(j));
         let euler = DVec3::new(u(r), u(r), u(r));
@@ -247,7 +261,9 @@ impl InsertionMonitor {
             } else if depth >= self.scene.task.insertion_depth_m {
                 let tilt = TaskScene::tilt_rad(pipette).to_degrees();
                 self.outcome = Some(if tilt <= self.scene.task.max_tilt_deg {
-                    Outcome::Success { steps: self.steps + 1 }
+                    Outcome::Success {
+                        steps: self.steps + 1,
+                    }
                 } else {
                     Outcome::TooTilted { tilt_deg: tilt }
                 });

@@ -16,15 +16,24 @@ use fabco_learning::{DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilityS
 fn bench_feasibility(c: &mut Criterion) {
     let cfg = BenchConfig::default_sim();
     let mut arm = sim_bench(&cfg).expect("sim");
-    let data = collect_random_motion(&mut arm, &RandomMotion::new(&cfg), 24, 1, &mut |_| {}).expect("collect");
+    let data =
+        collect_random_motion(&mut arm, &RandomMotion::new(&cfg), 24, 1, &mut |_| {}).expect("collect");
     let (train, val) = data.split(0.2, 0).expect("split");
     let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
     // A 500-step sequence: ten robot trajectories back to back.
-    let long: Vec<[f64; 6]> = data.trajectories.iter().take(10).flat_map(|t| t.poses.clone()).collect();
+    let long: Vec<[f64; 6]> = data
+        .trajectories
+        .iter()
+        .take(10)
+        .flat_map(|t| t.poses.clone())
+        .collect();
     let short: Vec<[f64; 6]> = long[..50].to_vec();
     let mut group = c.benchmark_group("feasibility_cpu");
     group.sample_size(20);
-    for (name, hidden) in [("quick_256x3", vec![256, 256, 256]), ("paper", PAPER_DYNAMICS_HIDDEN.to_vec())] {
+    for (name, hidden) in [
+        ("quick_256x3", vec![256, 256, 256]),
+        ("paper", PAPER_DYNAMICS_HIDDEN.to_vec()),
+    ] {
         let settings = |seed| DynamicsSettings {
             hidden: hidden.clone(),
             train: TrainSettings {
@@ -35,8 +44,10 @@ fn bench_feasibility(c: &mut Criterion) {
             },
             fdm_target: FdmTarget::Delta,
         };
-        let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &cpu, &mut |_| {}).expect("idm");
-        let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &settings(2), &cpu, &mut |_| {}).expect("fdm");
+        let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &cpu, &mut |_| {})
+            .expect("idm");
+        let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &settings(2), &cpu, &mut |_| {})
+            .expect("fdm");
         let scorer = FeasibilityModel::new(idm, fdm, FeasibilitySettings::default()).expect("scorer");
         for (steps, seq) in [(50, &short), (500, &long)] {
             group.bench_with_input(BenchmarkId::new(name, steps), seq, |b, seq| {

@@ -46,11 +46,20 @@ pub fn evaluate_policy(
     let scene = TaskScene::new(bench);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let pos_noise = Normal::new(0.0, bench.mocap.position_noise_m).map_err(|e| noise_setting(&e))?;
-    let rot_noise = Normal::new(0.0, bench.mocap.rotation_noise_deg.to_radians()).map_err(|e| noise_setting(&e))?;
+    let rot_noise =
+        Normal::new(0.0, bench.mocap.rotation_noise_deg.to_radians()).map_err(|e| noise_setting(&e))?;
     let observe = |tcp: &Pose, start: &TaskStart, rng: &mut rand::rngs::StdRng| -> Pose {
         let p = scene.pipette_pose(tcp, &start.grasp);
-        let dp = DVec3::new(pos_noise.sample(rng), pos_noise.sample(rng), pos_noise.sample(rng));
-        let dr = DVec3::new(rot_noise.sample(rng), rot_noise.sample(rng), rot_noise.sample(rng));
+        let dp = DVec3::new(
+            pos_noise.sample(rng),
+            pos_noise.sample(rng),
+            pos_noise.sample(rng),
+        );
+        let dr = DVec3::new(
+            rot_noise.sample(rng),
+            rot_noise.sample(rng),
+            rot_noise.sample(rng),
+        );
         Pose {
             position_m: p.position_m + dp,
             rotation: (DQuat::from_scaled_axis(dr) * p.rotation).normalize(),

@@ -156,12 +156,20 @@ pub struct FeasibilityModel {
 
 impl FeasibilityModel {
     /// Combine a trained IDM and FDM.
-    pub fn new(idm: DynamicsModel, fdm: DynamicsModel, settings: FeasibilitySettings) -> LearningResult<Self> {
+    pub fn new(
+        idm: DynamicsModel,
+        fdm: DynamicsModel,
+        settings: FeasibilitySettings,
+    ) -> LearningResult<Self> {
         settings.validate()?;
         if idm.kind() != DynamicsKind::Idm || fdm.kind() != DynamicsKind::Fdm {
             return Err(LearningError::InvalidSetting {
                 field: "feasibility models".into(),
-                reason: format!("need an IDM and an FDM, got {:?} and {:?}", idm.kind(), fdm.kind()),
+                reason: format!(
+                    "need an IDM and an FDM, got {:?} and {:?}",
+                    idm.kind(),
+                    fdm.kind()
+                ),
             });
         }
         let s = fdm.meta.normalization.pose.span();
@@ -210,7 +218,11 @@ impl FeasibilityModel {
                     got: t.len(),
                 });
             }
-            if let Some((k, _)) = poses.iter().enumerate().find(|(_, p)| p.iter().any(|v| !v.is_finite())) {
+            if let Some((k, _)) = poses
+                .iter()
+                .enumerate()
+                .find(|(_, p)| p.iter().any(|v| !v.is_finite()))
+            {
                 return Err(LearningError::InvalidSetting {
                     field: format!("sequence {i} pose {k}"),
                     reason: "is not finite".into(),
@@ -240,7 +252,11 @@ impl FeasibilityModel {
                 let truth = &poses[t + 1];
                 let r: [f64; POSE_DIM] = std::array::from_fn(|k| (pred[k] - truth[k]).abs() / self.span[k]);
                 let ok = tracked.is_none_or(|f| f[t] && f[t + 1] && (t == 0 || f[t - 1]));
-                let w = if ok { self.settings.weight(self.settings.norm_of(&r)) } else { 0.0 };
+                let w = if ok {
+                    self.settings.weight(self.settings.norm_of(&r))
+                } else {
+                    0.0
+                };
                 rep.residual.push(r);
                 rep.transition_w.push(w);
                 rep.valid.push(ok);
@@ -266,14 +282,17 @@ impl FeasibilityModel {
                 reason: format!("quantile {quantile} and w {w_at_quantile} must be in (0, 1)"),
             });
         }
-        let seqs: Vec<(&[Pose6], Option<&[bool]>)> = robot.iter().map(|t| (t.poses.as_slice(), None)).collect();
+        let seqs: Vec<(&[Pose6], Option<&[bool]>)> =
+            robot.iter().map(|t| (t.poses.as_slice(), None)).collect();
         let reports = self.score_many(&seqs)?;
         let mut norms: Vec<f64> = reports
             .iter()
             .flat_map(|r| r.residual.iter().map(|v| self.settings.norm_of(v)))
             .collect();
         if norms.is_empty() {
-            return Err(LearningError::NotEnoughData("no robot transitions to calibrate on".into()));
+            return Err(LearningError::NotEnoughData(
+                "no robot transitions to calibrate on".into(),
+            ));
         }
         norms.sort_by(f64::total_cmp);
         let r_q = quantile_sorted(&norms, quantile);

@@ -22,10 +22,12 @@ pub use backend::{BackendChoice, BackendKind, SelectedBackend};
 pub use data::{MinMax, RobotDataset, Samples};
 pub use dynamics::{DynamicsEval, DynamicsKind, DynamicsModel, DynamicsSettings, FdmTarget};
 pub use error::{LearningError, LearningResult};
-pub use mlp::{Mlp, MlpConfig};
-pub use presets::DynamicsPreset;
 pub use evaluate::{Rollout, evaluate_policy, trial_starts};
-pub use feasibility::{FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration};
+pub use feasibility::{
+    FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration,
+};
+pub use mlp::{Mlp, MlpConfig};
 pub use policy::{Method, Policy, PolicyData, PolicySettings};
+pub use presets::DynamicsPreset;
 pub use study::{StudyConfig, StudyPreset, StudyResults, run_study};
 pub use train::{EpochReport, TrainHistory, TrainSettings};

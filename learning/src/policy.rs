@@ -46,7 +46,12 @@ pub enum Method {
 
 impl Method {
     /// All four, in the paper's column order.
-    pub const ALL: [Self; 4] = [Self::Fabco, Self::FabcoNoWeighting, Self::FabcoNoFeedback, Self::Bco];
+    pub const ALL: [Self; 4] = [
+        Self::Fabco,
+        Self::FabcoNoWeighting,
+        Self::FabcoNoFeedback,
+        Self::Bco,
+    ];
 
     /// The paper's name.
     pub fn label(self) -> &'static str {
@@ -196,8 +201,11 @@ impl Policy {
                 ids.len()
             )));
         }
-        ids.shuffle(&mut rand::rngs::StdRng::seed_from_u64(settings.train.seed ^ 0xDE40));
-        let n_val = ((ids.len() as f64 * settings.validation_fraction).round() as usize).clamp(1, ids.len() - 1);
+        ids.shuffle(&mut rand::rngs::StdRng::seed_from_u64(
+            settings.train.seed ^ 0xDE40,
+        ));
+        let n_val =
+            ((ids.len() as f64 * settings.validation_fraction).round() as usize).clamp(1, ids.len() - 1);
         let val_ids = &ids[ids.len() - n_val..];
         let is_val: Vec<bool> = (0..n_demos).map(|i| val_ids.contains(&i)).collect();
         let state_norm = MinMax::fit(

@@ -115,7 +115,10 @@ mod tests {
         let p = wilson_interval(28, 30, 0.95);
         assert!(p.low < p.rate && p.rate < p.high && p.high <= 1.0);
         // Known value: 28/30 -> [0.787, 0.982].
-        assert!((p.low - 0.787).abs() < 2e-3 && (p.high - 0.982).abs() < 2e-3, "{p:?}");
+        assert!(
+            (p.low - 0.787).abs() < 2e-3 && (p.high - 0.982).abs() < 2e-3,
+            "{p:?}"
+        );
         let z = wilson_interval(0, 30, 0.95);
         assert!(z.low.abs() < 1e-12 && z.high > 0.05, "{z:?}");
     }

@@ -3,7 +3,7 @@
 //! 30 paired trials each, and the statistics of the paper's tables and figures.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use fabco_hw::sim::{Participant, ParticipantConfig, capture_demonstration};
 use fabco_hw::{BenchConfig, Demonstration, HwError, RandomMotion, TaskScene, sim_bench};
@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::backend::SelectedBackend;
 use crate::collect::collect_random_motion;
+use crate::data::RobotDataset;
 use crate::dynamics::{DynamicsEval, DynamicsKind, DynamicsModel};
 use crate::error::{LearningError, LearningResult, io_err};
 use crate::evaluate::{Rollout, evaluate_policy, trial_starts};
@@ -81,6 +82,37 @@ pub struct StudyConfig {
     pub participants: Vec<ParticipantConfig>,
     /// Feasibility settings (sigma_w 0.15, L1).
     pub feasibility: FeasibilitySettings,
+    /// Folder for the robot data and the trained IDM/FDM: reused when it holds models made
+    /// with the same bench, dynamics preset and seed, else (re)made and saved there.
+    pub dynamics_cache: Option<PathBuf>,
+}
+
+/// File in the dynamics cache that says what its models were made from.
+const CACHE_KEY_FILE: &str = "study_dynamics_key.json";
+
+fn cached_dynamics(
+    dir: &Path,
+    key: &str,
+    device: &burn::tensor::Device,
+) -> Option<(DynamicsModel, DynamicsModel, RobotDataset)> {
+    let stored = std::fs::read_to_string(dir.join(CACHE_KEY_FILE)).ok()?;
+    if stored != key {
+        return None;
+    }
+    let load = || -> LearningResult<_> {
+        Ok((
+            DynamicsModel::load(dir, DynamicsKind::Idm, device)?,
+            DynamicsModel::load(dir, DynamicsKind::Fdm, device)?,
+            RobotDataset::load_csv(&dir.join("robot_motion.csv"))?,
+        ))
+    };
+    match load() {
+        Ok(v) => Some(v),
+        Err(e) => {
+            log::warn!("dynamics cache {} unusable ({e}); retraining", dir.display());
+            None
+        }
+    }
 }
 
 /// Progress of a study run.
@@ -246,40 +278,72 @@ pub fn run_study(
             reason: "needs at least 3 demonstrations per condition and 1 trial".into(),
         });
     }
-    // 1. Robot motion and the dynamics models.
-    on_event(StudyEvent::Stage(format!(
-        "collecting {} random-motion trajectories",
-        p.dynamics.trajectories
-    )));
-    let mut arm = sim_bench(bench)?;
-    let data = collect_random_motion(
-        &mut arm,
-        &RandomMotion::new(bench),
-        p.dynamics.trajectories,
-        cfg.seed,
-        &mut |_| {},
-    )?;
-    let (train, val) = data.split(p.dynamics.validation_fraction, cfg.seed)?;
-    let mut models = Vec::new();
-    for (kind, settings) in [(DynamicsKind::Idm, &p.dynamics.idm), (DynamicsKind::Fdm, &p.dynamics.fdm)] {
-        on_event(StudyEvent::Stage(format!("training the {}", kind.stem().to_uppercase())));
-        let what = kind.stem().to_uppercase();
-        let model = DynamicsModel::train(kind, &train, &val, settings, backend, &mut |r| {
-            on_event(StudyEvent::Epoch {
-                what: what.clone(),
-                epoch: r.epoch,
-                epochs: r.epochs,
-            });
-        })?;
-        models.push(model);
-    }
-    let fdm = models.pop().expect("two models");
-    let idm = models.pop().expect("two models");
+    // 1. Robot motion and the dynamics models (from the cache when it fits).
+    let key = serde_json::json!({ "bench": bench, "dynamics": p.dynamics, "seed": cfg.seed }).to_string();
+    let cached = cfg
+        .dynamics_cache
+        .as_deref()
+        .and_then(|dir| cached_dynamics(dir, &key, &backend.device));
+    let (idm, fdm, data) = match cached {
+        Some(v) => {
+            on_event(StudyEvent::Stage(
+                "reusing the cached robot data and IDM/FDM".into(),
+            ));
+            v
+        }
+        None => {
+            on_event(StudyEvent::Stage(format!(
+                "collecting {} random-motion trajectories",
+                p.dynamics.trajectories
+            )));
+            let mut arm = sim_bench(bench)?;
+            let data = collect_random_motion(
+                &mut arm,
+                &RandomMotion::new(bench),
+                p.dynamics.trajectories,
+                cfg.seed,
+                &mut |_| {},
+            )?;
+            let (train, val) = data.split(p.dynamics.validation_fraction, cfg.seed)?;
+            let mut models = Vec::new();
+            for (kind, settings) in [
+                (DynamicsKind::Idm, &p.dynamics.idm),
+                (DynamicsKind::Fdm, &p.dynamics.fdm),
+            ] {
+                on_event(StudyEvent::Stage(format!(
+                    "training the {}",
+                    kind.stem().to_uppercase()
+                )));
+                let what = kind.stem().to_uppercase();
+                let model = DynamicsModel::train(kind, &train, &val, settings, backend, &mut |r| {
+                    on_event(StudyEvent::Epoch {
+                        what: what.clone(),
+                        epoch: r.epoch,
+                        epochs: r.epochs,
+                    });
+                })?;
+                models.push(model);
+            }
+            let fdm = models.pop().expect("two models");
+            let idm = models.pop().expect("two models");
+            if let Some(dir) = &cfg.dynamics_cache {
+                idm.save(dir)?;
+                fdm.save(dir)?;
+                data.save_csv(&dir.join("robot_motion.csv"))?;
+                let key_path = dir.join(CACHE_KEY_FILE);
+                std::fs::write(&key_path, &key).map_err(io_err(&key_path))?;
+            }
+            (idm, fdm, data)
+        }
+    };
+    let (_, val) = data.split(p.dynamics.validation_fraction, cfg.seed)?;
     let dynamics_eval = vec![idm.evaluate(&val)?, fdm.evaluate(&val)?];
     let scorer = FeasibilityModel::new(idm, fdm, cfg.feasibility)?;
     let calibration = scorer.calibrate_sigma_w(&val, 0.95, 0.5)?;
-    let robot_reports = scorer.score_many(&val.iter().map(|t| (t.poses.as_slice(), None)).collect::<Vec<_>>())?;
-    let robot_mean_w = robot_reports.iter().map(FeasibilityReport::mean_w).sum::<f64>() / robot_reports.len() as f64;
+    let robot_reports =
+        scorer.score_many(&val.iter().map(|t| (t.poses.as_slice(), None)).collect::<Vec<_>>())?;
+    let robot_mean_w =
+        robot_reports.iter().map(FeasibilityReport::mean_w).sum::<f64>() / robot_reports.len() as f64;
 
     // 2. Demonstrations.
     let scene = TaskScene::new(bench);
@@ -299,7 +363,7 @@ pub fn run_study(
             for index in 1..=p.demonstrations_per_condition {
                 let mut rejected = 0;
                 let (motion, demo) = loop {
-                    let start = scene.random_start(&mut rng);
+                    let start = scene.random_demonstration_start(&mut rng);
                     let motion = person.demonstrate(&scene, &start, &mut rng);
                     let capture_seed = rand::Rng::random::<u64>(&mut rng);
                     match capture_demonstration(&motion, bench, capture_seed) {
@@ -501,7 +565,11 @@ impl StudyResults {
             s,
             "## Table I: success rate (%) per participant and method, 95 % Wilson interval\n"
         );
-        let _ = writeln!(s, "| Participant | {} |", Method::ALL.map(Method::label).join(" | "));
+        let _ = writeln!(
+            s,
+            "| Participant | {} |",
+            Method::ALL.map(Method::label).join(" | ")
+        );
         let _ = writeln!(s, "|---|{}", "---|".repeat(Method::ALL.len()));
         for name in self.participants() {
             let cells: Vec<String> = Method::ALL
@@ -532,7 +600,10 @@ impl StudyResults {
             s,
             "\n## Feasibility of demonstrations with vs without feedback (mean ± SD of per-demonstration mean w)\n"
         );
-        let _ = writeln!(s, "| Participant | with feedback | without feedback | Welch t | df | p (two-sided) |");
+        let _ = writeln!(
+            s,
+            "| Participant | with feedback | without feedback | Welch t | df | p (two-sided) |"
+        );
         let _ = writeln!(s, "|---|---|---|---|---|---|");
         for c in &self.feasibility_comparison {
             let (t, df) = c.welch.map_or(("n/a".into(), "n/a".into()), |w| {
@@ -553,13 +624,20 @@ impl StudyResults {
             s,
             "\n## Feasibility transition over the demonstrations (across participants)\n"
         );
-        let _ = writeln!(s, "| # | with FB mean | with FB var | without FB mean | without FB var |");
+        let _ = writeln!(
+            s,
+            "| # | with FB mean | with FB var | without FB mean | without FB var |"
+        );
         let _ = writeln!(s, "|---|---|---|---|---|");
         for r in &self.transition {
             let _ = writeln!(
                 s,
                 "| {} | {:.3} | {:.4} | {:.3} | {:.4} |",
-                r.index, r.mean_with_feedback, r.var_with_feedback, r.mean_without_feedback, r.var_without_feedback
+                r.index,
+                r.mean_with_feedback,
+                r.var_with_feedback,
+                r.mean_without_feedback,
+                r.var_without_feedback
             );
         }
         let c = &self.calibration;
@@ -572,7 +650,12 @@ impl StudyResults {
         let _ = writeln!(
             s,
             "- calibrated: {:.4} (mean w of the robot's held-out motion {:.3}); rule: {}; residual norm at the quantile {:.4}, median {:.4}, over {} transitions",
-            c.sigma_w, c.mean_robot_w_at_calibrated, c.rule, c.residual_at_quantile, c.median_residual, c.transitions
+            c.sigma_w,
+            c.mean_robot_w_at_calibrated,
+            c.rule,
+            c.residual_at_quantile,
+            c.median_residual,
+            c.transitions
         );
         let _ = writeln!(s, "\n## Dynamics models (held-out robot motion)\n");
         for e in &self.dynamics_eval {
@@ -607,7 +690,7 @@ impl StudyResults {
     /// Write `report.md`, `table1.csv`, `feasibility.csv`, `transition.csv`, `sigma_w.csv`,
     /// `demonstrations.csv` (every step of every demonstration with its w and residual) and
     /// `rollouts.csv` (every step of every rollout) into `dir`.
-    pub fn write(&self, dir: &Path) -> LearningResult<Vec<std::path::PathBuf>> {
+    pub fn write(&self, dir: &Path) -> LearningResult<Vec<PathBuf>> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let mut written = Vec::new();
         let mut put = |name: &str, text: String| -> LearningResult<()> {
@@ -634,7 +717,9 @@ impl StudyResults {
             );
         }
         put("table1.csv", t)?;
-        let mut t = String::from("participant,mean_w_feedback,sd_w_feedback,mean_w_no_feedback,sd_w_no_feedback,welch_t,welch_df,p_two_sided\n");
+        let mut t = String::from(
+            "participant,mean_w_feedback,sd_w_feedback,mean_w_no_feedback,sd_w_no_feedback,welch_t,welch_df,p_two_sided\n",
+        );
         for c in &self.feasibility_comparison {
             let (wt, df, p) = c
                 .welch
@@ -653,12 +738,17 @@ impl StudyResults {
             );
         }
         put("feasibility.csv", t)?;
-        let mut t = String::from("index,mean_w_feedback,var_w_feedback,mean_w_no_feedback,var_w_no_feedback\n");
+        let mut t =
+            String::from("index,mean_w_feedback,var_w_feedback,mean_w_no_feedback,var_w_no_feedback\n");
         for r in &self.transition {
             let _ = writeln!(
                 t,
                 "{},{:.5},{:.6},{:.5},{:.6}",
-                r.index, r.mean_with_feedback, r.var_with_feedback, r.mean_without_feedback, r.var_without_feedback
+                r.index,
+                r.mean_with_feedback,
+                r.var_with_feedback,
+                r.mean_without_feedback,
+                r.var_without_feedback
             );
         }
         put("transition.csv", t)?;

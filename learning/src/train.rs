@@ -88,7 +88,16 @@ pub fn fit(
     device: &Device,
     on_epoch: &mut dyn FnMut(&EpochReport),
 ) -> LearningResult<(Mlp, TrainHistory)> {
-    fit_weighted(config, train, train_weights, val, None, settings, device, on_epoch)
+    fit_weighted(
+        config,
+        train,
+        train_weights,
+        val,
+        None,
+        settings,
+        device,
+        on_epoch,
+    )
 }
 
 fn check_weights(w: Option<&[f32]>, rows: usize, what: &str) -> LearningResult<()> {
@@ -107,7 +116,9 @@ fn check_weights(w: Option<&[f32]>, rows: usize, what: &str) -> LearningResult<(
             });
         }
         if w.iter().all(|v| *v == 0.0) {
-            return Err(LearningError::NotEnoughData(format!("every {what} weight is zero")));
+            return Err(LearningError::NotEnoughData(format!(
+                "every {what} weight is zero"
+            )));
         }
     }
     Ok(())
@@ -268,7 +279,12 @@ pub fn weighted_l1_of(pred: &[f32], targets: &[f32], dim: usize, weights: &[f32]
     let mut num = 0.0_f64;
     let mut den = 0.0_f64;
     for ((p, t), w) in pred.chunks(dim).zip(targets.chunks(dim)).zip(weights) {
-        let row: f64 = p.iter().zip(t).map(|(a, b)| f64::from((a - b).abs())).sum::<f64>() / dim as f64;
+        let row: f64 = p
+            .iter()
+            .zip(t)
+            .map(|(a, b)| f64::from((a - b).abs()))
+            .sum::<f64>()
+            / dim as f64;
         num += f64::from(*w) * row;
         den += f64::from(*w);
     }

@@ -12,8 +12,8 @@ use fabco_learning::dynamics::{DynamicsSettings, FdmTarget};
 use fabco_learning::feasibility::FeasibilityReport;
 use fabco_learning::train::{fit, fit_weighted, weighted_l1_of};
 use fabco_learning::{
-    DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, Method, MlpConfig, Policy, PolicyData,
-    PolicySettings, Samples, TrainSettings, evaluate_policy, trial_starts,
+    DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, Method, MlpConfig, Policy,
+    PolicyData, PolicySettings, Samples, TrainSettings, evaluate_policy, trial_starts,
 };
 use rand::SeedableRng;
 
@@ -27,7 +27,8 @@ fn trained() -> &'static Trained {
     T.get_or_init(|| {
         let cfg = BenchConfig::default_sim();
         let mut arm = sim_bench(&cfg).expect("sim");
-        let data = collect_random_motion(&mut arm, &RandomMotion::new(&cfg), 150, 11, &mut |_| {}).expect("collect");
+        let data =
+            collect_random_motion(&mut arm, &RandomMotion::new(&cfg), 150, 11, &mut |_| {}).expect("collect");
         let (train, val) = data.split(0.2, 0).expect("split");
         let b = backend::select(BackendChoice::Cpu).expect("cpu");
         let settings = |seed| DynamicsSettings {
@@ -40,8 +41,10 @@ fn trained() -> &'static Trained {
             },
             fdm_target: FdmTarget::Delta,
         };
-        let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &b, &mut |_| {}).expect("idm");
-        let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &settings(2), &b, &mut |_| {}).expect("fdm");
+        let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &b, &mut |_| {})
+            .expect("idm");
+        let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &settings(2), &b, &mut |_| {})
+            .expect("fdm");
         Trained {
             scorer: FeasibilityModel::new(idm, fdm, FeasibilitySettings::default()).expect("scorer"),
             val,
@@ -59,7 +62,11 @@ fn robot_motion_is_feasible_and_motion_faster_than_the_arm_is_not() {
     let seqs: Vec<_> = t.val.iter().map(|r| (r.poses.as_slice(), None)).collect();
     let own = mean_w(&t.scorer.score_many(&seqs).expect("score"));
     // The same paths played 3x faster: every third pose, i.e. up to ~4x the speed limits.
-    let fast: Vec<Vec<[f64; 6]>> = t.val.iter().map(|r| r.poses.iter().step_by(3).copied().collect()).collect();
+    let fast: Vec<Vec<[f64; 6]>> = t
+        .val
+        .iter()
+        .map(|r| r.poses.iter().step_by(3).copied().collect())
+        .collect();
     let seqs: Vec<_> = fast.iter().map(|p| (p.as_slice(), None)).collect();
     let faster = mean_w(&t.scorer.score_many(&seqs).expect("score"));
     println!("mean w: robot's own held-out motion {own:.3}, played 3x faster {faster:.3}");
@@ -69,7 +76,10 @@ fn robot_motion_is_feasible_and_motion_faster_than_the_arm_is_not() {
 
     // The calibrated sigma_w puts the 95th percentile of robot residuals at w = 0.5.
     let c = t.scorer.calibrate_sigma_w(&t.val, 0.95, 0.5).expect("calibrate");
-    println!("calibrated sigma_w {:.4} (in use {:.2}); robot mean w {:.3} / {:.3}", c.sigma_w, c.sigma_w_in_use, c.mean_robot_w_at_calibrated, c.mean_robot_w_in_use);
+    println!(
+        "calibrated sigma_w {:.4} (in use {:.2}); robot mean w {:.3} / {:.3}",
+        c.sigma_w, c.sigma_w_in_use, c.mean_robot_w_at_calibrated, c.mean_robot_w_in_use
+    );
     let s = FeasibilitySettings {
         sigma_w: c.sigma_w,
         ..FeasibilitySettings::default()
@@ -92,7 +102,7 @@ fn feasibility_has_one_weight_per_pose_and_flags_untracked_steps() {
     let r = t.scorer.score(poses, Some(&tracked)).expect("score");
     assert_eq!(r.transition_w.len(), poses.len() - 1);
     assert_eq!(r.pose_w.len(), poses.len());
-    assert_eq!(r.pose_w[poses.len() - 1], r.transition_w[poses.len() - 2]);
+    assert!((r.pose_w[poses.len() - 1] - r.transition_w[poses.len() - 2]).abs() < 1e-15);
     // Transitions 9 (10 is its successor), 10 (its start) and 11 (10 is its predecessor).
     for k in [9, 10, 11] {
         assert!(!r.valid[k] && r.transition_w[k] == 0.0, "{k}");
@@ -127,7 +137,17 @@ fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
     let dev = burn::tensor::Device::flex();
     let ones = vec![1.0_f32; s.len()];
     let (_, a) = fit(&config, &s, None, &s, &settings, &dev, &mut |_| {}).expect("fit");
-    let (_, b) = fit_weighted(&config, &s, Some(&ones), &s, Some(&ones), &settings, &dev, &mut |_| {}).expect("fit");
+    let (_, b) = fit_weighted(
+        &config,
+        &s,
+        Some(&ones),
+        &s,
+        Some(&ones),
+        &settings,
+        &dev,
+        &mut |_| {},
+    )
+    .expect("fit");
     for (x, y) in a.epochs.iter().zip(&b.epochs) {
         assert!((x.train_loss - y.train_loss).abs() < 1e-6, "{x:?} vs {y:?}");
         assert!((x.val_loss - y.val_loss).abs() < 1e-6, "{x:?} vs {y:?}");
@@ -138,7 +158,19 @@ fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
     assert!((weighted_l1_of(&pred, &target, 2, &[1.0, 1.0]) - 0.5).abs() < 1e-12);
     assert!(weighted_l1_of(&pred, &target, 2, &[0.0, 1.0]).abs() < 1e-12);
     // Weights that do not fit are errors.
-    assert!(fit_weighted(&config, &s, Some(&ones[1..]), &s, None, &settings, &dev, &mut |_| {}).is_err());
+    assert!(
+        fit_weighted(
+            &config,
+            &s,
+            Some(&ones[1..]),
+            &s,
+            None,
+            &settings,
+            &dev,
+            &mut |_| {}
+        )
+        .is_err()
+    );
 }
 
 #[test]
@@ -147,7 +179,7 @@ fn demonstrations_with_long_dropouts_are_rejected_and_short_ones_kept() {
     let scene = TaskScene::new(&bench);
     let person = Participant::new(ParticipantConfig::shipped().remove(1), &bench);
     let mut rng = rand::rngs::StdRng::seed_from_u64(4);
-    let start = scene.random_start(&mut rng);
+    let start = scene.random_demonstration_start(&mut rng);
     let motion = person.demonstrate(&scene, &start, &mut rng);
     let demo = capture_demonstration(&motion, &bench, 1).expect("the default tracker keeps it");
     assert!(demo.tracked.iter().filter(|t| !**t).count() as f64 <= 0.1 * demo.len() as f64);
@@ -170,7 +202,7 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
     let mut rng = rand::rngs::StdRng::seed_from_u64(9);
     let mut demos = Vec::new();
     for k in 0..8 {
-        let start = scene.random_start(&mut rng);
+        let start = scene.random_demonstration_start(&mut rng);
         let motion = person.demonstrate(&scene, &start, &mut rng);
         // Motion capture may reject a take for dropouts; the demonstrator then repeats it.
         let d = (0..10)
@@ -199,7 +231,10 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
     let norm = t.scorer.idm().meta.normalization.action.clone();
     let policy = Policy::train(&data, Method::Fabco, &settings, &norm, &b, &mut |_| {}).expect("train");
     let h = &policy.meta.history;
-    assert!(h.epochs.last().expect("epochs").train_loss < h.epochs[0].train_loss, "{h:?}");
+    assert!(
+        h.epochs.last().expect("epochs").train_loss < h.epochs[0].train_loss,
+        "{h:?}"
+    );
     let starts = trial_starts(&scene, 3, 5);
     let rollouts = evaluate_policy(&policy, &bench, &starts, 0).expect("rollouts");
     let limits = PoseLimits::from_config(&bench);

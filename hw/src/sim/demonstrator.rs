@@ -2,13 +2,17 @@
 //! changing them after seeing the feasibility of a demonstration.
 //!
 //! **The model.** A person inserts the pipette as the paper describes: from the randomised
-//! start pose they (optionally) snap the pipette upright, carry it to a hover point above the
-//! vial along a minimum-jerk path whose peak speed is `haste` times the robot's speed limits,
-//! with a wrist excursion of `rotation_excursion_deg` on the way, then descend towards the rim
-//! while correcting their aim error (`aim_error_m`) in corrections lasting `correction_secs`
-//! each (short = abrupt), insert to depth, and hold. Descent and insertion speeds scale with
-//! haste too. Physiological tremor (6–11 Hz) is added
-//! on top. Every demonstration draws its actual traits around the current ones (`variability`).
+//! start pose they (optionally) snap the pipette upright (`start_snap_fraction` of the start
+//! rotation in `style.snap_secs`), then move the grip along one smooth path: straight towards a
+//! hover point above the vial, blended without stopping into the vertical descent through the
+//! rim to the insertion depth. The speed along the path follows the hand's acceleration and is
+//! capped at `haste` times the robot's TCP speed limit during the transport and at the
+//! (haste-scaled) approach and insertion speeds near the vial. The rotation turns upright over
+//! the transport (all but `style.rotation_lag_fraction`, which they servo away near the vial)
+//! with a wrist excursion of `rotation_excursion_deg` on the way. The hover point
+//! carries an aim error (`aim_error_m`), which they servo away on the way down with time
+//! constant `correction_secs` (short = abrupt; `style.correction_overshoot` makes it overshoot). Physiological tremor (6–11 Hz) is added on top.
+//! Every demonstration draws its actual traits around the current ones (`variability`).
 //!
 //! What the robot cannot follow, and so what the feasibility can flag: speeds above the TCP
 //! limits (haste, abrupt corrections, the start snap: a person turns the wrist far faster
@@ -69,7 +73,7 @@ pub struct Traits {
     pub tremor_deg: f64,
     /// Lateral aim error at the hover point (standard deviation per axis), metres.
     pub aim_error_m: f64,
-    /// Duration of one aiming correction near the vial, seconds (short = abrupt).
+    /// Time constant of the aim correction near the vial, seconds (short = abrupt).
     pub correction_secs: f64,
     /// Wrist overshoot during the transport, degrees about `style.excursion_axis`.
     pub rotation_excursion_deg: f64,
@@ -116,17 +120,33 @@ impl Traits {
     fn validate(&self, section: &str, origin: &str) -> HwResult<()> {
         for (name, v) in Self::NAMES.iter().zip(self.fields()) {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(origin, &format!("{section}.{name}"), format!("must be zero or positive, got {v}")));
+                return Err(bad(
+                    origin,
+                    &format!("{section}.{name}"),
+                    format!("must be zero or positive, got {v}"),
+                ));
             }
         }
         if self.haste <= 0.0 {
-            return Err(bad(origin, &format!("{section}.haste"), "must be positive".into()));
+            return Err(bad(
+                origin,
+                &format!("{section}.haste"),
+                "must be positive".into(),
+            ));
         }
         if self.correction_secs < 0.02 {
-            return Err(bad(origin, &format!("{section}.correction_secs"), "must be at least 0.02 s".into()));
+            return Err(bad(
+                origin,
+                &format!("{section}.correction_secs"),
+                "must be at least 0.02 s".into(),
+            ));
         }
         if self.start_snap_fraction > 1.0 {
-            return Err(bad(origin, &format!("{section}.start_snap_fraction"), "must be in [0, 1]".into()));
+            return Err(bad(
+                origin,
+                &format!("{section}.start_snap_fraction"),
+                "must be in [0, 1]".into(),
+            ));
         }
         Ok(())
     }
@@ -150,9 +170,14 @@ pub struct Style {
     pub extra_depth_m: f64,
     /// Rest at the end, seconds.
     pub hold_secs: f64,
-    /// Aiming corrections on the way down.
-    pub corrections: usize,
-    /// Each correction overshoots by this fraction of the error it corrects.
+    /// Acceleration of the hand along its path (scaled by haste), m/s².
+    pub hand_accel_mps2: f64,
+    /// Radius of the blend from the transport into the descent at the hover point, metres.
+    pub blend_radius_m: f64,
+    /// Fraction of the start rotation still to correct at the hover point; servoed away on the
+    /// way down with the time constant of the aim correction.
+    pub rotation_lag_fraction: f64,
+    /// Oscillation of the aim correction, in half-turns per time constant (0: none).
     pub correction_overshoot: f64,
     /// Axis of the wrist excursion: "x", "y" or "z".
     pub excursion_axis: String,
@@ -248,7 +273,11 @@ impl ParticipantConfig {
             }
         }
         if !(a.infeasibility_scale.is_finite() && a.infeasibility_scale > 0.0) {
-            return Err(bad(origin, "adaptation.infeasibility_scale", "must be positive".into()));
+            return Err(bad(
+                origin,
+                "adaptation.infeasibility_scale",
+                "must be positive".into(),
+            ));
         }
         let s = &self.style;
         for (name, v) in [
@@ -259,6 +288,7 @@ impl ParticipantConfig {
             ("style.hold_secs", s.hold_secs),
             ("style.correction_overshoot", s.correction_overshoot),
             ("style.yaw_keep_fraction", s.yaw_keep_fraction),
+            ("style.rotation_lag_fraction", s.rotation_lag_fraction),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(origin, name, format!("must be zero or positive, got {v}")));
@@ -268,13 +298,19 @@ impl ParticipantConfig {
             ("style.approach_speed_mps", s.approach_speed_mps),
             ("style.insertion_speed_mps", s.insertion_speed_mps),
             ("style.snap_secs", s.snap_secs),
+            ("style.hand_accel_mps2", s.hand_accel_mps2),
+            ("style.blend_radius_m", s.blend_radius_m),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(origin, name, format!("must be positive, got {v}")));
             }
         }
         if !["x", "y", "z"].contains(&s.excursion_axis.as_str()) {
-            return Err(bad(origin, "style.excursion_axis", format!("must be x, y or z, got `{}`", s.excursion_axis)));
+            return Err(bad(
+                origin,
+                "style.excursion_axis",
+                format!("must be x, y or z, got `{}`", s.excursion_axis),
+            ));
         }
         Ok(())
     }
@@ -298,30 +334,47 @@ pub enum MotionPhase {
     Hold,
 }
 
-#[derive(Debug, Clone)]
-struct Segment {
-    t0: f64,
-    t1: f64,
-    from: Pose,
-    to: Pose,
+/// One sample of the planned (tremor-free) grip motion.
+#[derive(Debug, Clone, Copy)]
+struct Knot {
+    grip: Pose,
     phase: MotionPhase,
-    excursion: Option<(DVec3, f64)>,
 }
 
+/// Visual servoing of the aim error near the vial: from `t0` on, the lateral offset goes
+/// from `e0` to `e_final` with time constant `tau` (a proportional correction, gain 1/tau),
+/// oscillating when `omega` > 0 (overshooting corrections).
 #[derive(Debug, Clone, Copy)]
-struct Correction {
+struct LateralCorrection {
     t0: f64,
-    secs: f64,
-    delta_m: DVec3,
+    tau: f64,
+    omega: f64,
+    e0: DVec3,
+    e_final: DVec3,
 }
+
+impl LateralCorrection {
+    /// Offset to add to the planned path (which carries `e0`).
+    fn offset(&self, t: f64) -> DVec3 {
+        if t <= self.t0 {
+            return DVec3::ZERO;
+        }
+        let u = t - self.t0;
+        let remaining = (-u / self.tau).exp() * (self.omega * u).cos();
+        (self.e_final - self.e0) * (1.0 - remaining)
+    }
+}
+
+/// Time step of the planned motion table, seconds.
+const KNOT_SECS: f64 = 0.002;
 
 /// One demonstration's hand motion as a continuous function of time.
 #[derive(Debug, Clone)]
 pub struct HandMotion {
     scene: TaskScene,
     grasp: GraspOffset,
-    segments: Vec<Segment>,
-    corrections: Vec<Correction>,
+    knots: Vec<Knot>,
+    correction: Option<LateralCorrection>,
     tremor: Vec<(DVec3, DVec3, f64, f64)>,
     opening_m: f64,
     /// The traits this demonstration was made with.
@@ -336,30 +389,28 @@ fn min_jerk(s: f64) -> f64 {
 }
 
 impl HandMotion {
+    fn knot_index(&self, t_secs: f64) -> (usize, f64) {
+        let x = (t_secs / KNOT_SECS).max(0.0);
+        let i = (x.floor() as usize).min(self.knots.len().saturating_sub(1));
+        (i, (x - i as f64).clamp(0.0, 1.0))
+    }
+
     /// The phase at time `t_secs`.
     pub fn phase_at(&self, t_secs: f64) -> MotionPhase {
-        self.segments
-            .iter()
-            .find(|s| t_secs < s.t1)
-            .map_or(MotionPhase::Hold, |s| s.phase)
+        let (i, _) = self.knot_index(t_secs);
+        self.knots.get(i).map_or(MotionPhase::Hold, |k| k.phase)
     }
 
     /// The grip pose without tremor.
     fn grip(&self, t: f64) -> Pose {
-        let seg = self
-            .segments
-            .iter()
-            .find(|s| t < s.t1)
-            .or(self.segments.last())
-            .expect("a motion has segments");
-        let s = min_jerk((t - seg.t0) / (seg.t1 - seg.t0).max(1e-9));
-        let mut pose = seg.from.lerp(&seg.to, s);
-        if let Some((axis, amp)) = seg.excursion {
-            let bump = amp * (std::f64::consts::PI * s).sin();
-            pose.rotation = (DQuat::from_axis_angle(axis, bump) * pose.rotation).normalize();
-        }
-        for c in &self.corrections {
-            pose.position_m += c.delta_m * min_jerk((t - c.t0) / c.secs);
+        let (i, s) = self.knot_index(t);
+        let a = self.knots[i].grip;
+        let mut pose = match self.knots.get(i + 1) {
+            Some(b) => a.lerp(&b.grip, s),
+            None => a,
+        };
+        if let Some(c) = &self.correction {
+            pose.position_m += c.offset(t);
         }
         pose
     }
@@ -367,7 +418,7 @@ impl HandMotion {
 
 impl MotionSource for HandMotion {
     fn duration_secs(&self) -> f64 {
-        self.segments.last().map_or(0.0, |s| s.t1)
+        self.knots.len().saturating_sub(1) as f64 * KNOT_SECS
     }
 
     fn sample(&self, t_secs: f64) -> (Pose, Pose, f64) {
@@ -382,6 +433,33 @@ impl MotionSource for HandMotion {
     }
 }
 
+/// A point of the geometric path with its arc length and speed cap.
+#[derive(Debug, Clone, Copy)]
+struct PathPoint {
+    position_m: DVec3,
+    arc_m: f64,
+    cap_mps: f64,
+    phase: MotionPhase,
+}
+
+fn add_point(path: &mut Vec<PathPoint>, p: DVec3, cap_mps: f64, phase: MotionPhase) {
+    let arc_m = path.last().map_or(0.0, |l| l.arc_m + l.position_m.distance(p));
+    path.push(PathPoint {
+        position_m: p,
+        arc_m,
+        cap_mps,
+        phase,
+    });
+}
+
+/// Points every ~0.5 mm from `a` (excluded) to `b`.
+fn add_line(path: &mut Vec<PathPoint>, a: DVec3, b: DVec3, cap_mps: f64, phase: MotionPhase) {
+    let n = ((a.distance(b) / 0.0005).ceil() as usize).max(1);
+    for k in 1..=n {
+        add_point(path, a.lerp(b, k as f64 / n as f64), cap_mps, phase);
+    }
+}
+
 /// A synthetic participant with their current traits.
 #[derive(Debug, Clone)]
 pub struct Participant {
@@ -389,7 +467,6 @@ pub struct Participant {
     pub config: ParticipantConfig,
     current: Traits,
     linear_limit_mps: f64,
-    angular_limit_radps: f64,
     rotation_limit_rad: DVec3,
 }
 
@@ -400,7 +477,6 @@ impl Participant {
             current: config.habits,
             config,
             linear_limit_mps: bench.arm.tcp_speed_limit_mps,
-            angular_limit_radps: bench.arm.tcp_angular_speed_limit_radps,
             rotation_limit_rad: DVec3::from_array(bench.workspace.rotation_limit_deg).map(f64::to_radians),
         }
     }
@@ -411,12 +487,22 @@ impl Participant {
     }
 
     /// Plan one demonstration from `start`.
+    ///
+    /// The grip follows one smooth path: from the start straight towards the hover point above
+    /// the vial, blended (no stop) into the vertical descent through the rim to the bottom.
+    /// Along it the speed rises and falls with the hand's acceleration, capped at `haste`
+    /// times the robot's speed limit during the transport and at the (haste-scaled) approach
+    /// and insertion speeds near the vial. The rotation turns from the start orientation to
+    /// upright over the transport (after an optional snap), with the excursion as a bump.
     pub fn demonstrate(&self, scene: &TaskScene, start: &TaskStart, rng: &mut impl Rng) -> HandMotion {
         let cfg = &self.config;
         let st = &cfg.style;
         // This demonstration's traits: the current ones, varied.
         let vary = Normal::new(0.0, cfg.variability).expect("validated variability");
-        let f = self.current.fields().map(|v| (v * (1.0 + vary.sample(rng))).max(0.0));
+        let f = self
+            .current
+            .fields()
+            .map(|v| (v * (1.0 + vary.sample(rng))).max(0.0));
         let mut tr = Traits::from_fields(f);
         tr.haste = tr.haste.max(0.05);
         tr.correction_secs = tr.correction_secs.max(0.02);
@@ -427,89 +513,148 @@ impl Participant {
         // The pipette upright, keeping part of the start yaw, with a small residual tilt.
         let tilt_sd = Normal::new(0.0, 0.5_f64.to_radians()).expect("constant");
         let yaw = start.pose.euler_xyz_rad().z * st.yaw_keep_fraction;
-        let pipette_target =
-            Pose::from_position_euler(DVec3::ZERO, DVec3::new(tilt_sd.sample(rng), tilt_sd.sample(rng), yaw)).rotation;
+        let pipette_target = Pose::from_position_euler(
+            DVec3::ZERO,
+            DVec3::new(tilt_sd.sample(rng), tilt_sd.sample(rng), yaw),
+        )
+        .rotation;
         let r_target = (pipette_target * grasp.tilt.conjugate()).normalize();
 
-        let mut segments = Vec::new();
-        let mut t = 0.0;
-        let push = |segments: &mut Vec<Segment>, t: &mut f64, secs: f64, from: Pose, to: Pose, phase, exc| {
-            segments.push(Segment {
-                t0: *t,
-                t1: *t + secs,
-                from,
-                to,
-                phase,
-                excursion: exc,
-            });
-            *t += secs;
-        };
+        let mut knots: Vec<Knot> = Vec::new();
         let p0 = start.pose;
-        push(&mut segments, &mut t, st.reaction_secs.max(0.05), p0, p0, MotionPhase::Rest, None);
-        let mut p1 = p0;
+        let hold = |knots: &mut Vec<Knot>, secs: f64, grip: Pose, phase| {
+            let n = (secs / KNOT_SECS).round().max(1.0) as usize;
+            knots.extend(std::iter::repeat_n(Knot { grip, phase }, n));
+        };
+        hold(&mut knots, st.reaction_secs.max(KNOT_SECS), p0, MotionPhase::Rest);
+        let mut r1 = r0;
         if tr.start_snap_fraction > 0.01 {
-            p1.rotation = r0.slerp(r_target, tr.start_snap_fraction).normalize();
-            push(&mut segments, &mut t, st.snap_secs, p0, p1, MotionPhase::Snap, None);
+            r1 = r0.slerp(r_target, tr.start_snap_fraction).normalize();
+            let n = (st.snap_secs / KNOT_SECS).round().max(1.0) as usize;
+            for k in 1..=n {
+                let s = min_jerk(k as f64 / n as f64);
+                knots.push(Knot {
+                    grip: Pose {
+                        position_m: p0.position_m,
+                        rotation: r0.slerp(r1, s).normalize(),
+                    },
+                    phase: MotionPhase::Snap,
+                });
+            }
         }
-        // Hover point with the aim error.
+        // Via points of the grip (the aim error e0 shifts everything near the vial).
         let aim = Normal::new(0.0, tr.aim_error_m.max(1e-9)).expect("finite");
         let e0 = DVec3::new(aim.sample(rng), aim.sample(rng), 0.0);
         let centre = scene.opening_centre_m();
-        let hover_tip = centre + DVec3::new(0.0, 0.0, st.hover_above_rim_m) + e0;
-        let p2 = scene.grip_for_tip(hover_tip, r_target, &grasp);
-        // Transport: min-jerk, peak speed = 1.875 x mean speed = haste x limit.
-        let d_lin = p1.distance_m(&p2);
-        let d_ang = p1.rotation_to(&p2).length();
+        let depth = scene.task.insertion_depth_m + st.extra_depth_m;
+        let grip_at = |tip: DVec3| scene.grip_for_tip(tip, r_target, &grasp).position_m;
+        let hover = grip_at(centre + DVec3::new(0.0, 0.0, st.hover_above_rim_m) + e0);
+        let rim = grip_at(centre + DVec3::new(0.0, 0.0, 0.003) + e0);
+        let bottom = grip_at(centre - DVec3::new(0.0, 0.0, depth) + e0);
+        let v_transport = tr.haste * self.linear_limit_mps;
+        let v_approach = st.approach_speed_mps * tr.haste;
+        let v_insert = st.insertion_speed_mps * tr.haste;
+        let accel = st.hand_accel_mps2 * tr.haste;
+        // The geometric path, ~0.5 mm apart, with a blend of the corner at the hover point.
+        let a_dir = (hover - p0.position_m).normalize_or_zero();
+        let b_dir = (rim - hover).normalize_or_zero();
+        let r = st
+            .blend_radius_m
+            .min(0.4 * p0.position_m.distance(hover))
+            .min(0.4 * hover.distance(rim));
+        let q0 = hover - a_dir * r;
+        let q1 = hover + b_dir * r;
+        let mut path: Vec<PathPoint> = Vec::new();
+        add_point(&mut path, p0.position_m, v_transport, MotionPhase::Transport);
+        add_line(&mut path, p0.position_m, q0, v_transport, MotionPhase::Transport);
+        let transport_end_arc = path.last().map_or(0.0, |p| p.arc_m);
+        let nb = ((2.0 * r / 0.0005).ceil() as usize).max(2);
+        for k in 1..=nb {
+            let u = k as f64 / nb as f64;
+            let p = q0 * (1.0 - u) * (1.0 - u) + hover * 2.0 * u * (1.0 - u) + q1 * u * u;
+            add_point(&mut path, p, v_approach, MotionPhase::Approach);
+        }
+        add_line(&mut path, q1, rim, v_approach, MotionPhase::Approach);
+        add_line(&mut path, rim, bottom, v_insert, MotionPhase::Insertion);
+        // Speed along the path: accelerate from rest, respect the caps, stop at the bottom.
+        let n = path.len();
+        let mut v = vec![0.0_f64; n];
+        for i in 1..n {
+            let ds = path[i].arc_m - path[i - 1].arc_m;
+            v[i] = path[i]
+                .cap_mps
+                .min((v[i - 1] * v[i - 1] + 2.0 * accel * ds).sqrt());
+        }
+        v[n - 1] = 0.0;
+        for i in (0..n - 1).rev() {
+            let ds = path[i + 1].arc_m - path[i].arc_m;
+            v[i] = v[i].min((v[i + 1] * v[i + 1] + 2.0 * accel * ds).sqrt());
+        }
+        // Rotation over the transport: start (after the snap) to upright, plus the excursion.
         let excursion_rad = tr.rotation_excursion_deg.to_radians();
-        let transport_secs = (1.875
-            * (d_lin / (tr.haste * self.linear_limit_mps))
-                .max((d_ang + 2.0 * excursion_rad) / (tr.haste * self.angular_limit_radps)))
-        .max(0.25);
         let axis = match st.excursion_axis.as_str() {
             "x" => DVec3::X,
             "y" => DVec3::Y,
             _ => DVec3::Z,
         };
-        let exc = (excursion_rad > 0.0).then_some((axis, excursion_rad));
-        push(&mut segments, &mut t, transport_secs, p1, p2, MotionPhase::Transport, exc);
-        // Approach: descend to just above the rim while correcting the aim error.
-        let rim_tip = centre + DVec3::new(0.0, 0.0, 0.003) + e0;
-        let p3 = scene.grip_for_tip(rim_tip, r_target, &grasp);
-        let n = st.corrections;
-        // Haste applies to the whole motion: a hurried person also descends and inserts faster.
-        let approach_secs = ((st.hover_above_rim_m - 0.003) / (st.approach_speed_mps * tr.haste))
-            .max(n as f64 * tr.correction_secs * 1.15 + 0.1);
-        let approach_t0 = t;
-        push(&mut segments, &mut t, approach_secs, p2, p3, MotionPhase::Approach, None);
-        let mut corrections = Vec::new();
-        let mut err = e0;
-        for i in 0..n {
-            let next = if i + 1 == n {
-                DVec3::new(aim.sample(rng), aim.sample(rng), 0.0) * 0.08
-            } else {
-                -err * st.correction_overshoot
-            };
-            corrections.push(Correction {
-                t0: approach_t0 + (approach_secs - tr.correction_secs) * (i as f64 + 0.5) / n as f64 * 0.9,
-                secs: tr.correction_secs,
-                delta_m: next - err,
-            });
-            err = next;
+        let rotation_at = |arc: f64| {
+            let f = (arc / transport_end_arc.max(1e-9)).clamp(0.0, 1.0);
+            let base = r1
+                .slerp(r_target, min_jerk(f) * (1.0 - st.rotation_lag_fraction))
+                .normalize();
+            (DQuat::from_axis_angle(axis, excursion_rad * (std::f64::consts::PI * f).sin()) * base)
+                .normalize()
+        };
+        // Time along the path, then resample at the knot step.
+        let mut times = vec![0.0_f64; n];
+        for i in 1..n {
+            let ds = path[i].arc_m - path[i - 1].arc_m;
+            times[i] = times[i - 1] + 2.0 * ds / (v[i] + v[i - 1]).max(1e-6);
         }
-        // Insert and hold.
-        let depth = scene.task.insertion_depth_m + st.extra_depth_m;
-        let bottom_tip = centre - DVec3::new(0.0, 0.0, depth) + e0;
-        let p4 = scene.grip_for_tip(bottom_tip, r_target, &grasp);
-        push(
-            &mut segments,
-            &mut t,
-            (depth + 0.003) / (st.insertion_speed_mps * tr.haste),
-            p3,
-            p4,
-            MotionPhase::Insertion,
-            None,
-        );
-        push(&mut segments, &mut t, st.hold_secs.max(0.05), p4, p4, MotionPhase::Hold, None);
+        let t_offset = knots.len() as f64 * KNOT_SECS;
+        let total = times[n - 1];
+        let mut j = 0usize;
+        let steps = (total / KNOT_SECS).ceil() as usize;
+        let mut approach_t = None;
+        for k in 1..=steps {
+            let t = (k as f64 * KNOT_SECS).min(total);
+            while j + 2 < n && times[j + 1] < t {
+                j += 1;
+            }
+            let u = ((t - times[j]) / (times[j + 1] - times[j]).max(1e-12)).clamp(0.0, 1.0);
+            let pos = path[j].position_m.lerp(path[j + 1].position_m, u);
+            let arc = path[j].arc_m + u * (path[j + 1].arc_m - path[j].arc_m);
+            let phase = path[j + 1].phase;
+            if phase == MotionPhase::Approach && approach_t.is_none() {
+                approach_t = Some(t_offset + t);
+            }
+            // Near the vial the rest of the rotation is servoed away like the aim error.
+            let rotation = match approach_t {
+                Some(t_a) => {
+                    let remaining =
+                        st.rotation_lag_fraction * (-(t_offset + t - t_a) / tr.correction_secs).exp();
+                    r1.slerp(r_target, 1.0 - remaining).normalize()
+                }
+                None => rotation_at(arc),
+            };
+            knots.push(Knot {
+                grip: Pose {
+                    position_m: pos,
+                    rotation,
+                },
+                phase,
+            });
+        }
+        let end = knots.last().map_or(p0, |k| k.grip);
+        hold(&mut knots, st.hold_secs.max(KNOT_SECS), end, MotionPhase::Hold);
+        // Visual servoing of the aim error from the hover point on.
+        let correction = approach_t.map(|t0| LateralCorrection {
+            t0,
+            tau: tr.correction_secs,
+            omega: st.correction_overshoot * std::f64::consts::PI / tr.correction_secs,
+            e0,
+            e_final: DVec3::new(aim.sample(rng), aim.sample(rng), 0.0) * 0.08,
+        });
         // Tremor: three sinusoids per demonstration, 6-11 Hz, random directions.
         let tremor = (0..3)
             .map(|_| {
@@ -532,8 +677,8 @@ impl Participant {
         HandMotion {
             scene: scene.clone(),
             grasp,
-            segments,
-            corrections,
+            knots,
+            correction,
             tremor,
             opening_m: 0.008,
             traits: tr,
@@ -544,7 +689,13 @@ impl Participant {
     /// Learn from the feasibility shown after a demonstration: `step_times_secs[k]` is the
     /// time of step k, `w[k]` its feasibility and `residual[k]` the per-axis residual
     /// (translation 0..3, rotation 3..6) the view shows.
-    pub fn see_feedback(&mut self, motion: &HandMotion, step_times_secs: &[f64], w: &[f64], residual: &[[f64; 6]]) {
+    pub fn see_feedback(
+        &mut self,
+        motion: &HandMotion,
+        step_times_secs: &[f64],
+        w: &[f64],
+        residual: &[[f64; 6]],
+    ) {
         let mut sum = [0.0_f64; 6];
         let mut count = [0usize; 6];
         let mut rot_share = [0.0_f64; 6];
@@ -572,10 +723,17 @@ impl Participant {
             }
         }
         let a = self.config.adaptation;
-        let infeasibility = |i: usize| if count[i] > 0 { sum[i] / count[i] as f64 } else { 0.0 };
+        let infeasibility = |i: usize| {
+            if count[i] > 0 {
+                sum[i] / count[i] as f64
+            } else {
+                0.0
+            }
+        };
         let rate = |u: f64| a.learning_rate * (u / a.infeasibility_scale).min(1.0);
         let share = |i: usize| if sum[i] > 0.0 { rot_share[i] / sum[i] } else { 0.5 };
-        let overall = (0..6).map(|i| sum[i]).sum::<f64>() / (0..6).map(|i| count[i]).sum::<usize>().max(1) as f64;
+        let overall =
+            (0..6).map(|i| sum[i]).sum::<f64>() / (0..6).map(|i| count[i]).sum::<usize>().max(1) as f64;
         let cur = self.current.fields();
         let best = self.config.best.fields();
         // Per trait: how much of the learning rate applies.
@@ -591,7 +749,8 @@ impl Participant {
             rate(transport) * rot,
             rate(infeasibility(1).max(infeasibility(0))),
         ];
-        let next: [f64; 7] = std::array::from_fn(|k| best[k] + (cur[k] - best[k]) * (1.0 - step[k].clamp(0.0, 1.0)));
+        let next: [f64; 7] =
+            std::array::from_fn(|k| best[k] + (cur[k] - best[k]) * (1.0 - step[k].clamp(0.0, 1.0)));
         self.current = Traits::from_fields(next);
     }
 
@@ -628,7 +787,9 @@ mod tests {
     #[test]
     fn bad_participant_file_names_the_field() {
         let text = SHIPPED_PARTICIPANTS[0].1.replacen("haste = ", "haste = -", 1);
-        let err = ParticipantConfig::from_toml_str(&text, "p.toml").unwrap_err().to_string();
+        let err = ParticipantConfig::from_toml_str(&text, "p.toml")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("p.toml") && err.contains("habits.haste"), "{err}");
     }
 
@@ -639,11 +800,15 @@ mod tests {
         let mut rng = rand::rngs::StdRng::seed_from_u64(3);
         for cfg in ParticipantConfig::shipped() {
             let mut p = Participant::new(cfg, &bench);
-            let start = scene.random_start(&mut rng);
+            let start = scene.random_demonstration_start(&mut rng);
             let m = p.demonstrate(&scene, &start, &mut rng);
             let (_, tip, _) = m.sample(m.duration_secs());
             let c = scene.opening_centre_m();
-            assert!(tip.position_m.z < c.z - scene.task.insertion_depth_m, "{}: {tip:?}", p.config.name);
+            assert!(
+                tip.position_m.z < c.z - scene.task.insertion_depth_m,
+                "{}: {tip:?}",
+                p.config.name
+            );
             let before = p.current();
             p.no_feedback();
             assert_eq!(p.current(), before, "no feedback, no change from the habits");

@@ -48,8 +48,16 @@ impl<'a, M: MotionSource> SimTracker<'a, M> {
     fn noisy(&mut self, pose: Pose) -> HwResult<Pose> {
         let pos = Normal::new(0.0, self.cfg.position_noise_m).map_err(noise_err)?;
         let rot = Normal::new(0.0, self.cfg.rotation_noise_deg.to_radians()).map_err(noise_err)?;
-        let dp = DVec3::new(pos.sample(&mut self.rng), pos.sample(&mut self.rng), pos.sample(&mut self.rng));
-        let dr = DVec3::new(rot.sample(&mut self.rng), rot.sample(&mut self.rng), rot.sample(&mut self.rng));
+        let dp = DVec3::new(
+            pos.sample(&mut self.rng),
+            pos.sample(&mut self.rng),
+            pos.sample(&mut self.rng),
+        );
+        let dr = DVec3::new(
+            rot.sample(&mut self.rng),
+            rot.sample(&mut self.rng),
+            rot.sample(&mut self.rng),
+        );
         Ok(Pose {
             position_m: pose.position_m + dp,
             rotation: (DQuat::from_scaled_axis(dr) * pose.rotation).normalize(),
@@ -98,8 +106,16 @@ impl<M: MotionSource> PoseTracker for SimTracker<'_, M> {
         let t = self.frame as f64 / self.cfg.rate_hz;
         self.frame += 1;
         let (interface, pipette, opening) = self.source.sample(t);
-        let interface = if self.tracked(0) { Some(self.noisy(interface)?) } else { None };
-        let pipette = if self.tracked(1) { Some(self.noisy(pipette)?) } else { None };
+        let interface = if self.tracked(0) {
+            Some(self.noisy(interface)?)
+        } else {
+            None
+        };
+        let pipette = if self.tracked(1) {
+            Some(self.noisy(pipette)?)
+        } else {
+            None
+        };
         let g = Normal::new(0.0, self.cfg.gripper_noise_m).map_err(noise_err)?;
         Ok(Some(TrackerFrame {
             time_secs: t,
