@@ -183,21 +183,14 @@ impl BenchConfig {
 
     /// Parse and validate TOML; `origin` names the source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> HwResult<Self> {
-        let cfg: Self = toml::from_str(text).map_err(|e| HwError::ConfigFile {
-            path: origin.to_owned(),
-            reason: e.to_string(),
-        })?;
+        let cfg: Self = parse_toml(text, origin)?;
         cfg.validate()?;
         Ok(cfg)
     }
 
     /// Read, parse and validate a TOML file.
     pub fn load(path: &Path) -> HwResult<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| HwError::ConfigFile {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        Self::from_toml_str(&text, &path.display().to_string())
+        Self::from_toml_str(&read_config_file(path)?, &path.display().to_string())
     }
 
     /// Check every field; the error names the first bad one.
@@ -384,6 +377,22 @@ impl BenchConfig {
     pub fn servo_steps_per_control(&self) -> usize {
         (self.arm.control_period_secs / self.arm.servo_period_secs).round() as usize
     }
+}
+
+/// Deserialize TOML; a syntax error or an unknown field names `origin`.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> HwResult<T> {
+    toml::from_str(text).map_err(|e| HwError::ConfigFile {
+        path: origin.to_owned(),
+        reason: e.to_string(),
+    })
+}
+
+/// Read a configuration file; the error names it.
+pub(crate) fn read_config_file(path: &Path) -> HwResult<String> {
+    std::fs::read_to_string(path).map_err(|e| HwError::ConfigFile {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })
 }
 
 fn invalid(field: &str, reason: impl Into<String>) -> HwError {

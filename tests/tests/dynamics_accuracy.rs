@@ -2,34 +2,11 @@
 //! (a small configuration, seconds on a CPU), and check their accuracy on held-out
 //! trajectories against the scale of the motion itself.
 
-use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
-use fabco_learning::backend::{self, BackendChoice};
-use fabco_learning::collect::collect_random_motion;
-use fabco_learning::dynamics::{DynamicsSettings, FdmTarget};
-use fabco_learning::{DynamicsKind, DynamicsModel, TrainSettings};
+use fabco_tests::dynamics::{SmallDynamics, small_dynamics};
 
 #[test]
 fn dynamics_models_learn_the_simulated_arm() {
-    let cfg = BenchConfig::default_sim();
-    let mut arm = sim_bench(&cfg).expect("sim");
-    let data =
-        collect_random_motion(&mut arm, &RandomMotion::new(&cfg), 150, 5, &mut |_| {}).expect("collect");
-    let (train, val) = data.split(0.2, 0).expect("split");
-    let b = backend::select(BackendChoice::Cpu).expect("cpu");
-    let settings = |seed| DynamicsSettings {
-        hidden: vec![128, 128],
-        train: TrainSettings {
-            epochs: 25,
-            batch_size: 256,
-            learning_rate: 2e-3,
-            seed,
-        },
-        fdm_target: FdmTarget::Delta,
-    };
-    let idm =
-        DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &b, &mut |_| {}).expect("idm");
-    let fdm =
-        DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &settings(2), &b, &mut |_| {}).expect("fdm");
+    let SmallDynamics { idm, fdm, val } = small_dynamics(150, 5);
     let ei = idm.evaluate(&val).expect("eval idm");
     let ef = fdm.evaluate(&val).expect("eval fdm");
     println!(

@@ -5,16 +5,15 @@
 use std::sync::OnceLock;
 
 use fabco_hw::sim::{MotionSource, Participant, ParticipantConfig, SimTracker, capture_demonstration};
-use fabco_hw::{BenchConfig, HwError, Pose, PoseLimits, RandomMotion, RobotTrajectory, TaskScene, sim_bench};
+use fabco_hw::{BenchConfig, HwError, Pose, PoseLimits, RobotTrajectory, TaskScene};
 use fabco_learning::backend::{self, BackendChoice};
-use fabco_learning::collect::collect_random_motion;
-use fabco_learning::dynamics::{DynamicsSettings, FdmTarget};
 use fabco_learning::feasibility::FeasibilityReport;
 use fabco_learning::train::{fit, fit_weighted, weighted_l1_of};
 use fabco_learning::{
-    DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, Method, MlpConfig, Policy,
-    PolicyData, PolicySettings, Samples, TrainSettings, evaluate_policy, trial_starts,
+    FeasibilityModel, FeasibilitySettings, Method, MlpConfig, Policy, PolicyData, PolicySettings, Samples,
+    TrainSettings, evaluate_policy, trial_starts,
 };
+use fabco_tests::dynamics::small_dynamics;
 use rand::SeedableRng;
 
 struct Trained {
@@ -25,29 +24,10 @@ struct Trained {
 fn trained() -> &'static Trained {
     static T: OnceLock<Trained> = OnceLock::new();
     T.get_or_init(|| {
-        let cfg = BenchConfig::default_sim();
-        let mut arm = sim_bench(&cfg).expect("sim");
-        let data =
-            collect_random_motion(&mut arm, &RandomMotion::new(&cfg), 150, 11, &mut |_| {}).expect("collect");
-        let (train, val) = data.split(0.2, 0).expect("split");
-        let b = backend::select(BackendChoice::Cpu).expect("cpu");
-        let settings = |seed| DynamicsSettings {
-            hidden: vec![128, 128],
-            train: TrainSettings {
-                epochs: 25,
-                batch_size: 256,
-                learning_rate: 2e-3,
-                seed,
-            },
-            fdm_target: FdmTarget::Delta,
-        };
-        let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &b, &mut |_| {})
-            .expect("idm");
-        let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &settings(2), &b, &mut |_| {})
-            .expect("fdm");
+        let d = small_dynamics(150, 11);
         Trained {
-            scorer: FeasibilityModel::new(idm, fdm, FeasibilitySettings::default()).expect("scorer"),
-            val,
+            scorer: FeasibilityModel::new(d.idm, d.fdm, FeasibilitySettings::default()).expect("scorer"),
+            val: d.val,
         }
     })
 }

@@ -35,7 +35,7 @@ use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use crate::config::BenchConfig;
+use crate::config::{BenchConfig, parse_toml, read_config_file};
 use crate::error::{HwError, HwResult};
 use crate::pose::Pose;
 use crate::sim::mocap::MotionSource;
@@ -227,21 +227,14 @@ fn bad(origin: &str, field: &str, reason: String) -> HwError {
 impl ParticipantConfig {
     /// Parse and validate; `origin` names the source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> HwResult<Self> {
-        let cfg: Self = toml::from_str(text).map_err(|e| HwError::ConfigFile {
-            path: origin.to_owned(),
-            reason: e.to_string(),
-        })?;
+        let cfg: Self = parse_toml(text, origin)?;
         cfg.validate(origin)?;
         Ok(cfg)
     }
 
     /// Read a participant file.
     pub fn load(path: &Path) -> HwResult<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| HwError::ConfigFile {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        Self::from_toml_str(&text, &path.display().to_string())
+        Self::from_toml_str(&read_config_file(path)?, &path.display().to_string())
     }
 
     /// The four shipped participants.
