@@ -80,6 +80,10 @@ struct StudyArgs {
     /// preset and seed.
     #[arg(long)]
     retrain_dynamics: bool,
+    /// Action labels of the policies: idm (the method) or finite-difference (a diagnostic:
+    /// the demonstrated velocities themselves, an upper bound no real bench has).
+    #[arg(long, default_value = "idm")]
+    labels: String,
 }
 
 #[derive(Args, Debug)]
@@ -507,6 +511,7 @@ fn study(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice) -> Result<()
         participants,
         feasibility,
         dynamics_cache: Some(dynamics_dir),
+        labels: a.labels.parse()?,
     };
     let bar = progress(1, "study");
     let mut current = String::new();

@@ -27,7 +27,7 @@ pub use feasibility::{
     FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration,
 };
 pub use mlp::{Mlp, MlpConfig};
-pub use policy::{Method, Policy, PolicyData, PolicySettings};
+pub use policy::{LabelSource, Method, Policy, PolicyData, PolicySettings};
 pub use presets::DynamicsPreset;
 pub use study::{StudyConfig, StudyPreset, StudyResults, run_study};
 pub use train::{EpochReport, TrainHistory, TrainSettings};

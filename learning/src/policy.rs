@@ -95,6 +95,33 @@ pub struct PolicySettings {
     pub validation_fraction: f64,
 }
 
+/// Where the action labels of policy learning come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LabelSource {
+    /// The IDM's action for each demonstrated transition (the method of the paper).
+    #[default]
+    Idm,
+    /// The demonstrated velocity itself, `(p_{t+1} - p_t) / dt` (a diagnostic only: it shows
+    /// what the policies could reach with perfect action labels; a real bench has no such labels
+    /// for a human hand, which is why the method needs the IDM).
+    FiniteDifference,
+}
+
+impl std::str::FromStr for LabelSource {
+    type Err = LearningError;
+    fn from_str(s: &str) -> LearningResult<Self> {
+        match s {
+            "idm" => Ok(Self::Idm),
+            "finite-difference" => Ok(Self::FiniteDifference),
+            other => Err(LearningError::InvalidSetting {
+                field: "labels".into(),
+                reason: format!("`{other}` (use idm or finite-difference)"),
+            }),
+        }
+    }
+}
+
 /// Rows for policy learning: (state, IDM action, weight), from valid transitions only.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PolicyData {
@@ -114,6 +141,16 @@ impl PolicyData {
         demos: &[Demonstration],
         reports: &[FeasibilityReport],
         weighted: bool,
+    ) -> LearningResult<Self> {
+        Self::from_demonstrations_with(demos, reports, weighted, LabelSource::Idm)
+    }
+
+    /// [`PolicyData::from_demonstrations`] with the labels from `labels`.
+    pub fn from_demonstrations_with(
+        demos: &[Demonstration],
+        reports: &[FeasibilityReport],
+        weighted: bool,
+        labels: LabelSource,
     ) -> LearningResult<Self> {
         if demos.len() != reports.len() {
             return Err(LearningError::Dimension {
@@ -136,7 +173,14 @@ impl PolicyData {
                     continue;
                 }
                 out.states.push(d.state(t));
-                out.actions.push(r.idm_actions[t]);
+                out.actions.push(match labels {
+                    LabelSource::Idm => r.idm_actions[t],
+                    LabelSource::FiniteDifference => {
+                        let a = fabco_hw::Pose::from_pose6(&d.interface[t])?;
+                        let b = fabco_hw::Pose::from_pose6(&d.interface[t + 1])?;
+                        fabco_hw::Twist::between(&a, &b, d.control_period_secs).to_array()
+                    }
+                });
                 out.weights.push(if weighted { r.transition_w[t] } else { 1.0 });
                 out.demonstration.push(i);
             }

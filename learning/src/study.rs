@@ -17,7 +17,7 @@ use crate::dynamics::{DynamicsEval, DynamicsKind, DynamicsModel};
 use crate::error::{LearningError, LearningResult, io_err};
 use crate::evaluate::{Rollout, evaluate_policy, trial_starts};
 use crate::feasibility::{FeasibilityModel, FeasibilityReport, FeasibilitySettings, SigmaCalibration};
-use crate::policy::{Method, PAPER_POLICY_HIDDEN, Policy, PolicyData, PolicySettings};
+use crate::policy::{LabelSource, Method, PAPER_POLICY_HIDDEN, Policy, PolicyData, PolicySettings};
 use crate::presets::DynamicsPreset;
 use crate::stats::{Proportion, WelchTest, mean_sd, welch_t_test, wilson_interval};
 use crate::train::TrainSettings;
@@ -85,6 +85,8 @@ pub struct StudyConfig {
     /// Folder for the robot data and the trained IDM/FDM: reused when it holds models made
     /// with the same bench, dynamics preset and seed, else (re)made and saved there.
     pub dynamics_cache: Option<PathBuf>,
+    /// Action labels of the policies (the IDM; finite differences only as a diagnostic).
+    pub labels: LabelSource,
 }
 
 /// File in the dynamics cache that says what its models were made from.
@@ -237,6 +239,8 @@ pub struct StudyResults {
     pub backend: String,
     /// Feasibility settings used.
     pub feasibility: FeasibilitySettings,
+    /// Where the policies' action labels came from.
+    pub labels: LabelSource,
     /// Held-out errors of the IDM and FDM.
     pub dynamics_eval: Vec<DynamicsEval>,
     /// sigma_w from data.
@@ -417,7 +421,7 @@ pub fn run_study(
                 .collect();
             let demos: Vec<Demonstration> = recs.iter().map(|d| d.demonstration.clone()).collect();
             let reports: Vec<FeasibilityReport> = recs.iter().map(|d| d.feasibility.clone()).collect();
-            let data = PolicyData::from_demonstrations(&demos, &reports, method.weighted())?;
+            let data = PolicyData::from_demonstrations_with(&demos, &reports, method.weighted(), cfg.labels)?;
             on_event(StudyEvent::Stage(format!(
                 "{}: training {} on {} rows",
                 pc.name,
@@ -510,6 +514,7 @@ pub fn run_study(
         seed: cfg.seed,
         backend: backend.description.clone(),
         feasibility: cfg.feasibility,
+        labels: cfg.labels,
         dynamics_eval,
         calibration,
         robot_mean_w,
@@ -561,6 +566,12 @@ impl StudyResults {
             "# FABCO simulated study (preset `{}`, seed {}, backend {})\n",
             self.preset, self.seed, self.backend
         );
+        if self.labels != LabelSource::Idm {
+            let _ = writeln!(
+                s,
+                "**Diagnostic run: policy labels are the demonstrated velocities (finite differences), not the IDM's.**\n"
+            );
+        }
         let _ = writeln!(
             s,
             "## Table I: success rate (%) per participant and method, 95 % Wilson interval\n"

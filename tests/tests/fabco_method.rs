@@ -229,3 +229,48 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
     let again = evaluate_policy(&policy, &bench, &starts, 0).expect("rollouts");
     assert_eq!(rollouts, again);
 }
+
+#[test]
+fn finite_difference_labels_are_the_demonstrated_velocity() {
+    let t = trained();
+    let bench = BenchConfig::default_sim();
+    let scene = TaskScene::new(&bench);
+    let person = Participant::new(ParticipantConfig::shipped().remove(1), &bench);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(21);
+    let start = scene.random_demonstration_start(&mut rng);
+    let motion = person.demonstrate(&scene, &start, &mut rng);
+    let demo = (0..10)
+        .find_map(|s| capture_demonstration(&motion, &bench, s).ok())
+        .expect("a take");
+    let report = t
+        .scorer
+        .score(&demo.interface, Some(&demo.tracked))
+        .expect("score");
+    let idm =
+        PolicyData::from_demonstrations(std::slice::from_ref(&demo), std::slice::from_ref(&report), false)
+            .expect("data");
+    let fd = PolicyData::from_demonstrations_with(
+        std::slice::from_ref(&demo),
+        std::slice::from_ref(&report),
+        false,
+        fabco_learning::LabelSource::FiniteDifference,
+    )
+    .expect("data");
+    assert_eq!(idm.states, fd.states);
+    assert_eq!(
+        idm.actions,
+        report
+            .idm_actions
+            .iter()
+            .zip(&report.valid)
+            .filter(|(_, v)| **v)
+            .map(|(a, _)| *a)
+            .collect::<Vec<_>>()
+    );
+    // Row 0 is transition 0 when it is valid: the x velocity is the x step over the period.
+    if report.valid[0] {
+        let v = (demo.interface[1][0] - demo.interface[0][0]) / demo.control_period_secs;
+        assert!((fd.actions[0][0] - v).abs() < 1e-12);
+    }
+    assert!("bogus".parse::<fabco_learning::LabelSource>().is_err());
+}
