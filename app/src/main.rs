@@ -465,7 +465,7 @@ fn demo(bench: &BenchConfig) -> Result<()> {
         );
     }
     println!(
-        "\nnext: fabco collect --preset quick && fabco train-dynamics --preset quick && fabco eval-dynamics --preset quick"
+        "\nnext: fabco study --preset smoke   (the whole paper in seconds; --preset quick: ~12 min)\n      fabco collect --preset quick && fabco train-dynamics --preset quick && fabco eval-dynamics --preset quick"
     );
     Ok(())
 }
