@@ -305,30 +305,26 @@ mod tests {
         }
     }
 
+    /// Lower the tip 2 mm per step from 30 mm above the rim at (centre + dx, rotation) until
+    /// the monitor decides.
+    fn descend(s: &TaskScene, dx_m: f64, rotation: DQuat) -> Option<Outcome> {
+        let c = s.opening_centre_m();
+        let mut m = s.monitor();
+        (0..40).find_map(|k| {
+            let tip = Pose {
+                position_m: DVec3::new(c.x + dx_m, c.y, c.z + 0.03 - 0.002 * k as f64),
+                rotation,
+            };
+            m.update(&tip).cloned()
+        })
+    }
+
     #[test]
     fn straight_insertion_succeeds_and_rim_hit_fails() {
         let s = scene();
-        let c = s.opening_centre_m();
-        let mut m = s.monitor();
-        let mut out = None;
-        for k in 0..40 {
-            let z = c.z + 0.03 - 0.002 * k as f64;
-            if let Some(o) = m.update(&upright_tip(c.x + 0.002, c.y, z)) {
-                out = Some(o.clone());
-                break;
-            }
-        }
+        let out = descend(&s, 0.002, DQuat::IDENTITY);
         assert!(matches!(out, Some(Outcome::Success { .. })), "{out:?}");
-
-        let mut m = s.monitor();
-        let mut out = None;
-        for k in 0..40 {
-            let z = c.z + 0.03 - 0.002 * k as f64;
-            if let Some(o) = m.update(&upright_tip(c.x + 0.009, c.y, z)) {
-                out = Some(o.clone());
-                break;
-            }
-        }
+        let out = descend(&s, 0.009, DQuat::IDENTITY);
         assert!(matches!(out, Some(Outcome::MissedOpening { .. })), "{out:?}");
     }
 
@@ -336,19 +332,7 @@ mod tests {
     fn tilted_arrival_and_timeout_fail() {
         let s = scene();
         let c = s.opening_centre_m();
-        let mut m = s.monitor();
-        let tilted = DQuat::from_rotation_x(10f64.to_radians());
-        let mut out = None;
-        for k in 0..40 {
-            let p = Pose {
-                position_m: DVec3::new(c.x, c.y, c.z + 0.03 - 0.002 * k as f64),
-                rotation: tilted,
-            };
-            if let Some(o) = m.update(&p) {
-                out = Some(o.clone());
-                break;
-            }
-        }
+        let out = descend(&s, 0.0, DQuat::from_rotation_x(10f64.to_radians()));
         assert!(matches!(out, Some(Outcome::TooTilted { .. })), "{out:?}");
         let mut m = s.monitor();
         let mut last = None;

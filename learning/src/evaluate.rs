@@ -4,10 +4,9 @@
 //!
 //! All trials of a policy run in lockstep so that the policy sees one batch per control step.
 
+use fabco_hw::sim::PoseNoise;
 use fabco_hw::{BenchConfig, Outcome, Pose, Pose6, RobotArm, TaskScene, TaskStart, Twist, sim_bench};
-use glam::{DQuat, DVec3};
 use rand::SeedableRng;
-use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::error::LearningResult;
@@ -45,31 +44,14 @@ pub fn evaluate_policy(
 ) -> LearningResult<Vec<Rollout>> {
     let scene = TaskScene::new(bench);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let pos_noise = Normal::new(0.0, bench.mocap.position_noise_m).map_err(|e| noise_setting(&e))?;
-    let rot_noise =
-        Normal::new(0.0, bench.mocap.rotation_noise_deg.to_radians()).map_err(|e| noise_setting(&e))?;
-    let observe = |tcp: &Pose, start: &TaskStart, rng: &mut rand::rngs::StdRng| -> Pose {
-        let p = scene.pipette_pose(tcp, &start.grasp);
-        let dp = DVec3::new(
-            pos_noise.sample(rng),
-            pos_noise.sample(rng),
-            pos_noise.sample(rng),
-        );
-        let dr = DVec3::new(
-            rot_noise.sample(rng),
-            rot_noise.sample(rng),
-            rot_noise.sample(rng),
-        );
-        Pose {
-            position_m: p.position_m + dp,
-            rotation: (DQuat::from_scaled_axis(dr) * p.rotation).normalize(),
-        }
+    let noise = PoseNoise::new(&bench.mocap)?;
+    let observe = |tcp: &Pose, start: &TaskStart, rng: &mut rand::rngs::StdRng| {
+        noise.apply(&scene.pipette_pose(tcp, &start.grasp), rng)
     };
     struct Trial {
         arm: fabco_hw::SafeArm<fabco_hw::SimArm>,
         monitor: fabco_hw::InsertionMonitor,
         rollout: Rollout,
-        pipette: Pose,
         done: bool,
     }
     let mut trials = Vec::with_capacity(starts.len());
@@ -89,7 +71,6 @@ pub fn evaluate_policy(
                 sent: Vec::new(),
                 outcome: Outcome::Timeout { max_depth_m: 0.0 },
             },
-            pipette,
             done: false,
         });
     }
@@ -125,9 +106,9 @@ pub fn evaluate_policy(
             t.rollout.sent.push(sent.to_array());
             t.arm.step()?;
             let tcp = t.arm.tcp_pose()?;
-            t.pipette = observe(&tcp, &starts[i], &mut rng);
+            let pipette = observe(&tcp, &starts[i], &mut rng);
             t.rollout.tcp.push(tcp.to_pose6());
-            t.rollout.pipette.push(t.pipette.to_pose6());
+            t.rollout.pipette.push(pipette.to_pose6());
             // The success test uses the true pipette pose, not the observed one.
             let truth = scene.pipette_pose(&tcp, &starts[i].grasp);
             if let Some(o) = t.monitor.update(&truth) {
@@ -147,11 +128,4 @@ pub fn evaluate_policy(
         fabco_hw::unwrap_angles(&mut t.rollout.pipette);
     }
     Ok(trials.into_iter().map(|t| t.rollout).collect())
-}
-
-fn noise_setting(e: &rand_distr::NormalError) -> crate::error::LearningError {
-    crate::error::LearningError::InvalidSetting {
-        field: "mocap noise".into(),
-        reason: e.to_string(),
-    }
 }

@@ -159,8 +159,17 @@ impl PolicyData {
                 got: reports.len(),
             });
         }
+        Self::from_pairs(demos.iter().zip(reports), weighted, labels)
+    }
+
+    /// Build from (demonstration, its feasibility) pairs, numbered in order.
+    pub fn from_pairs<'a>(
+        pairs: impl IntoIterator<Item = (&'a Demonstration, &'a FeasibilityReport)>,
+        weighted: bool,
+        labels: LabelSource,
+    ) -> LearningResult<Self> {
         let mut out = Self::default();
-        for (i, (d, r)) in demos.iter().zip(reports).enumerate() {
+        for (i, (d, r)) in pairs.into_iter().enumerate() {
             if r.transition_w.len() + 1 != d.len() {
                 return Err(LearningError::Dimension {
                     what: format!("feasibility of demonstration {i}"),
@@ -237,8 +246,10 @@ impl Policy {
         backend: &SelectedBackend,
         on_epoch: &mut dyn FnMut(&EpochReport),
     ) -> LearningResult<Self> {
-        let n_demos = data.demonstration.iter().copied().max().map_or(0, |m| m + 1);
-        let mut ids: Vec<usize> = (0..n_demos).filter(|i| data.demonstration.contains(i)).collect();
+        let mut ids = data.demonstration.clone();
+        ids.sort_unstable();
+        ids.dedup();
+        let n_demos = ids.last().map_or(0, |m| m + 1);
         if ids.len() < 2 {
             return Err(LearningError::NotEnoughData(format!(
                 "{} usable demonstrations; a policy needs at least 2 (one for validation)",

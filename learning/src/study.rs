@@ -245,8 +245,6 @@ pub struct StudyResults {
     pub dynamics_eval: Vec<DynamicsEval>,
     /// sigma_w from data.
     pub calibration: SigmaCalibration,
-    /// Mean w of the robot's held-out trajectories.
-    pub robot_mean_w: f64,
     /// Every demonstration.
     pub demonstrations: Vec<DemoRecord>,
     /// Every rollout.
@@ -288,12 +286,13 @@ pub fn run_study(
         .dynamics_cache
         .as_deref()
         .and_then(|dir| cached_dynamics(dir, &key, &backend.device));
-    let (idm, fdm, data) = match cached {
-        Some(v) => {
+    let (idm, fdm, val) = match cached {
+        Some((idm, fdm, data)) => {
             on_event(StudyEvent::Stage(
                 "reusing the cached robot data and IDM/FDM".into(),
             ));
-            v
+            let (_, val) = data.split(p.dynamics.validation_fraction, cfg.seed)?;
+            (idm, fdm, val)
         }
         None => {
             on_event(StudyEvent::Stage(format!(
@@ -309,27 +308,19 @@ pub fn run_study(
                 &mut |_| {},
             )?;
             let (train, val) = data.split(p.dynamics.validation_fraction, cfg.seed)?;
-            let mut models = Vec::new();
-            for (kind, settings) in [
-                (DynamicsKind::Idm, &p.dynamics.idm),
-                (DynamicsKind::Fdm, &p.dynamics.fdm),
-            ] {
-                on_event(StudyEvent::Stage(format!(
-                    "training the {}",
-                    kind.stem().to_uppercase()
-                )));
+            let mut train_model = |kind: DynamicsKind, settings| {
                 let what = kind.stem().to_uppercase();
-                let model = DynamicsModel::train(kind, &train, &val, settings, backend, &mut |r| {
+                on_event(StudyEvent::Stage(format!("training the {what}")));
+                DynamicsModel::train(kind, &train, &val, settings, backend, &mut |r| {
                     on_event(StudyEvent::Epoch {
                         what: what.clone(),
                         epoch: r.epoch,
                         epochs: r.epochs,
                     });
-                })?;
-                models.push(model);
-            }
-            let fdm = models.pop().expect("two models");
-            let idm = models.pop().expect("two models");
+                })
+            };
+            let idm = train_model(DynamicsKind::Idm, &p.dynamics.idm)?;
+            let fdm = train_model(DynamicsKind::Fdm, &p.dynamics.fdm)?;
             if let Some(dir) = &cfg.dynamics_cache {
                 idm.save(dir)?;
                 fdm.save(dir)?;
@@ -337,17 +328,13 @@ pub fn run_study(
                 let key_path = dir.join(CACHE_KEY_FILE);
                 std::fs::write(&key_path, &key).map_err(io_err(&key_path))?;
             }
-            (idm, fdm, data)
+            (idm, fdm, val)
         }
     };
-    let (_, val) = data.split(p.dynamics.validation_fraction, cfg.seed)?;
     let dynamics_eval = vec![idm.evaluate(&val)?, fdm.evaluate(&val)?];
     let scorer = FeasibilityModel::new(idm, fdm, cfg.feasibility)?;
+    // Scores the robot's held-out motion once: the calibration also reports its mean w.
     let calibration = scorer.calibrate_sigma_w(&val, 0.95, 0.5)?;
-    let robot_reports =
-        scorer.score_many(&val.iter().map(|t| (t.poses.as_slice(), None)).collect::<Vec<_>>())?;
-    let robot_mean_w =
-        robot_reports.iter().map(FeasibilityReport::mean_w).sum::<f64>() / robot_reports.len() as f64;
 
     // 2. Demonstrations.
     let scene = TaskScene::new(bench);
@@ -415,13 +402,16 @@ pub fn run_study(
     let mut policies = Vec::new();
     for pc in &cfg.participants {
         for method in Method::ALL {
-            let recs: Vec<&DemoRecord> = demonstrations
-                .iter()
-                .filter(|d| d.participant == pc.name && d.feedback == method.uses_feedback_demonstrations())
-                .collect();
-            let demos: Vec<Demonstration> = recs.iter().map(|d| d.demonstration.clone()).collect();
-            let reports: Vec<FeasibilityReport> = recs.iter().map(|d| d.feasibility.clone()).collect();
-            let data = PolicyData::from_demonstrations_with(&demos, &reports, method.weighted(), cfg.labels)?;
+            let data = PolicyData::from_pairs(
+                demonstrations
+                    .iter()
+                    .filter(|d| {
+                        d.participant == pc.name && d.feedback == method.uses_feedback_demonstrations()
+                    })
+                    .map(|d| (&d.demonstration, &d.feasibility)),
+                method.weighted(),
+                cfg.labels,
+            )?;
             on_event(StudyEvent::Stage(format!(
                 "{}: training {} on {} rows",
                 pc.name,
@@ -517,7 +507,6 @@ pub fn run_study(
         labels: cfg.labels,
         dynamics_eval,
         calibration,
-        robot_mean_w,
         demonstrations,
         policies,
         table1,

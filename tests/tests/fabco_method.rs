@@ -167,7 +167,8 @@ fn demonstrations_with_long_dropouts_are_rejected_and_short_ones_kept() {
     // Occlusions that start often and last long (0.4 s on average).
     bench.mocap.dropout_start_probability = 0.02;
     bench.mocap.dropout_mean_frames = 50.0;
-    let mut tracker = SimTracker::new(&motion, &bench.mocap, rand::rngs::StdRng::seed_from_u64(2));
+    let mut tracker =
+        SimTracker::new(&motion, &bench.mocap, rand::rngs::StdRng::seed_from_u64(2)).expect("tracker");
     let err = fabco_hw::record_demonstration(&mut tracker, 0.1, &bench.mocap).unwrap_err();
     assert!(matches!(err, HwError::DemonstrationRejected(_)), "{err}");
     println!("{err}");

@@ -460,17 +460,15 @@ pub struct Participant {
     pub config: ParticipantConfig,
     current: Traits,
     linear_limit_mps: f64,
-    rotation_limit_rad: DVec3,
 }
 
 impl Participant {
-    /// A participant at the bench `bench` (they were told its speed and angle limits).
+    /// A participant at the bench `bench` (they were told its speed limit).
     pub fn new(config: ParticipantConfig, bench: &BenchConfig) -> Self {
         Self {
             current: config.habits,
             config,
             linear_limit_mps: bench.arm.tcp_speed_limit_mps,
-            rotation_limit_rad: DVec3::from_array(bench.workspace.rotation_limit_deg).map(f64::to_radians),
         }
     }
 
@@ -753,11 +751,6 @@ impl Participant {
         let cur = self.current.fields();
         let habits = self.config.habits.fields();
         self.current = Traits::from_fields(std::array::from_fn(|k| cur[k] + (habits[k] - cur[k]) * r));
-    }
-
-    /// The rotation limits they were told about (for reports).
-    pub fn rotation_limit_rad(&self) -> DVec3 {
-        self.rotation_limit_rad
     }
 }
 

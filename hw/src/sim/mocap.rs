@@ -19,11 +19,42 @@ pub trait MotionSource {
     fn sample(&self, t_secs: f64) -> (Pose, Pose, f64);
 }
 
+/// The measurement noise of the motion-capture system on a rigid-body pose: Gaussian on each
+/// position axis and a small Gaussian rotation vector (workspace frame).
+#[derive(Debug, Clone, Copy)]
+pub struct PoseNoise {
+    position_m: Normal<f64>,
+    rotation_rad: Normal<f64>,
+}
+
+impl PoseNoise {
+    /// The noise of `cfg`; a negative or non-finite standard deviation is an error.
+    pub fn new(cfg: &MocapConfig) -> HwResult<Self> {
+        Ok(Self {
+            position_m: Normal::new(0.0, cfg.position_noise_m).map_err(noise_err)?,
+            rotation_rad: Normal::new(0.0, cfg.rotation_noise_deg.to_radians()).map_err(noise_err)?,
+        })
+    }
+
+    /// `pose` as the cameras would measure it.
+    pub fn apply(&self, pose: &Pose, rng: &mut impl Rng) -> Pose {
+        let mut draw = |d: &Normal<f64>| DVec3::new(d.sample(rng), d.sample(rng), d.sample(rng));
+        let dp = draw(&self.position_m);
+        let dr = draw(&self.rotation_rad);
+        Pose {
+            position_m: pose.position_m + dp,
+            rotation: (DQuat::from_scaled_axis(dr) * pose.rotation).normalize(),
+        }
+    }
+}
+
 /// The simulated tracker for one take.
 #[derive(Debug)]
 pub struct SimTracker<'a, M> {
     source: &'a M,
     cfg: MocapConfig,
+    noise: PoseNoise,
+    gripper_noise_m: Normal<f64>,
     rng: StdRng,
     frame: usize,
     frames: usize,
@@ -33,34 +64,17 @@ pub struct SimTracker<'a, M> {
 
 impl<'a, M: MotionSource> SimTracker<'a, M> {
     /// Track `source` with the noise and dropouts of `cfg`, seeded.
-    pub fn new(source: &'a M, cfg: &MocapConfig, rng: StdRng) -> Self {
+    pub fn new(source: &'a M, cfg: &MocapConfig, rng: StdRng) -> HwResult<Self> {
         let frames = (source.duration_secs() * cfg.rate_hz).floor() as usize + 1;
-        Self {
+        Ok(Self {
             source,
             cfg: cfg.clone(),
+            noise: PoseNoise::new(cfg)?,
+            gripper_noise_m: Normal::new(0.0, cfg.gripper_noise_m).map_err(noise_err)?,
             rng,
             frame: 0,
             frames,
             dropout_left: [0, 0],
-        }
-    }
-
-    fn noisy(&mut self, pose: Pose) -> HwResult<Pose> {
-        let pos = Normal::new(0.0, self.cfg.position_noise_m).map_err(noise_err)?;
-        let rot = Normal::new(0.0, self.cfg.rotation_noise_deg.to_radians()).map_err(noise_err)?;
-        let dp = DVec3::new(
-            pos.sample(&mut self.rng),
-            pos.sample(&mut self.rng),
-            pos.sample(&mut self.rng),
-        );
-        let dr = DVec3::new(
-            rot.sample(&mut self.rng),
-            rot.sample(&mut self.rng),
-            rot.sample(&mut self.rng),
-        );
-        Ok(Pose {
-            position_m: pose.position_m + dp,
-            rotation: (DQuat::from_scaled_axis(dr) * pose.rotation).normalize(),
         })
     }
 
@@ -106,22 +120,15 @@ impl<M: MotionSource> PoseTracker for SimTracker<'_, M> {
         let t = self.frame as f64 / self.cfg.rate_hz;
         self.frame += 1;
         let (interface, pipette, opening) = self.source.sample(t);
-        let interface = if self.tracked(0) {
-            Some(self.noisy(interface)?)
-        } else {
-            None
-        };
-        let pipette = if self.tracked(1) {
-            Some(self.noisy(pipette)?)
-        } else {
-            None
-        };
-        let g = Normal::new(0.0, self.cfg.gripper_noise_m).map_err(noise_err)?;
+        let interface = self
+            .tracked(0)
+            .then(|| self.noise.apply(&interface, &mut self.rng));
+        let pipette = self.tracked(1).then(|| self.noise.apply(&pipette, &mut self.rng));
         Ok(Some(TrackerFrame {
             time_secs: t,
             interface,
             pipette,
-            gripper_opening_m: Some(opening + g.sample(&mut self.rng)),
+            gripper_opening_m: Some(opening + self.gripper_noise_m.sample(&mut self.rng)),
         }))
     }
 }
