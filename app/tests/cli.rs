@@ -78,10 +78,28 @@ fn bad_input_gives_a_clear_error() {
 }
 
 #[test]
-fn runs_without_a_subcommand() {
+fn the_text_demo_runs() {
     let dir = tempfile::tempdir().expect("tmp");
-    let out = fabco(&[], dir.path());
+    let out = fabco(&["demo"], dir.path());
     assert!(out.contains("random trajectory 2: 50 samples"), "{out}");
+}
+
+#[test]
+fn without_a_display_the_app_exits_non_zero_with_one_clear_line() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = Command::new(env!("CARGO_BIN_EXE_fabco"))
+        .current_dir(dir.path())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_DATA_HOME", dir.path())
+        .env("RUST_LOG", "off")
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("fabco study") && err.contains("xvfb-run"), "{err}");
+    assert!(out.stdout.is_empty());
 }
 
 #[test]
@@ -140,7 +158,18 @@ fn renders_a_pose_csv_and_a_turntable() {
 fn smoke_study_writes_all_four_outputs() {
     let dir = tempfile::tempdir().expect("tmp");
     let out = fabco(
-        &["study", "--preset", "smoke", "--seed", "1", "--out", "study"],
+        &[
+            "study",
+            "--preset",
+            "smoke",
+            "--seed",
+            "1",
+            "--out",
+            "study",
+            "--write-store",
+            "--store",
+            "study.sqlite3",
+        ],
         dir.path(),
     );
     // Printed: Table I, the feasibility comparison, the transition, sigma_w.
@@ -187,4 +216,28 @@ fn smoke_study_writes_all_four_outputs() {
     // Every demonstration step and every rollout step is kept.
     assert!(read("demonstrations.csv").lines().count() > 4 * 2 * 6 * 20);
     assert!(read("rollouts.csv").lines().count() > 16 * 4);
+    // The same study in the app's store format.
+    assert!(
+        out.contains("wrote 4 participants, 8 sessions, 48 accepted demonstrations"),
+        "{out}"
+    );
+    let store = fabco::store::Store::open(&dir.path().join("study.sqlite3")).expect("store");
+    store.integrity_check().expect("integrity");
+    let ps = store.participants().expect("participants");
+    assert_eq!(ps.iter().map(|p| p.code.as_str()).collect::<Vec<_>>(), ["smoke-seed1-P1", "smoke-seed1-P2", "smoke-seed1-P3", "smoke-seed1-P4"]);
+    assert!(ps.iter().all(|p| p.synthetic_profile_toml.is_some()));
+    let demos = store.all_demonstrations().expect("demos");
+    let accepted: Vec<_> = demos.iter().filter(|d| d.status == fabco::store::AttemptStatus::Accepted).collect();
+    assert_eq!(accepted.len(), 48);
+    assert!(accepted.iter().all(|d| d.frames > 100 && d.steps > 10 && d.mean_w.is_some()));
+    // The feasibility in the store is the study's (the first demonstration of P1 with feedback).
+    let csv_w: f64 = read("feasibility.csv").lines().nth(1).expect("P1").split(',').nth(1).expect("mean").parse().expect("w");
+    let sessions = store.sessions().expect("sessions");
+    let p1_fb = sessions
+        .iter()
+        .find(|s| s.participant_id == ps[0].id && s.condition == fabco::store::Condition::WithFeedback)
+        .expect("P1 with feedback");
+    let ws: Vec<f64> = store.demonstrations(p1_fb.id).expect("rows").iter().filter_map(|d| d.mean_w).collect();
+    let mean = ws.iter().sum::<f64>() / ws.len() as f64;
+    assert!((mean - csv_w).abs() < 5e-4, "store {mean} vs report {csv_w}");
 }

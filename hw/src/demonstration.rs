@@ -36,6 +36,52 @@ pub trait PoseTracker {
     fn next_frame(&mut self) -> HwResult<Option<TrackerFrame>>;
 }
 
+/// A take already captured (frames kept by a live view, or loaded from the store), replayed
+/// as a tracker so it goes through the same resampling and checks as a live one.
+#[derive(Debug, Clone)]
+pub struct RecordedTake<'a> {
+    name: String,
+    rate_hz: f64,
+    frames: std::slice::Iter<'a, TrackerFrame>,
+}
+
+impl<'a> RecordedTake<'a> {
+    /// Replay `frames`, recorded by a tracker called `name` at `rate_hz`.
+    pub fn new(name: impl Into<String>, rate_hz: f64, frames: &'a [TrackerFrame]) -> Self {
+        Self {
+            name: name.into(),
+            rate_hz,
+            frames: frames.iter(),
+        }
+    }
+}
+
+impl PoseTracker for RecordedTake<'_> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn rate_hz(&self) -> f64 {
+        self.rate_hz
+    }
+
+    fn next_frame(&mut self) -> HwResult<Option<TrackerFrame>> {
+        Ok(self.frames.next().copied())
+    }
+}
+
+/// The interface and pipette poses at time `t_secs` of a take in progress, interpolated the
+/// way [`record_demonstration`] does (between tracked frames at most `max_gap_secs` apart);
+/// `None` while a body is untracked around `t_secs` or no frame after it has arrived yet.
+/// A live view uses it for the newest control step; frames must be in time order.
+pub fn resample_at(frames: &[TrackerFrame], t_secs: f64, max_gap_secs: f64) -> Option<(Pose, Pose)> {
+    let after = frames.partition_point(|f| f.time_secs <= t_secs);
+    let cursor = after.checked_sub(1)?;
+    let i = interpolate(frames, cursor, t_secs, max_gap_secs, |f| f.interface)?;
+    let p = interpolate(frames, cursor, t_secs, max_gap_secs, |f| f.pipette)?;
+    Some((i, p))
+}
+
 /// What tracking lost during a demonstration.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct TrackingStats {

@@ -18,7 +18,9 @@ pub mod twist;
 
 pub use arm::RobotArm;
 pub use config::{BenchConfig, MocapConfig, SceneConfig, TaskConfig};
-pub use demonstration::{Demonstration, PoseTracker, TrackerFrame, TrackingStats, record_demonstration};
+pub use demonstration::{
+    Demonstration, PoseTracker, RecordedTake, TrackerFrame, TrackingStats, record_demonstration, resample_at,
+};
 pub use error::{HwError, HwResult};
 pub use limits::{PoseLimits, SpeedLimits};
 pub use pose::{POSE_DIM, Pose, Pose6, unwrap_angles};

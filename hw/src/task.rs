@@ -143,15 +143,38 @@ impl TaskScene {
         (pipette.rotation * DVec3::NEG_Z).angle_between(DVec3::NEG_Z)
     }
 
-    /// A monitor of one episode.
+    /// A monitor of one episode (a timeout after `task.episode_steps` control steps).
     pub fn monitor(&self) -> InsertionMonitor {
         InsertionMonitor {
+            step_limit: Some(self.task.episode_steps),
             scene: self.clone(),
             previous_tip_m: None,
             inside: false,
             steps: 0,
             outcome: None,
             max_depth_m: 0.0,
+        }
+    }
+
+    /// The insertion monitor's verdict on a demonstrated pipette path (unwrapped 6-D tip poses,
+    /// one per control step): `None` when it never decided (never reached the rim plane).
+    pub fn check_demonstration(&self, pipette: &[crate::pose::Pose6]) -> Option<Outcome> {
+        let mut m = self.demonstration_monitor();
+        for p in pipette {
+            let Ok(pose) = Pose::from_pose6(p) else { continue };
+            if m.update(&pose).is_some() {
+                break;
+            }
+        }
+        m.outcome().cloned()
+    }
+
+    /// A monitor of a demonstration: the same success test, no timeout (a person takes as
+    /// long as they take; the recording has its own time limit).
+    pub fn demonstration_monitor(&self) -> InsertionMonitor {
+        InsertionMonitor {
+            step_limit: None,
+            ..self.monitor()
         }
     }
 }
@@ -209,6 +232,7 @@ impl Outcome {
 #[derive(Debug, Clone)]
 pub struct InsertionMonitor {
     scene: TaskScene,
+    step_limit: Option<usize>,
     previous_tip_m: Option<DVec3>,
     inside: bool,
     steps: usize,
@@ -271,7 +295,7 @@ impl InsertionMonitor {
         }
         self.previous_tip_m = Some(tip);
         self.steps += 1;
-        if self.outcome.is_none() && self.steps >= self.scene.task.episode_steps {
+        if self.outcome.is_none() && self.step_limit.is_some_and(|limit| self.steps >= limit) {
             self.outcome = Some(Outcome::Timeout {
                 max_depth_m: self.max_depth_m,
             });

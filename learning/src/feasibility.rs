@@ -53,6 +53,22 @@ impl std::str::FromStr for ResidualNorm {
     }
 }
 
+impl ResidualNorm {
+    /// "l1" or "l2".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::L1 => "l1",
+            Self::L2 => "l2",
+        }
+    }
+}
+
+impl std::fmt::Display for ResidualNorm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// Settings of the feasibility.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FeasibilitySettings {
@@ -111,6 +127,17 @@ pub struct FeasibilityReport {
     pub valid: Vec<bool>,
     /// One w per pose (T values) for colouring a path (see the module docs).
     pub pose_w: Vec<f64>,
+}
+
+/// The feasibility of one transition (see [`FeasibilityModel::score_transition`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransitionScore {
+    /// w of the transition.
+    pub w: f64,
+    /// Per-axis residual, normalised units.
+    pub residual: [f64; POSE_DIM],
+    /// The IDM's action, m/s and rad/s.
+    pub idm_action: [f64; 6],
 }
 
 /// Names of the pose axes, for "which axis failed".
@@ -190,6 +217,35 @@ impl FeasibilityModel {
     /// The FDM.
     pub fn fdm(&self) -> &DynamicsModel {
         &self.fdm
+    }
+
+    /// Score one transition `cur -> next` (with `prev` before it): one row through the IDM
+    /// and one through the FDM. A live view calls this for the newest transition only, as
+    /// each control step arrives; [`FeasibilityModel::score`] gives the same numbers for a
+    /// whole sequence.
+    pub fn score_transition(&self, prev: &Pose6, cur: &Pose6, next: &Pose6) -> LearningResult<TransitionScore> {
+        if let Some(k) = [prev, cur, next].iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+            return Err(LearningError::InvalidSetting {
+                field: format!("transition pose {k}"),
+                reason: "is not finite".into(),
+            });
+        }
+        let action = self
+            .idm
+            .actions(&[[*prev, *cur, *next]])?
+            .pop()
+            .ok_or_else(|| LearningError::NotEnoughData("the IDM returned nothing".into()))?;
+        let pred = self
+            .fdm
+            .next_poses(&[(*cur, action)])?
+            .pop()
+            .ok_or_else(|| LearningError::NotEnoughData("the FDM returned nothing".into()))?;
+        let residual: [f64; POSE_DIM] = std::array::from_fn(|k| (pred[k] - next[k]).abs() / self.span[k]);
+        Ok(TransitionScore {
+            w: self.settings.weight(self.settings.norm_of(&residual)),
+            residual,
+            idm_action: action,
+        })
     }
 
     /// Score one sequence (`tracked`: per-pose tracking flags, `None` = all tracked).

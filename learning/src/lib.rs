@@ -24,7 +24,7 @@ pub use dynamics::{DynamicsEval, DynamicsKind, DynamicsModel, DynamicsSettings, 
 pub use error::{LearningError, LearningResult};
 pub use evaluate::{Rollout, evaluate_policy, trial_starts};
 pub use feasibility::{
-    FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration,
+    FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration, TransitionScore,
 };
 pub use mlp::{Mlp, MlpConfig};
 pub use policy::{LabelSource, Method, Policy, PolicyData, PolicySettings};

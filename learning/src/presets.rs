@@ -1,5 +1,6 @@
 //! Named experiment sizes: `paper` (the paper's numbers, for a GPU), `quick` (minutes on two
-//! CPU cores), `smoke` (seconds, what the tests run).
+//! CPU cores), `starter` (the models the app trains on a first start, about a minute on two
+//! cores), `smoke` (seconds, what the tests run).
 
 use serde::{Deserialize, Serialize};
 
@@ -26,7 +27,7 @@ pub struct DynamicsPreset {
 }
 
 /// Names accepted by [`DynamicsPreset::by_name`].
-pub const PRESET_NAMES: [&str; 3] = ["paper", "quick", "smoke"];
+pub const PRESET_NAMES: [&str; 4] = ["paper", "quick", "starter", "smoke"];
 
 impl DynamicsPreset {
     /// Look a preset up by name.
@@ -34,6 +35,7 @@ impl DynamicsPreset {
         let (trajectories, hidden, epochs, fdm_target): (usize, Vec<usize>, usize, FdmTarget) = match name {
             "paper" => (2500, PAPER_DYNAMICS_HIDDEN.to_vec(), 2000, FdmTarget::NextPose),
             "quick" => (1000, vec![256, 256, 256], 60, FdmTarget::Delta),
+            "starter" => (300, vec![128, 128, 128], 40, FdmTarget::Delta),
             "smoke" => (40, vec![64, 64], 6, FdmTarget::Delta),
             other => {
                 return Err(LearningError::InvalidSetting {

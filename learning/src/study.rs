@@ -5,8 +5,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use fabco_hw::sim::{Participant, ParticipantConfig, capture_demonstration};
-use fabco_hw::{BenchConfig, Demonstration, HwError, RandomMotion, TaskScene, sim_bench};
+use fabco_hw::sim::{Participant, ParticipantConfig, capture_take};
+use fabco_hw::{BenchConfig, Demonstration, HwError, RandomMotion, TaskScene, TrackerFrame, sim_bench};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
@@ -45,6 +45,12 @@ pub const STUDY_PRESET_NAMES: [&str; 3] = ["paper", "quick", "smoke"];
 impl StudyPreset {
     /// `paper`: the paper's sizes (a GPU); `quick`: ~15 min on 2 CPU cores; `smoke`: seconds.
     pub fn by_name(name: &str) -> LearningResult<Self> {
+        if !STUDY_PRESET_NAMES.contains(&name) {
+            return Err(LearningError::InvalidSetting {
+                field: "preset".into(),
+                reason: format!("unknown study preset `{name}` (use {})", STUDY_PRESET_NAMES.join(", ")),
+            });
+        }
         let dynamics = DynamicsPreset::by_name(name)?;
         let (demos, epochs, trials) = match name {
             "paper" => (50, 2000, 30),
@@ -164,12 +170,30 @@ pub struct DemoRecord {
     pub session: usize,
     /// Attempts rejected by motion capture before this one.
     pub rejected_attempts: usize,
+    /// Those attempts, with their frames (kept for the study store, not serialised).
+    #[serde(skip)]
+    pub rejected: Vec<RejectedTake>,
+    /// Every raw motion-capture frame of the take (kept for the study store, not serialised).
+    #[serde(skip)]
+    pub frames: Vec<TrackerFrame>,
     /// The demonstration.
     pub demonstration: Demonstration,
     /// Its feasibility.
     pub feasibility: FeasibilityReport,
+    /// The insertion monitor's verdict on the demonstrated pipette path ("success",
+    /// "missed_opening", ...; `None`: it never reached the rim).
+    pub insertion_outcome: Option<String>,
     /// Mean w.
     pub mean_w: f64,
+}
+
+/// A take the motion-capture checks rejected.
+#[derive(Debug, Clone)]
+pub struct RejectedTake {
+    /// Its frames.
+    pub frames: Vec<TrackerFrame>,
+    /// Why it was rejected.
+    pub reason: String,
 }
 
 /// A cell of Table I.
@@ -352,19 +376,20 @@ pub fn run_study(
                 if feedback { "with" } else { "without" }
             )));
             for index in 1..=p.demonstrations_per_condition {
-                let mut rejected = 0;
-                let (motion, demo) = loop {
+                let mut rejected = Vec::new();
+                let (motion, demo, frames) = loop {
                     let start = scene.random_demonstration_start(&mut rng);
                     let motion = person.demonstrate(&scene, &start, &mut rng);
                     let capture_seed = rand::Rng::random::<u64>(&mut rng);
-                    match capture_demonstration(&motion, bench, capture_seed) {
-                        Ok(d) => break (motion, d),
-                        Err(HwError::DemonstrationRejected(reason)) if rejected + 1 < p.max_attempts => {
-                            rejected += 1;
+                    let (frames, captured) = capture_take(&motion, bench, capture_seed)?;
+                    match captured {
+                        Ok(d) => break (motion, d, frames),
+                        Err(HwError::DemonstrationRejected(reason)) if rejected.len() + 1 < p.max_attempts => {
                             on_event(StudyEvent::Rejected {
                                 participant: pc.name.clone(),
-                                reason,
+                                reason: reason.clone(),
                             });
+                            rejected.push(RejectedTake { frames, reason });
                         }
                         Err(e) => return Err(e.into()),
                     }
@@ -387,7 +412,10 @@ pub fn run_study(
                     feedback,
                     index,
                     session: session + 1,
-                    rejected_attempts: rejected,
+                    rejected_attempts: rejected.len(),
+                    rejected,
+                    frames,
+                    insertion_outcome: scene.check_demonstration(&demo.pipette).map(|o| o.label().to_owned()),
                     demonstration: demo,
                     feasibility: report,
                     mean_w,

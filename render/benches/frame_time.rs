@@ -45,7 +45,7 @@ fn main() {
     });
     let cam = OrbitCamera::framing(&scene.bounds().expect("bounds"), w as f32 / h as f32);
     let renderer = Renderer::new(&ctx.device, fabco_render::offscreen::OFFSCREEN_FORMAT, msaa);
-    let target = OffscreenTarget::new(&ctx.device, w, h, msaa).expect("target");
+    let mut target = OffscreenTarget::new(&ctx.device, w, h, msaa).expect("target");
     for k in 0..3 {
         target
             .render(&ctx, &renderer, &scene, &cam, k as f32 * 0.1)

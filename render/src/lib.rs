@@ -18,7 +18,7 @@ pub use camera::{Bounds, OrbitCamera};
 pub use colormap::ColorMap;
 pub use context::RenderContext;
 pub use offscreen::{Image, OffscreenTarget};
-pub use renderer::Renderer;
+pub use renderer::{FrameData, Renderer};
 pub use scene::Scene;
 
 /// Errors of the renderer.

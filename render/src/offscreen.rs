@@ -3,7 +3,7 @@
 use crate::RenderError;
 use crate::camera::OrbitCamera;
 use crate::context::RenderContext;
-use crate::renderer::{DEPTH_FORMAT, Renderer};
+use crate::renderer::{DEPTH_FORMAT, FrameData, Renderer};
 use crate::scene::Scene;
 
 /// The colour format of offscreen images: 8-bit RGBA, sRGB-encoded.
@@ -46,15 +46,29 @@ pub fn unpad_rows(padded: &[u8], width: u32, height: u32, padded_bpr: u32) -> Ve
     out
 }
 
+/// The format of the texture a display (egui) samples: the same bytes as
+/// [`OFFSCREEN_FORMAT`] (sRGB-encoded), read without decoding, as egui expects.
+pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
 /// Colour (optionally multisampled), resolve and depth textures plus a readback buffer.
+///
+/// The single-sample texture (the resolve target, or the colour target without MSAA) is an
+/// [`DISPLAY_FORMAT`] texture that is rendered through an [`OFFSCREEN_FORMAT`] view: the
+/// pipelines write sRGB-encoded bytes, a display samples them as they are
+/// ([`OffscreenTarget::display_view`]) and [`OffscreenTarget::read_image`] copies them out.
 #[derive(Debug)]
 pub struct OffscreenTarget {
     width: u32,
     height: u32,
-    color: wgpu::Texture,
-    resolve: Option<wgpu::Texture>,
-    depth: wgpu::Texture,
+    sample_count: u32,
+    /// The single-sample texture (resolve target with MSAA).
+    output: wgpu::Texture,
+    output_srgb_view: wgpu::TextureView,
+    msaa_view: Option<wgpu::TextureView>,
+    depth_view: wgpu::TextureView,
     readback: wgpu::Buffer,
+    /// Draw data of the [`OffscreenTarget::render`] convenience.
+    frame: Option<FrameData>,
 }
 
 impl OffscreenTarget {
@@ -74,7 +88,7 @@ impl OffscreenTarget {
             height,
             depth_or_array_layers: 1,
         };
-        let tex = |label: &str, format, samples, usage| {
+        let tex = |label: &str, format, samples, usage, view_formats: &[wgpu::TextureFormat]| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size,
@@ -83,20 +97,25 @@ impl OffscreenTarget {
                 dimension: wgpu::TextureDimension::D2,
                 format,
                 usage,
-                view_formats: &[],
+                view_formats,
             })
         };
         let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        let copy = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
-        let (color, resolve) = if sample_count > 1 {
-            (
-                tex("color-msaa", OFFSCREEN_FORMAT, sample_count, attach),
-                Some(tex("color", OFFSCREEN_FORMAT, 1, copy)),
-            )
-        } else {
-            (tex("color", OFFSCREEN_FORMAT, 1, copy), None)
-        };
-        let depth = tex("depth", DEPTH_FORMAT, sample_count, attach);
+        let output = tex(
+            "offscreen output",
+            DISPLAY_FORMAT,
+            1,
+            attach | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING,
+            &[OFFSCREEN_FORMAT],
+        );
+        let msaa = (sample_count > 1).then(|| tex("offscreen msaa", OFFSCREEN_FORMAT, sample_count, attach, &[]));
+        let depth = tex("offscreen depth", DEPTH_FORMAT, sample_count, attach, &[]);
+        let output_srgb_view = output.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(OFFSCREEN_FORMAT),
+            ..Default::default()
+        });
+        let msaa_view = msaa.as_ref().map(|t| t.create_view(&Default::default()));
+        let depth_view = depth.create_view(&Default::default());
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: u64::from(padded_bytes_per_row(width)) * u64::from(height),
@@ -106,57 +125,84 @@ impl OffscreenTarget {
         Ok(Self {
             width,
             height,
-            color,
-            resolve,
-            depth,
+            sample_count,
+            output,
+            output_srgb_view,
+            msaa_view,
+            depth_view,
             readback,
+            frame: None,
         })
     }
 
-    /// Draw a frame of `scene` and read it back.
-    pub fn render(
-        &self,
-        ctx: &RenderContext,
-        renderer: &Renderer,
-        scene: &Scene,
-        camera: &OrbitCamera,
-        t_secs: f32,
-    ) -> Result<Image, RenderError> {
-        let frame = renderer.prepare(&ctx.device, scene, camera, t_secs, self.width, self.height);
-        let color_view = self.color.create_view(&Default::default());
-        let resolve_view = self.resolve.as_ref().map(|t| t.create_view(&Default::default()));
-        let depth_view = self.depth.create_view(&Default::default());
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("offscreen"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &color_view,
-                    depth_slice: None,
-                    resolve_target: resolve_view.as_ref(),
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(frame.clear),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
+    /// Width and height, pixels.
+    pub fn size_px(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// MSAA sample count.
+    pub fn sample_count(&self) -> u32 {
+        self.sample_count
+    }
+
+    /// A view of the finished image for a display to sample ([`DISPLAY_FORMAT`]).
+    pub fn display_view(&self) -> wgpu::TextureView {
+        self.output.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(DISPLAY_FORMAT),
+            ..Default::default()
+        })
+    }
+
+    /// Record and submit the draws of `frame` (uploaded by `renderer`, which must have been
+    /// built for [`OFFSCREEN_FORMAT`] and this target's sample count).
+    pub fn draw(&self, device: &wgpu::Device, queue: &wgpu::Queue, renderer: &Renderer, frame: &FrameData) {
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("offscreen draw"),
+        });
+        self.encode_pass(&mut enc, renderer, frame);
+        queue.submit([enc.finish()]);
+    }
+
+    fn encode_pass(&self, enc: &mut wgpu::CommandEncoder, renderer: &Renderer, frame: &FrameData) {
+        let (view, resolve) = match &self.msaa_view {
+            Some(m) => (m, Some(&self.output_srgb_view)),
+            None => (&self.output_srgb_view, None),
+        };
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("offscreen"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: resolve,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(frame.clear),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
                 }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            renderer.paint(&mut pass, &frame);
-        }
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        renderer.paint(&mut pass, frame);
+    }
+
+    /// Copy the finished image back to the CPU (waits for the GPU).
+    pub fn read_image(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Image, RenderError> {
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("offscreen readback"),
+        });
         let bpr = padded_bytes_per_row(self.width);
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: self.resolve.as_ref().unwrap_or(&self.color),
+                texture: &self.output,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
@@ -175,13 +221,13 @@ impl OffscreenTarget {
                 depth_or_array_layers: 1,
             },
         );
-        ctx.queue.submit([enc.finish()]);
+        queue.submit([enc.finish()]);
         let (tx, rx) = std::sync::mpsc::channel();
         self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
             // The receiver waits below; a send error means it is gone and nothing is lost.
             let _ = tx.send(r);
         });
-        ctx.device
+        device
             .poll(wgpu::PollType::Wait {
                 submission_index: None,
                 timeout: None,
@@ -203,6 +249,26 @@ impl OffscreenTarget {
             height: self.height,
             rgba,
         })
+    }
+
+    /// Draw a frame of `scene` and read it back (the scene is uploaded on every call; a view
+    /// that redraws one scene keeps its own [`FrameData`] and uses [`OffscreenTarget::draw`]).
+    pub fn render(
+        &mut self,
+        ctx: &RenderContext,
+        renderer: &Renderer,
+        scene: &Scene,
+        camera: &OrbitCamera,
+        t_secs: f32,
+    ) -> Result<Image, RenderError> {
+        let frame = self
+            .frame
+            .get_or_insert_with(|| renderer.create_frame_data(&ctx.device));
+        renderer.upload_scene(&ctx.device, &ctx.queue, frame, scene, self.width, self.height);
+        renderer.upload_camera(&ctx.queue, frame, camera, t_secs, self.width, self.height);
+        let frame = self.frame.as_ref().ok_or_else(|| RenderError::Readback("no draw data".into()))?;
+        self.draw(&ctx.device, &ctx.queue, renderer, frame);
+        self.read_image(&ctx.device, &ctx.queue)
     }
 }
 

@@ -477,6 +477,13 @@ impl Participant {
         self.current
     }
 
+    /// Continue from traits saved earlier (a resumed session); invalid traits are refused.
+    pub fn restore(&mut self, traits: Traits) -> HwResult<()> {
+        traits.validate("restored traits", &self.config.name)?;
+        self.current = traits;
+        Ok(())
+    }
+
     /// Plan one demonstration from `start`.
     ///
     /// The grip follows one smooth path: from the start straight towards the hover point above

@@ -19,6 +19,16 @@ pub trait MotionSource {
     fn sample(&self, t_secs: f64) -> (Pose, Pose, f64);
 }
 
+impl<M: MotionSource + ?Sized> MotionSource for &M {
+    fn duration_secs(&self) -> f64 {
+        (**self).duration_secs()
+    }
+
+    fn sample(&self, t_secs: f64) -> (Pose, Pose, f64) {
+        (**self).sample(t_secs)
+    }
+}
+
 /// The measurement noise of the motion-capture system on a rigid-body pose: Gaussian on each
 /// position axis and a small Gaussian rotation vector (workspace frame).
 #[derive(Debug, Clone, Copy)]
@@ -48,10 +58,10 @@ impl PoseNoise {
     }
 }
 
-/// The simulated tracker for one take.
+/// The simulated tracker for one take. It owns its source (pass `&motion` to borrow one).
 #[derive(Debug)]
-pub struct SimTracker<'a, M> {
-    source: &'a M,
+pub struct SimTracker<M> {
+    source: M,
     cfg: MocapConfig,
     noise: PoseNoise,
     gripper_noise_m: Normal<f64>,
@@ -62,9 +72,9 @@ pub struct SimTracker<'a, M> {
     dropout_left: [usize; 2],
 }
 
-impl<'a, M: MotionSource> SimTracker<'a, M> {
+impl<M: MotionSource> SimTracker<M> {
     /// Track `source` with the noise and dropouts of `cfg`, seeded.
-    pub fn new(source: &'a M, cfg: &MocapConfig, rng: StdRng) -> HwResult<Self> {
+    pub fn new(source: M, cfg: &MocapConfig, rng: StdRng) -> HwResult<Self> {
         let frames = (source.duration_secs() * cfg.rate_hz).floor() as usize + 1;
         Ok(Self {
             source,
@@ -76,6 +86,17 @@ impl<'a, M: MotionSource> SimTracker<'a, M> {
             frames,
             dropout_left: [0, 0],
         })
+    }
+
+    /// Capture time of the next frame, seconds; `None` once the take has ended. A live view
+    /// pulls the frames whose time has come.
+    pub fn next_frame_time_secs(&self) -> Option<f64> {
+        (self.frame < self.frames).then(|| self.frame as f64 / self.cfg.rate_hz)
+    }
+
+    /// The source being tracked.
+    pub fn source(&self) -> &M {
+        &self.source
     }
 
     fn tracked(&mut self, body: usize) -> bool {
@@ -104,7 +125,7 @@ fn noise_err(e: rand_distr::NormalError) -> HwError {
     }
 }
 
-impl<M: MotionSource> PoseTracker for SimTracker<'_, M> {
+impl<M: MotionSource> PoseTracker for SimTracker<M> {
     fn name(&self) -> &str {
         "simulated motion capture"
     }

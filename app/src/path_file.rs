@@ -1,19 +1,14 @@
-//! The feedback view of a pose sequence: loading sequences from files and building the
-//! render scene (workspace, vial, pipette, path coloured by its scalar).
+//! Pose sequences with a scalar from files, for `fabco render`: JSON, a pose CSV, or one
+//! trajectory of a robot-motion CSV.
 
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use fabco_hw::{BenchConfig, Pose, PoseLimits};
+use fabco_hw::BenchConfig;
 use fabco_learning::RobotDataset;
 use fabco_learning::data::CSV_HEADER;
-use fabco_render::scene::{
-    Axes, Cylinder, Grid, Legend, Marker, MarkerShape, Path as ScenePath, Segment, WireBox, srgb_rgba,
-};
-use fabco_render::{ColorMap, Scene};
-use glam::{DVec3, Quat, Vec3};
+use glam::DVec3;
 use serde::Deserialize;
-
 /// A pose sequence with one scalar per pose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScalarSequence {
@@ -173,87 +168,3 @@ impl ScalarSequence {
     }
 }
 
-fn v3(p: DVec3) -> Vec3 {
-    p.as_vec3()
-}
-
-/// How the view shows a sequence.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct ViewOptions {
-    /// Draw the pipette at this step (needs orientations); `None`: the last step.
-    pub pipette_step: Option<usize>,
-    /// Draw orientation axes every this many steps (needs orientations).
-    pub axes_every: Option<usize>,
-}
-
-/// The feedback scene: the bench's workspace box, grid and vial, the path coloured by its
-/// scalar, start and end markers, the pipette, and optional overlay paths.
-pub fn feedback_scene(
-    bench: &BenchConfig,
-    seq: &ScalarSequence,
-    overlays: &[Vec<DVec3>],
-    opts: ViewOptions,
-) -> Scene {
-    let limits = PoseLimits::from_config(bench);
-    let h = limits.half_size_m.as_vec3();
-    let mut s = Scene::new();
-    s.boxes.push(WireBox { min: -h, max: h });
-    s.grid = Some(Grid {
-        centre: Vec3::new(0.0, 0.0, -h.z),
-        half_extent_m: h.x.max(h.y) + 0.05,
-        spacing_m: 0.05,
-    });
-    let sc = &bench.scene;
-    s.cylinders.push(Cylinder {
-        base: v3(DVec3::from_array(sc.vial_base_m)),
-        radius_m: (sc.vial_opening_diameter_m * 0.5) as f32,
-        height_m: sc.vial_height_m as f32,
-    });
-    let pts: Vec<Vec3> = seq.positions_m.iter().map(|p| v3(*p)).collect();
-    if let Some(e) = &seq.euler_xyz_rad {
-        let pose = |i: usize| Pose::from_position_euler(seq.positions_m[i], e[i]);
-        let k = opts.pipette_step.unwrap_or(pts.len() - 1).min(pts.len() - 1);
-        let p = pose(k);
-        // The tool axis points down at the nominal orientation.
-        let tip = p.position_m + p.rotation * DVec3::NEG_Z * sc.pipette_length_m;
-        s.segments.push(Segment {
-            from: v3(p.position_m),
-            to: v3(tip),
-            width_px: 3.0,
-            color: srgb_rgba([90, 90, 100], 1.0),
-        });
-        if let Some(every) = opts.axes_every.filter(|e| *e > 0) {
-            for i in (0..pts.len()).step_by(every) {
-                let q = pose(i).rotation;
-                s.axes.push(Axes {
-                    at: pts[i],
-                    rotation: Quat::from_xyzw(q.x as f32, q.y as f32, q.z as f32, q.w as f32),
-                    length_m: 0.03,
-                });
-            }
-        }
-    }
-    s.markers.push(Marker {
-        at: pts[0],
-        shape: MarkerShape::Start,
-        size_m: 0.015,
-    });
-    s.markers.push(Marker {
-        at: pts[pts.len() - 1],
-        shape: MarkerShape::End,
-        size_m: 0.015,
-    });
-    s.paths.push(ScenePath::primary(pts, seq.scalars.clone()));
-    for (i, o) in overlays.iter().enumerate() {
-        let colors = [[230, 120, 40], [130, 130, 130], [90, 150, 200]];
-        s.paths.push(ScenePath::muted(
-            o.iter().map(|p| v3(*p)).collect(),
-            colors[i % colors.len()],
-        ));
-    }
-    s.legend = Some(Legend {
-        title: seq.scalar_name.clone(),
-        map: ColorMap::VIRIDIS,
-    });
-    s
-}

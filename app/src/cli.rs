@@ -1,0 +1,295 @@
+//! The command line: every clap type in one place. Without a subcommand `fabco` opens the app.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use fabco_learning::backend::BackendChoice;
+
+/// `fabco`.
+#[derive(Parser, Debug)]
+#[command(
+    name = "fabco",
+    version,
+    about = "FABCO bench: feasibility-aware imitation learning from observation",
+    long_about = "FABCO bench: feasibility-aware imitation learning from observation.\n\nWithout a subcommand it opens the bench app (a window). For headless work use the subcommands, e.g. `fabco study --preset smoke`."
+)]
+pub struct Cli {
+    /// What to do (default: open the app).
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Bench parameters (TOML); the built-in simulated bench when omitted.
+    #[arg(long, global = true)]
+    pub bench: Option<PathBuf>,
+    /// Learning backend: auto (wgpu on a hardware GPU, else CPU), cpu or wgpu.
+    /// Defaults to $FABCO_BACKEND, else auto.
+    #[arg(long, global = true)]
+    pub backend: Option<BackendChoice>,
+    /// The study store (SQLite); default: the user's data folder (fabco/study.sqlite3).
+    #[arg(long, global = true)]
+    pub store: Option<PathBuf>,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Open the bench app (what runs without a subcommand).
+    App(AppArgs),
+    /// Collect random-motion data on the simulated bench (the paper's pi_track over 5 waypoints).
+    Collect(CollectArgs),
+    /// Train the inverse and forward dynamics models on collected data.
+    TrainDynamics(TrainArgs),
+    /// Validation errors of trained dynamics models, per dimension, in mm and degrees.
+    EvalDynamics(EvalArgs),
+    /// Render the feedback view of a pose sequence to PNG (or an animated turntable).
+    Render(RenderArgs),
+    /// Run the paper's whole study on the simulated bench: robot data, IDM/FDM, synthetic
+    /// participants' demonstrations with and without feedback, the four policies, 30 trials
+    /// each; prints and writes Table I, the feasibility comparison, its transition and sigma_w.
+    Study(StudyArgs),
+    /// A short text session on the simulated bench (no window).
+    Demo,
+    /// Accept synthetic demonstrations into a store one by one, printing each acknowledged
+    /// id (the durability test kills it).
+    #[command(hide = true)]
+    StoreSoak(StoreSoakArgs),
+}
+
+/// Experiment sizes of the dynamics models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DynamicsPresetArg {
+    /// The paper's numbers (a GPU).
+    Paper,
+    /// Minutes on two CPU cores.
+    Quick,
+    /// What the app trains on a first start (about a minute).
+    Starter,
+    /// Seconds (what tests run).
+    Smoke,
+}
+
+impl DynamicsPresetArg {
+    /// The preset's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Quick => "quick",
+            Self::Starter => "starter",
+            Self::Smoke => "smoke",
+        }
+    }
+}
+
+/// Sizes of a whole study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum StudyPresetArg {
+    /// The paper's sizes (a GPU).
+    Paper,
+    /// About 12 minutes on two CPU cores.
+    Quick,
+    /// Seconds.
+    Smoke,
+}
+
+impl StudyPresetArg {
+    /// The preset's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Quick => "quick",
+            Self::Smoke => "smoke",
+        }
+    }
+}
+
+/// Norm of the feasibility residual.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum NormArg {
+    /// Sum of absolute values (default).
+    L1,
+    /// Euclidean.
+    L2,
+}
+
+/// Where the policies' action labels come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LabelsArg {
+    /// The IDM's actions (the method).
+    Idm,
+    /// The demonstrated velocities (a diagnostic upper bound no real bench has).
+    FiniteDifference,
+}
+
+/// `fabco app`.
+#[derive(Args, Debug, Default)]
+pub struct AppArgs {
+    /// Run a scripted session (accept-one, accept-one-without-feedback) and exit: 0 when
+    /// every step succeeded.
+    #[arg(long)]
+    pub script: Option<String>,
+    /// How long the scripted session holds the feedback view, seconds.
+    #[arg(long, default_value_t = 2.0)]
+    pub hold_feedback_secs: f64,
+    /// Print frame-time statistics (while the scripted session holds the feedback view, and
+    /// for the whole run) and the latency from a stop to the coloured path.
+    #[arg(long)]
+    pub frame_stats: bool,
+    /// Extra folders to search for IDM/FDM pairs (runs/ and the app's own models always).
+    #[arg(long)]
+    pub models: Vec<PathBuf>,
+    /// MSAA samples of the 3-D view.
+    #[arg(long, default_value_t = 4)]
+    pub msaa: u32,
+}
+
+impl AppArgs {
+    /// What a plain `fabco` runs: the window with MSAA, no script.
+    pub fn default_for_window() -> Self {
+        Self {
+            hold_feedback_secs: 2.0,
+            msaa: 4,
+            ..Self::default()
+        }
+    }
+}
+
+/// `--preset` of the dynamics commands.
+#[derive(Args, Debug)]
+pub struct PresetArg {
+    /// Sizes: paper (a GPU), quick (minutes on 2 CPU cores), starter (about a minute), smoke (seconds).
+    #[arg(long, value_enum, default_value = "quick")]
+    pub preset: DynamicsPresetArg,
+}
+
+/// `fabco collect`.
+#[derive(Args, Debug)]
+pub struct CollectArgs {
+    #[command(flatten)]
+    pub preset: PresetArg,
+    /// Output CSV; default runs/<preset>/robot_motion.csv.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Number of trajectories (default: the preset's).
+    #[arg(long)]
+    pub trajectories: Option<usize>,
+    /// Seed of the random motion.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// `fabco train-dynamics`.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    pub preset: PresetArg,
+    /// Robot-motion CSV; default runs/<preset>/robot_motion.csv.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Output folder of the models; default runs/<preset>/dynamics.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override the preset's number of epochs.
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// Seed of the train/validation split.
+    #[arg(long, default_value_t = 0)]
+    pub split_seed: u64,
+}
+
+/// `fabco eval-dynamics`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    pub preset: PresetArg,
+    /// Robot-motion CSV the models were trained on; default runs/<preset>/robot_motion.csv.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Folder of the models; default runs/<preset>/dynamics.
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// Also write the evaluation as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+/// `fabco render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// A robot-motion CSV, a pose CSV (x_m,y_m,z_m[,rx_rad,ry_rad,rz_rad],scalar) or a JSON
+    /// sequence ({"points": [[x,y,z],...], "scalars": [...], "scalar_name": "..."}).
+    pub input: PathBuf,
+    /// Output PNG (an animated PNG with --turntable).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Time on the auto-rotation, seconds.
+    #[arg(long, default_value_t = 0.0)]
+    pub time: f32,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "960x720")]
+    pub size: String,
+    /// Write an animated turntable of this many frames over one rotation.
+    #[arg(long)]
+    pub turntable: Option<usize>,
+    /// Which trajectory of a robot-motion CSV.
+    #[arg(long, default_value_t = 0)]
+    pub trajectory: usize,
+    /// Draw the pipette at this step (default: the last).
+    #[arg(long)]
+    pub pipette_step: Option<usize>,
+    /// Draw orientation axes every this many steps.
+    #[arg(long)]
+    pub axes_every: Option<usize>,
+    /// MSAA samples (1 or 4).
+    #[arg(long, default_value_t = 4)]
+    pub msaa: u32,
+}
+
+/// `fabco study`.
+#[derive(Args, Debug)]
+pub struct StudyArgs {
+    /// paper (the paper's sizes, for a GPU), quick (~12 min on 2 CPU cores), smoke (seconds).
+    #[arg(long, value_enum, default_value = "quick")]
+    pub preset: StudyPresetArg,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Participant files (TOML); the four shipped participants when omitted.
+    #[arg(long, num_args = 1..)]
+    pub participants: Vec<PathBuf>,
+    /// Output folder; default runs/study-<preset>.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// sigma_w of the feasibility (paper: 0.15).
+    #[arg(long, default_value_t = fabco_learning::feasibility::PAPER_SIGMA_W)]
+    pub sigma_w: f64,
+    /// Norm of the feasibility residual.
+    #[arg(long, value_enum, default_value = "l1")]
+    pub norm: NormArg,
+    /// Demonstrations per participant and condition (default: the preset's).
+    #[arg(long)]
+    pub demonstrations: Option<usize>,
+    /// Trials per method and participant (default: the preset's).
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// Retrain the IDM/FDM even when <out>/dynamics holds models made with the same bench,
+    /// preset and seed.
+    #[arg(long)]
+    pub retrain_dynamics: bool,
+    /// Action labels of the policies.
+    #[arg(long, value_enum, default_value = "idm")]
+    pub labels: LabelsArg,
+    /// Also write the synthetic study's participants, sessions and demonstrations into the
+    /// study store named by the global --store (the format the app uses).
+    #[arg(long)]
+    pub write_store: bool,
+}
+
+/// `fabco store-soak` (hidden; the durability test).
+#[derive(Args, Debug)]
+pub struct StoreSoakArgs {
+    /// Folder of the IDM/FDM that score the demonstrations.
+    #[arg(long)]
+    pub models: PathBuf,
+    /// How many to accept.
+    #[arg(long, default_value_t = 1000)]
+    pub count: usize,
+}

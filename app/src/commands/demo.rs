@@ -1,0 +1,36 @@
+//! `fabco demo`: a short text session on the simulated bench (no window).
+
+use anyhow::Result;
+use fabco_hw::{BenchConfig, RandomMotion, RobotArm, sim_bench};
+use fabco_learning::collect::collect_random_motion;
+
+/// Run it.
+pub fn run(bench: &BenchConfig) -> Result<()> {
+    let mut arm = sim_bench(bench)?;
+    println!(
+        "FABCO bench: {} (control period {} s)",
+        arm.name(),
+        arm.control_period_secs()
+    );
+    let motion = RandomMotion::new(bench);
+    let data = collect_random_motion(&mut arm, &motion, 3, 0, &mut |_| {})?;
+    for (i, t) in data.trajectories.iter().enumerate() {
+        let path_m: f64 = t
+            .poses
+            .windows(2)
+            .map(|w| {
+                ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2) + (w[1][2] - w[0][2]).powi(2))
+                    .sqrt()
+            })
+            .sum();
+        println!(
+            "random trajectory {i}: {} samples, path {:.0} mm",
+            t.poses.len(),
+            path_m * 1000.0
+        );
+    }
+    println!(
+        "\nnext: fabco              (the bench app, in a window)\n      fabco study --preset smoke   (the whole paper in seconds; --preset quick: ~12 min)"
+    );
+    Ok(())
+}

@@ -1,0 +1,68 @@
+//! `fabco eval-dynamics`: held-out errors of the IDM and FDM per dimension.
+
+use anyhow::{Context, Result, bail};
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, RobotDataset};
+
+use super::{SplitInfo, dynamics_paths};
+use crate::cli::EvalArgs;
+
+/// Run it.
+pub fn run(a: &EvalArgs, choice: BackendChoice) -> Result<()> {
+    let preset = DynamicsPreset::by_name(a.preset.preset.name())?;
+    let (data_path, dir) = dynamics_paths(&preset, a.data.as_ref(), a.models.as_ref());
+    let split: SplitInfo = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("split.json"))
+            .with_context(|| format!("reading {}/split.json", dir.display()))?,
+    )?;
+    let data = RobotDataset::load_csv(&data_path)?;
+    let (train, val) = data.split(split.validation_fraction, split.seed)?;
+    if train.len() != split.train_trajectories || val.len() != split.validation_trajectories {
+        bail!(
+            "{} does not split like the data the models were trained on ({} / {} trajectories, expected {} / {})",
+            data_path.display(),
+            train.len(),
+            val.len(),
+            split.train_trajectories,
+            split.validation_trajectories
+        );
+    }
+    let selected = backend::select(choice)?;
+    let mut evals = Vec::new();
+    for kind in [DynamicsKind::Idm, DynamicsKind::Fdm] {
+        let model = DynamicsModel::load(&dir, kind, &selected.device)?;
+        let e = model.evaluate(&val)?;
+        let (unit_t, unit_r, what) = match kind {
+            DynamicsKind::Idm => ("mm/s", "deg/s", "action"),
+            DynamicsKind::Fdm => ("mm", "deg", "next pose"),
+        };
+        println!(
+            "\n{} on {} validation trajectories ({} rows): {what} error",
+            kind.stem().to_uppercase(),
+            val.len(),
+            e.rows
+        );
+        println!(
+            "{:>10} {:>12} {:>12} {:>14}",
+            "dim", "L1 (norm.)", "MAE", "mean |ref|"
+        );
+        let names = match kind {
+            DynamicsKind::Idm => ["vx", "vy", "vz", "wx", "wy", "wz"],
+            DynamicsKind::Fdm => ["x", "y", "z", "rx", "ry", "rz"],
+        };
+        let mae = e.mae_mm_deg();
+        let reference = e.reference_mm_deg();
+        for k in 0..6 {
+            let unit = if k < 3 { unit_t } else { unit_r };
+            println!(
+                "{:>10} {:>12.5} {:>8.3} {unit:<5} {:>8.3} {unit}",
+                names[k], e.l1_normalized[k], mae[k], reference[k]
+            );
+        }
+        evals.push(e);
+    }
+    if let Some(path) = &a.json {
+        std::fs::write(path, serde_json::to_string_pretty(&evals)?)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,132 @@
+//! `fabco study`: the paper's whole study on the simulated bench.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use fabco_hw::BenchConfig;
+use fabco_hw::sim::ParticipantConfig;
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::feasibility::{FeasibilitySettings, ResidualNorm};
+use fabco_learning::study::StudyEvent;
+use fabco_learning::{LabelSource, StudyConfig, StudyPreset, run_study};
+
+use super::{command_line, progress};
+use crate::cli::{LabelsArg, NormArg, StudyArgs};
+use crate::dynamics_models::{self, write_provenance};
+use crate::store::Store;
+
+/// Run it; `store` is where `--write-store` writes.
+pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Path) -> Result<()> {
+    let mut preset = StudyPreset::by_name(a.preset.name())?;
+    if let Some(n) = a.demonstrations {
+        preset.demonstrations_per_condition = n;
+    }
+    if let Some(n) = a.trials {
+        preset.trials = n;
+    }
+    let participants = if a.participants.is_empty() {
+        ParticipantConfig::shipped()
+    } else {
+        a.participants
+            .iter()
+            .map(|p| ParticipantConfig::load(p))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    let feasibility = FeasibilitySettings {
+        sigma_w: a.sigma_w,
+        norm: match a.norm {
+            NormArg::L1 => ResidualNorm::L1,
+            NormArg::L2 => ResidualNorm::L2,
+        },
+    };
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("runs").join(format!("study-{}", preset.name)));
+    // Open the store first: a store that cannot take the study stops it before it runs.
+    let mut store = if a.write_store {
+        Some(Store::open(store).with_context(|| format!("opening the study store {}", store.display()))?)
+    } else {
+        None
+    };
+    let backend = backend::select(choice)?;
+    let dynamics_dir = out.join("dynamics");
+    if a.retrain_dynamics && dynamics_dir.exists() {
+        std::fs::remove_dir_all(&dynamics_dir)
+            .with_context(|| format!("removing {}", dynamics_dir.display()))?;
+    }
+    let profiles: Vec<(String, String)> = participants
+        .iter()
+        .filter_map(|p| toml::to_string(p).ok().map(|t| (p.name.clone(), t)))
+        .collect();
+    let cfg = StudyConfig {
+        preset,
+        seed: a.seed,
+        participants,
+        feasibility,
+        dynamics_cache: Some(dynamics_dir.clone()),
+        labels: match a.labels {
+            LabelsArg::Idm => LabelSource::Idm,
+            LabelsArg::FiniteDifference => LabelSource::FiniteDifference,
+        },
+    };
+    let bar = progress(1, "study");
+    let mut current = String::new();
+    let results = run_study(bench, &cfg, &backend, &mut |e| match e {
+        StudyEvent::Stage(s) => {
+            if bar.is_hidden() {
+                eprintln!("== {s}");
+            } else {
+                bar.println(format!("== {s}"));
+            }
+            bar.set_message(s);
+        }
+        StudyEvent::Epoch { what, epoch, epochs } => {
+            if what != current {
+                current.clone_from(&what);
+                bar.set_prefix(what);
+                bar.set_length(epochs as u64);
+            }
+            bar.set_position(epoch as u64);
+        }
+        StudyEvent::Demonstration {
+            participant,
+            feedback,
+            index,
+            mean_w,
+        } => {
+            bar.set_message(format!(
+                "{participant} {} #{index}: mean w {mean_w:.3}",
+                if feedback { "with FB" } else { "without FB" }
+            ));
+        }
+        StudyEvent::Rejected { participant, reason } => {
+            log::info!("{participant}: {reason}");
+        }
+    })?;
+    bar.finish_and_clear();
+    if !dynamics_dir.join(dynamics_models::PROVENANCE_FILE).exists() {
+        write_provenance(&dynamics_dir, &command_line())?;
+    }
+    println!("{}", results.markdown());
+    let written = results
+        .write(&out)
+        .with_context(|| format!("writing the study to {}", out.display()))?;
+    for p in written {
+        println!("wrote {}", p.display());
+    }
+    if let Some(store) = &mut store {
+        let (idm, fdm) = dynamics_models::register(store, &dynamics_dir, &command_line())?;
+        let prefix = format!("{}-seed{}-", results.preset, results.seed);
+        let s = store.import_study(&results, idm, fdm, &prefix, &profiles)?;
+        println!(
+            "wrote {} participants, {} sessions, {} accepted demonstrations and {} rejected takes into {}",
+            s.participants,
+            s.sessions,
+            s.accepted,
+            s.rejected,
+            store.path().display()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,215 @@
+//! The IDM/FDM pairs the app can score with: found on disk (made by `fabco train-dynamics`,
+//! `fabco study` or the app itself), each with the command that made it, loaded into a
+//! [`FeasibilityModel`] and registered in the store by content hash.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use fabco_learning::dynamics::model_paths;
+use fabco_learning::{DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, SelectedBackend};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::store::{ModelKind, NewModel, Store};
+
+/// File beside the models that says what made them.
+pub const PROVENANCE_FILE: &str = "provenance.json";
+
+/// What made a pair of models.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The command line (or the app's words) that made them.
+    pub made_by: String,
+}
+
+/// Write the provenance file into `dir`.
+pub fn write_provenance(dir: &Path, made_by: &str) -> Result<()> {
+    let path = dir.join(PROVENANCE_FILE);
+    let text = serde_json::to_string_pretty(&Provenance {
+        made_by: made_by.to_owned(),
+    })?;
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// A pair of models on disk.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSet {
+    /// The folder holding `idm.{bpk,json}` and `fdm.{bpk,json}`.
+    pub dir: PathBuf,
+    /// What made it.
+    pub made_by: String,
+    /// The IDM's hidden widths and best validation L1, for the picker.
+    pub summary: String,
+}
+
+impl ModelSet {
+    /// A line for the picker.
+    pub fn label(&self) -> String {
+        format!("{} — {}", self.dir.display(), self.summary)
+    }
+}
+
+#[derive(Debug, Deserialize)]
+struct MetaSummary {
+    mlp: MlpSummary,
+    history: HistorySummary,
+}
+
+#[derive(Debug, Deserialize)]
+struct MlpSummary {
+    hidden: Vec<usize>,
+}
+
+#[derive(Debug, Deserialize)]
+struct HistorySummary {
+    best_val_loss: f64,
+    best_epoch: usize,
+}
+
+fn is_model_dir(dir: &Path) -> bool {
+    [DynamicsKind::Idm, DynamicsKind::Fdm].into_iter().all(|k| {
+        let (record, meta) = model_paths(dir, k);
+        record.is_file() && meta.is_file()
+    })
+}
+
+fn describe(dir: &Path) -> Option<ModelSet> {
+    if !is_model_dir(dir) {
+        return None;
+    }
+    let (_, meta) = model_paths(dir, DynamicsKind::Idm);
+    let summary = std::fs::read_to_string(&meta)
+        .ok()
+        .and_then(|t| serde_json::from_str::<MetaSummary>(&t).ok())
+        .map_or_else(
+            || "unreadable metadata".to_owned(),
+            |m| {
+                format!(
+                    "IDM {} (best validation L1 {:.4} at epoch {})",
+                    m.mlp
+                        .hidden
+                        .iter()
+                        .map(ToString::to_string)
+                        .collect::<Vec<_>>()
+                        .join("-"),
+                    m.history.best_val_loss,
+                    m.history.best_epoch
+                )
+            },
+        );
+    let made_by = std::fs::read_to_string(dir.join(PROVENANCE_FILE))
+        .ok()
+        .and_then(|t| serde_json::from_str::<Provenance>(&t).ok())
+        .map_or_else(|| guess_provenance(dir), |p| p.made_by);
+    Some(ModelSet {
+        dir: dir.to_path_buf(),
+        made_by,
+        summary,
+    })
+}
+
+/// Models from before provenance files: say what the folder name suggests.
+fn guess_provenance(dir: &Path) -> String {
+    let parent = dir
+        .parent()
+        .and_then(Path::file_name)
+        .and_then(|n| n.to_str())
+        .unwrap_or("");
+    match parent.strip_prefix("study-") {
+        Some(preset) => format!("fabco study --preset {preset} (no provenance file; inferred from the folder)"),
+        None if !parent.is_empty() => format!(
+            "fabco collect --preset {parent} && fabco train-dynamics --preset {parent} (no provenance file; inferred from the folder)"
+        ),
+        None => "unknown (no provenance file)".into(),
+    }
+}
+
+/// Model folders under `roots` (each root and its sub-folders up to two levels down).
+pub fn discover(roots: &[PathBuf]) -> Vec<ModelSet> {
+    let mut found = Vec::new();
+    let mut visit = |d: &Path| {
+        if let Some(s) = describe(d)
+            && !found.iter().any(|f: &ModelSet| f.dir == s.dir)
+        {
+            found.push(s);
+        }
+    };
+    for root in roots {
+        visit(root);
+        let Ok(level1) = std::fs::read_dir(root) else { continue };
+        let mut dirs: Vec<PathBuf> = level1.flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+        dirs.sort();
+        for d in dirs {
+            if d.extension().is_some_and(|e| e == "partial") {
+                continue; // an interrupted training
+            }
+            visit(&d);
+            if let Ok(level2) = std::fs::read_dir(&d) {
+                let mut sub: Vec<PathBuf> = level2.flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+                sub.sort();
+                for s in sub {
+                    visit(&s);
+                }
+            }
+        }
+    }
+    found
+}
+
+/// SHA-256 of a file, hex.
+pub fn sha256_file(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let digest = Sha256::digest(&bytes);
+    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// A loaded pair, registered in the store.
+#[derive(Debug, Clone)]
+pub struct LoadedModels {
+    /// Where they came from.
+    pub set: ModelSet,
+    /// IDM + FDM.
+    pub scorer: FeasibilityModel,
+    /// Store id of the IDM.
+    pub idm_model_id: i64,
+    /// Store id of the FDM.
+    pub fdm_model_id: i64,
+}
+
+/// Register the IDM and FDM in `dir` in `store` (by the hash of their record files);
+/// returns their store ids.
+pub fn register(store: &mut Store, dir: &Path, made_by: &str) -> Result<(i64, i64)> {
+    let mut ids = [0i64; 2];
+    for (i, (kind, store_kind)) in [(DynamicsKind::Idm, ModelKind::Idm), (DynamicsKind::Fdm, ModelKind::Fdm)]
+        .into_iter()
+        .enumerate()
+    {
+        let (record, meta) = model_paths(dir, kind);
+        ids[i] = store.register_model(&NewModel {
+            kind: store_kind,
+            path: record.display().to_string(),
+            sha256: sha256_file(&record)?,
+            config_json: std::fs::read_to_string(&meta).with_context(|| format!("reading {}", meta.display()))?,
+            made_by: made_by.to_owned(),
+        })?;
+    }
+    Ok((ids[0], ids[1]))
+}
+
+/// Load `set` on `backend` and register both models in `store`.
+pub fn load_and_register(
+    set: &ModelSet,
+    backend: &SelectedBackend,
+    settings: FeasibilitySettings,
+    store: &mut Store,
+) -> Result<LoadedModels> {
+    let idm = DynamicsModel::load(&set.dir, DynamicsKind::Idm, &backend.device)?;
+    let fdm = DynamicsModel::load(&set.dir, DynamicsKind::Fdm, &backend.device)?;
+    let ids = register(store, &set.dir, &set.made_by)?;
+    Ok(LoadedModels {
+        set: set.clone(),
+        scorer: FeasibilityModel::new(idm, fdm, settings)?,
+        idm_model_id: ids.0,
+        fdm_model_id: ids.1,
+    })
+}

@@ -1,0 +1,255 @@
+//! What every screen shares: the bench, the store, the models, the open session and the 3-D
+//! view; and the operations behind the buttons (the scripted session calls the same ones).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use fabco_hw::BenchConfig;
+use fabco_hw::sim::ParticipantConfig;
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::{FeasibilitySettings, SelectedBackend};
+
+use super::scene_view::SceneView;
+use crate::bench_session::BenchSession;
+use crate::demonstrate::{DemonstrationSource, SyntheticSource, TeleopInput, TeleopSource};
+use crate::dynamics_models::{self, LoadedModels, ModelSet};
+use crate::starter_models::StarterTraining;
+use crate::store::{Condition, NewParticipant, ParticipantRow, Store};
+
+/// How the app is started.
+#[derive(Debug, Clone)]
+pub struct AppOptions {
+    /// The study store.
+    pub store_path: PathBuf,
+    /// The bench parameters.
+    pub bench: BenchConfig,
+    /// Folders searched for IDM/FDM pairs.
+    pub model_roots: Vec<PathBuf>,
+    /// Where the app writes models it trains.
+    pub models_dir: PathBuf,
+    /// Learning backend for scoring and training.
+    pub backend: BackendChoice,
+    /// MSAA samples of the 3-D view (1 or 4).
+    pub msaa: u32,
+    /// A scripted session to run.
+    pub script: Option<super::script::Script>,
+    /// Print frame-time statistics.
+    pub frame_stats: bool,
+}
+
+/// Which demonstration source a session uses.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SourceChoice {
+    /// The participant's synthetic demonstrator (simulated bench).
+    Synthetic,
+    /// Keyboard and mouse.
+    Teleoperation,
+}
+
+/// A message for the experimenter.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Notice {
+    /// True for errors.
+    pub is_error: bool,
+    /// The words.
+    pub text: String,
+}
+
+/// Shared state of the app.
+pub struct AppState {
+    /// Bench parameters.
+    pub bench: BenchConfig,
+    /// The study store.
+    pub store: Store,
+    /// Scoring backend.
+    pub backend: SelectedBackend,
+    /// What was asked for.
+    pub backend_choice: BackendChoice,
+    /// Searched for models.
+    pub model_roots: Vec<PathBuf>,
+    /// Where the app writes models.
+    pub models_dir: PathBuf,
+    /// Models found.
+    pub model_sets: Vec<ModelSet>,
+    /// The pair chosen in the setup.
+    pub selected_model: Option<usize>,
+    /// A starter training in progress.
+    pub starter: Option<StarterTraining>,
+    /// The open session.
+    pub session: Option<BenchSession>,
+    /// The 3-D view.
+    pub scene_view: SceneView,
+    /// The last message.
+    pub notice: Option<Notice>,
+    /// Keyboard/mouse teleoperation this frame.
+    pub teleop: TeleopInput,
+    /// Feasibility settings.
+    pub feasibility: FeasibilitySettings,
+    /// The scripted session to run, if any.
+    pub script: Option<super::script::Script>,
+    /// Print frame-time statistics.
+    pub frame_stats: bool,
+    loaded: Option<LoadedModels>,
+}
+
+impl std::fmt::Debug for AppState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AppState")
+            .field("store", &self.store.path())
+            .field("session", &self.session)
+            .finish_non_exhaustive()
+    }
+}
+
+impl AppState {
+    /// Open the store, pick the backend and find the models.
+    pub fn new(o: AppOptions) -> Result<Self> {
+        let store = Store::open(&o.store_path)
+            .with_context(|| format!("opening the study store {}", o.store_path.display()))?;
+        let backend = backend::select(o.backend)?;
+        let mut s = Self {
+            bench: o.bench,
+            store,
+            backend,
+            backend_choice: o.backend,
+            model_roots: o.model_roots,
+            models_dir: o.models_dir,
+            model_sets: Vec::new(),
+            selected_model: None,
+            starter: None,
+            session: None,
+            scene_view: SceneView::new(o.msaa),
+            notice: None,
+            teleop: TeleopInput::default(),
+            feasibility: FeasibilitySettings::default(),
+            script: o.script,
+            frame_stats: o.frame_stats,
+            loaded: None,
+        };
+        s.refresh_models();
+        Ok(s)
+    }
+
+    /// Search the model folders again (keeps the selection when it is still there).
+    pub fn refresh_models(&mut self) {
+        let mut roots = self.model_roots.clone();
+        roots.push(self.models_dir.clone());
+        let selected = self.selected_model.and_then(|i| self.model_sets.get(i)).map(|s| s.dir.clone());
+        self.model_sets = dynamics_models::discover(&roots);
+        self.selected_model = selected
+            .and_then(|d| self.model_sets.iter().position(|s| s.dir == d))
+            .or_else(|| (!self.model_sets.is_empty()).then_some(0));
+    }
+
+    /// Tell the experimenter something.
+    pub fn notify(&mut self, is_error: bool, text: impl Into<String>) {
+        let text = text.into();
+        if is_error {
+            log::warn!("{text}");
+        } else {
+            log::info!("{text}");
+        }
+        self.notice = Some(Notice { is_error, text });
+    }
+
+    /// Start training starter models in the background.
+    pub fn start_starter_training(&mut self, repaint: impl Fn() + Send + 'static) -> Result<()> {
+        if self.starter.as_ref().is_some_and(|s| s.finished.is_none()) {
+            bail!("a training is already running");
+        }
+        self.starter = Some(StarterTraining::spawn(
+            self.bench.clone(),
+            self.models_dir.clone(),
+            self.backend_choice,
+            0,
+            repaint,
+        )?);
+        Ok(())
+    }
+
+    /// Take the starter training's news; select its models when it finishes.
+    pub fn poll_starter(&mut self) {
+        let Some(st) = &mut self.starter else { return };
+        if !st.poll() {
+            return;
+        }
+        match st.finished.clone() {
+            Some(Ok(dir)) => {
+                self.refresh_models();
+                self.selected_model = self.model_sets.iter().position(|s| s.dir == dir);
+                self.notify(false, format!("dynamics models ready: {}", dir.display()));
+            }
+            Some(Err(why)) => self.notify(true, format!("training the starter models failed: {why}")),
+            None => {}
+        }
+    }
+
+    /// The selected models, loaded (and registered in the store) once.
+    pub fn selected_models(&mut self) -> Result<LoadedModels> {
+        let Some(set) = self.selected_model.and_then(|i| self.model_sets.get(i)).cloned() else {
+            bail!("no dynamics models: train them first (the setup screen offers it)");
+        };
+        if let Some(l) = self.loaded.as_ref().filter(|l| l.set.dir == set.dir) {
+            return Ok(l.clone());
+        }
+        let loaded = dynamics_models::load_and_register(&set, &self.backend, self.feasibility, &mut self.store)
+            .with_context(|| format!("loading the dynamics models in {}", set.dir.display()))?;
+        self.loaded = Some(loaded.clone());
+        Ok(loaded)
+    }
+
+    /// Create a participant.
+    pub fn create_participant(&mut self, p: &NewParticipant) -> Result<ParticipantRow> {
+        if let Some(toml) = &p.synthetic_profile_toml {
+            ParticipantConfig::from_toml_str(toml, "synthetic profile")?;
+        }
+        Ok(self.store.create_participant(p)?)
+    }
+
+    /// Open (or resume) `participant`'s session in `condition` and go to the bench.
+    pub fn open_session(
+        &mut self,
+        participant: &ParticipantRow,
+        condition: Condition,
+        demonstrations: usize,
+        source: &SourceChoice,
+    ) -> Result<()> {
+        if self
+            .session
+            .as_ref()
+            .is_some_and(|s| matches!(s.phase, crate::bench_session::Phase::Recording { .. }))
+        {
+            bail!("a take is being recorded; stop it first");
+        }
+        let models = self.selected_models()?;
+        let participant = self.store.participant(participant.id)?;
+        let source: Box<dyn DemonstrationSource> = match source {
+            SourceChoice::Synthetic => {
+                let Some(toml) = &participant.synthetic_profile_toml else {
+                    bail!(
+                        "participant {} has no synthetic demonstrator; choose teleoperation",
+                        participant.code
+                    );
+                };
+                let cfg = ParticipantConfig::from_toml_str(toml, &format!("participant {}", participant.code))?;
+                Box::new(SyntheticSource::new(
+                    cfg,
+                    &self.bench,
+                    participant.synthetic_state_json.as_deref(),
+                )?)
+            }
+            SourceChoice::Teleoperation => Box::new(TeleopSource::new(&self.bench)?),
+        };
+        let session = BenchSession::open(
+            &mut self.store,
+            &self.bench,
+            participant,
+            condition,
+            demonstrations,
+            source,
+            models,
+        )?;
+        self.session = Some(session);
+        Ok(())
+    }
+}

@@ -1,0 +1,15 @@
+//! The FABCO bench app and CLI: the bench workflow (demonstrate, feasibility feedback, accept
+//! or redo), the study store (SQLite), the egui/eframe window and the subcommands.
+//!
+//! See ARCHITECTURE.md at the repository root for what lives where.
+
+pub mod bench_session;
+pub mod cli;
+pub mod commands;
+pub mod demonstrate;
+pub mod dynamics_models;
+pub mod feedback_scene;
+pub mod gui;
+pub mod path_file;
+pub mod starter_models;
+pub mod store;

@@ -1,0 +1,503 @@
+//! Demonstration attempts: every attempt is stored (accepted, redone or rejected by the
+//! tracking checks) with its raw tracker frames, its resampled steps and the feasibility of
+//! each step, in one transaction.
+
+use fabco_hw::{Demonstration, TrackerFrame, TrackingStats};
+use fabco_learning::FeasibilityReport;
+use rusqlite::types::Value;
+use rusqlite::{OptionalExtension, Transaction, params, params_from_iter};
+
+use super::schema::{POSE6_COLUMNS, POSE7_COLUMNS, RESIDUAL_COLUMNS, TWIST_COLUMNS};
+use super::{Store, StoreError, StoreResult, now_unix_s};
+
+/// What became of an attempt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AttemptStatus {
+    /// Accepted by the demonstrator: one of the session's demonstrations.
+    Accepted,
+    /// The demonstrator chose to redo it (kept, never used for learning).
+    Redone,
+    /// Motion capture lost too much; it had to be redone.
+    Rejected,
+}
+
+impl AttemptStatus {
+    /// Name in the store.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Accepted => "accepted",
+            Self::Redone => "redone",
+            Self::Rejected => "rejected",
+        }
+    }
+
+    fn parse(s: &str) -> Option<Self> {
+        [Self::Accepted, Self::Redone, Self::Rejected]
+            .into_iter()
+            .find(|v| v.as_str() == s)
+    }
+}
+
+/// Why recording stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopReason {
+    /// The insertion monitor saw the pipette inserted.
+    Inserted,
+    /// The time limit was reached.
+    TimeLimit,
+    /// The demonstrator stopped it (button or space bar).
+    Manual,
+    /// The source ended the take (a synthetic demonstrator finished its motion).
+    SourceEnded,
+}
+
+impl StopReason {
+    /// Name in the store.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Inserted => "inserted",
+            Self::TimeLimit => "time_limit",
+            Self::Manual => "manual",
+            Self::SourceEnded => "source_ended",
+        }
+    }
+
+    /// Words for people.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Inserted => "pipette inserted",
+            Self::TimeLimit => "time limit reached",
+            Self::Manual => "stopped by the demonstrator",
+            Self::SourceEnded => "the take ended",
+        }
+    }
+}
+
+/// The feasibility that scored an attempt.
+#[derive(Debug, Clone, Copy)]
+pub struct ScoredBy<'a> {
+    /// The report (per transition and per pose).
+    pub report: &'a FeasibilityReport,
+    /// Store id of the IDM.
+    pub idm_model_id: i64,
+    /// Store id of the FDM.
+    pub fdm_model_id: i64,
+    /// sigma_w used.
+    pub sigma_w: f64,
+    /// "l1" or "l2".
+    pub residual_norm: &'a str,
+}
+
+/// One attempt to store.
+#[derive(Debug, Clone)]
+pub struct NewAttempt<'a> {
+    /// The session.
+    pub session_id: i64,
+    /// What became of it.
+    pub status: AttemptStatus,
+    /// Why recording stopped.
+    pub stop_reason: StopReason,
+    /// For [`AttemptStatus::Rejected`]: what tracking lost.
+    pub reject_reason: Option<String>,
+    /// Whether the demonstrator was shown feasibility.
+    pub feedback_shown: bool,
+    /// When recording stopped.
+    pub recorded_at_unix_s: f64,
+    /// Every raw frame of the tracker.
+    pub frames: &'a [TrackerFrame],
+    /// The resampled demonstration (absent when tracking rejected it).
+    pub demonstration: Option<&'a Demonstration>,
+    /// Its feasibility (absent when rejected).
+    pub scored: Option<ScoredBy<'a>>,
+    /// The insertion monitor's verdict on the demonstration ("success", "missed_opening", ...).
+    pub insertion_outcome: Option<String>,
+    /// The synthetic demonstrator's traits after this attempt (saved with it).
+    pub synthetic_state_json: Option<String>,
+    /// Tracking statistics (also for rejected takes).
+    pub tracking: TrackingStats,
+}
+
+/// A stored attempt (without its frames and steps).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemonstrationRow {
+    /// Row id.
+    pub id: i64,
+    /// Session.
+    pub session_id: i64,
+    /// 1-based attempt number in the session.
+    pub attempt: i64,
+    /// 1-based index among the accepted ones.
+    pub accepted_index: Option<i64>,
+    /// Status.
+    pub status: AttemptStatus,
+    /// Why recording stopped.
+    pub stop_reason: String,
+    /// Tracking's reason for a rejection.
+    pub reject_reason: Option<String>,
+    /// Whether feasibility was shown.
+    pub feedback_shown: bool,
+    /// Mean w over the valid transitions.
+    pub mean_w: Option<f64>,
+    /// Share of valid transitions with w < 0.5.
+    pub share_below_half: Option<f64>,
+    /// IDM that scored it.
+    pub idm_model_id: Option<i64>,
+    /// FDM that scored it.
+    pub fdm_model_id: Option<i64>,
+    /// Raw frames stored.
+    pub frames: usize,
+    /// Resampled steps stored.
+    pub steps: usize,
+}
+
+/// One resampled step as stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepRow {
+    /// Time since the first frame, s.
+    pub time_s: f64,
+    /// Interface pose (m, rad).
+    pub interface: [f64; 6],
+    /// Pipette-tip pose (m, rad).
+    pub pipette: [f64; 6],
+    /// Finger opening, m.
+    pub gripper_opening_m: f64,
+    /// Tracked.
+    pub tracked: bool,
+    /// Feasibility of the step.
+    pub w: Option<f64>,
+    /// Whether w is valid.
+    pub valid: Option<bool>,
+    /// Per-axis residual.
+    pub residual: Option<[f64; 6]>,
+    /// The IDM's action of the transition leaving the step.
+    pub idm_action: Option<[f64; 6]>,
+}
+
+/// An attempt with its steps, loaded back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredDemonstration {
+    /// Its row.
+    pub row: DemonstrationRow,
+    /// Its steps.
+    pub steps: Vec<StepRow>,
+}
+
+/// Share of valid transitions with w < 0.5.
+pub fn share_below_half(report: &FeasibilityReport) -> f64 {
+    let (below, n) = report
+        .transition_w
+        .iter()
+        .zip(&report.valid)
+        .filter(|(_, v)| **v)
+        .fold((0usize, 0usize), |(b, n), (w, _)| (b + usize::from(*w < 0.5), n + 1));
+    if n == 0 { f64::NAN } else { below as f64 / n as f64 }
+}
+
+fn finite_or_null(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+fn column_list(prefix: &str, cols: &[&str]) -> Vec<String> {
+    cols.iter().map(|c| format!("{prefix}_{c}")).collect()
+}
+
+fn insert_sql(table: &str, cols: &[String]) -> String {
+    let marks = (1..=cols.len()).map(|i| format!("?{i}")).collect::<Vec<_>>().join(", ");
+    format!("INSERT INTO {table} ({}) VALUES ({marks})", cols.join(", "))
+}
+
+fn frame_columns() -> Vec<String> {
+    let mut c = vec!["demonstration_id".to_owned(), "frame_index".into(), "time_s".into()];
+    c.extend(column_list("interface", &POSE7_COLUMNS));
+    c.extend(column_list("pipette", &POSE7_COLUMNS));
+    c.push("gripper_opening_m".into());
+    c
+}
+
+fn step_columns() -> Vec<String> {
+    let mut c = vec!["demonstration_id".to_owned(), "step".into(), "time_s".into()];
+    c.extend(column_list("interface", &POSE6_COLUMNS));
+    c.extend(column_list("pipette", &POSE6_COLUMNS));
+    c.extend(["gripper_opening_m".into(), "tracked".into(), "w".into(), "valid".into()]);
+    c.extend(column_list("residual", &RESIDUAL_COLUMNS));
+    c.extend(column_list("idm", &TWIST_COLUMNS));
+    c
+}
+
+fn pose7(p: Option<fabco_hw::Pose>) -> [Option<f64>; 7] {
+    match p {
+        Some(p) => {
+            let q = p.rotation;
+            [
+                Some(p.position_m.x),
+                Some(p.position_m.y),
+                Some(p.position_m.z),
+                Some(q.x),
+                Some(q.y),
+                Some(q.z),
+                Some(q.w),
+            ]
+        }
+        None => [None; 7],
+    }
+}
+
+fn check_attempt(a: &NewAttempt<'_>) -> StoreResult<()> {
+    let bad = |reason: String| {
+        Err(StoreError::Invalid {
+            what: "demonstration".into(),
+            reason,
+        })
+    };
+    match (a.status, a.demonstration, a.scored) {
+        (AttemptStatus::Rejected, _, _) if a.reject_reason.is_none() => {
+            return bad("a rejected attempt needs its reason".into());
+        }
+        (AttemptStatus::Accepted, None, _) | (AttemptStatus::Accepted, _, None) => {
+            return bad("an accepted demonstration needs its resampled steps and feasibility".into());
+        }
+        _ => {}
+    }
+    if let Some(d) = a.demonstration {
+        d.validate().map_err(|e| StoreError::Invalid {
+            what: "demonstration".into(),
+            reason: e.to_string(),
+        })?;
+        if let Some(s) = a.scored
+            && s.report.pose_w.len() != d.len()
+        {
+            return bad(format!(
+                "feasibility has {} steps, the demonstration {}",
+                s.report.pose_w.len(),
+                d.len()
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl Store {
+    /// Store one attempt with its frames and steps in one transaction; returns its row id
+    /// once committed. An accepted attempt takes the session's next accepted index.
+    pub fn save_attempt(&mut self, a: &NewAttempt<'_>) -> StoreResult<i64> {
+        check_attempt(a)?;
+        let path = self.path.display().to_string();
+        let map = |e| super::classify(&path, e);
+        let tx = self
+            .conn
+            .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
+            .map_err(map)?;
+        let id = insert_attempt(&tx, a).map_err(map)?;
+        tx.commit().map_err(map)?;
+        Ok(id)
+    }
+
+    /// The attempts of a session, in order.
+    pub fn demonstrations(&self, session_id: i64) -> StoreResult<Vec<DemonstrationRow>> {
+        let mut stmt = self
+            .conn
+            .prepare_cached(
+                "SELECT d.id, d.session_id, d.attempt, d.accepted_index, d.status, d.stop_reason,
+                        d.reject_reason, d.feedback_shown, d.mean_w, d.share_below_half,
+                        d.idm_model_id, d.fdm_model_id,
+                        (SELECT count(*) FROM tracker_frames f WHERE f.demonstration_id = d.id),
+                        (SELECT count(*) FROM demonstration_steps s WHERE s.demonstration_id = d.id)
+                 FROM demonstrations d WHERE d.session_id = ?1 ORDER BY d.attempt",
+            )
+            .map_err(|e| self.err(e))?;
+        stmt.query_map([session_id], |r| {
+            let status: String = r.get(4)?;
+            Ok(DemonstrationRow {
+                id: r.get(0)?,
+                session_id: r.get(1)?,
+                attempt: r.get(2)?,
+                accepted_index: r.get(3)?,
+                status: AttemptStatus::parse(&status).ok_or_else(|| {
+                    rusqlite::Error::FromSqlConversionFailure(
+                        4,
+                        rusqlite::types::Type::Text,
+                        format!("unknown status `{status}`").into(),
+                    )
+                })?,
+                stop_reason: r.get(5)?,
+                reject_reason: r.get(6)?,
+                feedback_shown: r.get(7)?,
+                mean_w: r.get(8)?,
+                share_below_half: r.get(9)?,
+                idm_model_id: r.get(10)?,
+                fdm_model_id: r.get(11)?,
+                frames: r.get::<_, i64>(12)? as usize,
+                steps: r.get::<_, i64>(13)? as usize,
+            })
+        })
+        .map_err(|e| self.err(e))?
+        .collect::<Result<_, _>>()
+        .map_err(|e| self.err(e))
+    }
+
+    /// Every attempt in the store (all sessions), in order of id.
+    pub fn all_demonstrations(&self) -> StoreResult<Vec<DemonstrationRow>> {
+        let mut out = Vec::new();
+        for s in self.sessions()? {
+            out.extend(self.demonstrations(s.id)?);
+        }
+        out.sort_by_key(|d| d.id);
+        Ok(out)
+    }
+
+    /// One attempt with its steps.
+    pub fn load_demonstration(&self, id: i64) -> StoreResult<StoredDemonstration> {
+        let session_id: Option<i64> = self
+            .conn
+            .query_row("SELECT session_id FROM demonstrations WHERE id = ?1", [id], |r| r.get(0))
+            .optional()
+            .map_err(|e| self.err(e))?;
+        let session_id = session_id.ok_or_else(|| StoreError::NotFound(format!("demonstration {id}")))?;
+        let row = self
+            .demonstrations(session_id)?
+            .into_iter()
+            .find(|d| d.id == id)
+            .ok_or_else(|| StoreError::NotFound(format!("demonstration {id}")))?;
+        let cols = step_columns();
+        let mut stmt = self
+            .conn
+            .prepare_cached(&format!(
+                "SELECT {} FROM demonstration_steps WHERE demonstration_id = ?1 ORDER BY step",
+                cols[2..].join(", ")
+            ))
+            .map_err(|e| self.err(e))?;
+        let steps = stmt
+            .query_map([id], |r| {
+                let f = |i: usize| r.get::<_, f64>(i);
+                let six = |from: usize| -> rusqlite::Result<[f64; 6]> {
+                    Ok([f(from)?, f(from + 1)?, f(from + 2)?, f(from + 3)?, f(from + 4)?, f(from + 5)?])
+                };
+                let opt6 = |from: usize| -> rusqlite::Result<Option<[f64; 6]>> {
+                    let v: Vec<Option<f64>> = (from..from + 6).map(|i| r.get(i)).collect::<Result<_, _>>()?;
+                    Ok(v.iter().all(Option::is_some).then(|| std::array::from_fn(|k| v[k].unwrap_or(f64::NAN))))
+                };
+                Ok(StepRow {
+                    time_s: f(0)?,
+                    interface: six(1)?,
+                    pipette: six(7)?,
+                    gripper_opening_m: f(13)?,
+                    tracked: r.get(14)?,
+                    w: r.get(15)?,
+                    valid: r.get(16)?,
+                    residual: opt6(17)?,
+                    idm_action: opt6(23)?,
+                })
+            })
+            .map_err(|e| self.err(e))?
+            .collect::<Result<_, _>>()
+            .map_err(|e| self.err(e))?;
+        Ok(StoredDemonstration { row, steps })
+    }
+}
+
+/// A REAL value, NULL when not finite (SQLite has no NaN).
+fn real(x: f64) -> Value {
+    if x.is_finite() { Value::Real(x) } else { Value::Null }
+}
+
+fn insert_attempt(tx: &Transaction<'_>, a: &NewAttempt<'_>) -> rusqlite::Result<i64> {
+    let attempt: i64 = tx.query_row(
+        "SELECT coalesce(max(attempt), 0) + 1 FROM demonstrations WHERE session_id = ?1",
+        [a.session_id],
+        |r| r.get(0),
+    )?;
+    let accepted_index: Option<i64> = if a.status == AttemptStatus::Accepted {
+        Some(tx.query_row(
+            "SELECT coalesce(max(accepted_index), 0) + 1 FROM demonstrations WHERE session_id = ?1",
+            [a.session_id],
+            |r| r.get(0),
+        )?)
+    } else {
+        None
+    };
+    let stats = serde_json::to_string(&a.tracking).unwrap_or_default();
+    let (mean_w, below) = a
+        .scored
+        .map_or((None, None), |s| {
+            (finite_or_null(s.report.mean_w()), finite_or_null(share_below_half(s.report)))
+        });
+    tx.execute(
+        "INSERT INTO demonstrations (session_id, attempt, accepted_index, status, stop_reason, reject_reason,
+            feedback_shown, recorded_at_unix_s, decided_at_unix_s, control_period_s, tracking_stats_json,
+            idm_model_id, fdm_model_id, sigma_w, residual_norm, mean_w, share_below_half, insertion_outcome)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)",
+        params![
+            a.session_id,
+            attempt,
+            accepted_index,
+            a.status.as_str(),
+            a.stop_reason.as_str(),
+            a.reject_reason,
+            a.feedback_shown,
+            a.recorded_at_unix_s,
+            now_unix_s(),
+            a.demonstration.map(|d| d.control_period_secs),
+            stats,
+            a.scored.map(|s| s.idm_model_id),
+            a.scored.map(|s| s.fdm_model_id),
+            a.scored.map(|s| s.sigma_w),
+            a.scored.map(|s| s.residual_norm),
+            mean_w,
+            below,
+            a.insertion_outcome,
+        ],
+    )?;
+    let id = tx.last_insert_rowid();
+    {
+        let mut stmt = tx.prepare_cached(&insert_sql("tracker_frames", &frame_columns()))?;
+        for (k, f) in a.frames.iter().enumerate() {
+            let mut v: Vec<Value> = vec![Value::Integer(id), Value::Integer(k as i64), real(f.time_secs)];
+            for p in [f.interface, f.pipette] {
+                v.extend(pose7(p).into_iter().map(|x| x.map_or(Value::Null, real)));
+            }
+            v.push(f.gripper_opening_m.map_or(Value::Null, real));
+            stmt.execute(params_from_iter(v))?;
+        }
+    }
+    if let Some(d) = a.demonstration {
+        let mut stmt = tx.prepare_cached(&insert_sql("demonstration_steps", &step_columns()))?;
+        let residual = a.scored.map(|s| s.report.pose_residual());
+        for t in 0..d.len() {
+            let mut v: Vec<Value> = vec![Value::Integer(id), Value::Integer(t as i64), real(d.time_secs[t])];
+            v.extend(d.interface[t].iter().map(|x| real(*x)));
+            v.extend(d.pipette[t].iter().map(|x| real(*x)));
+            v.push(real(d.gripper_opening_m[t]));
+            v.push(Value::Integer(i64::from(d.tracked[t])));
+            match (a.scored, &residual) {
+                (Some(s), Some(res)) => {
+                    let n = s.report.transition_w.len();
+                    v.push(real(s.report.pose_w[t]));
+                    v.push(Value::Integer(i64::from(s.report.valid[t.min(n - 1)])));
+                    v.extend(res[t].iter().map(|x| real(*x)));
+                    match s.report.idm_actions.get(t) {
+                        Some(act) => v.extend(act.iter().map(|x| real(*x))),
+                        None => v.extend(std::iter::repeat_n(Value::Null, 6)),
+                    }
+                }
+                _ => v.extend(std::iter::repeat_n(Value::Null, 2 + 6 + 6)),
+            }
+            stmt.execute(params_from_iter(v))?;
+        }
+    }
+    if let Some(state) = &a.synthetic_state_json {
+        tx.execute(
+            "UPDATE participants SET synthetic_state_json = ?1
+             WHERE id = (SELECT participant_id FROM sessions WHERE id = ?2)",
+            params![state, a.session_id],
+        )?;
+    }
+    if accepted_index.is_some() {
+        tx.execute(
+            "UPDATE sessions SET completed_at_unix_s = ?1
+             WHERE id = ?2 AND completed_at_unix_s IS NULL
+               AND (SELECT count(accepted_index) FROM demonstrations WHERE session_id = ?2) >= demonstrations_target",
+            params![now_unix_s(), a.session_id],
+        )?;
+    }
+    Ok(id)
+}

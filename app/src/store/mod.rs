@@ -1,0 +1,275 @@
+//! The study store: one SQLite file holding participants, sessions, every demonstration
+//! attempt (raw tracker frames, resampled steps, feasibility per step, the decision) and the
+//! models that scored them.
+//!
+//! Durability rules (see ARCHITECTURE.md): WAL with `synchronous=FULL` (a committed
+//! transaction survives a kill and a power cut), foreign keys on, one transaction per
+//! demonstration, committed before the UI says it is saved. A file that is not a SQLite
+//! database, a store written by a newer schema, or a store locked by another process is
+//! reported and never touched.
+
+mod demonstrations;
+mod models;
+mod participants;
+mod schema;
+mod sessions;
+mod study_import;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use rusqlite::{Connection, OpenFlags};
+
+pub use demonstrations::{
+    AttemptStatus, DemonstrationRow, NewAttempt, ScoredBy, StepRow, StopReason, StoredDemonstration,
+    share_below_half,
+};
+pub use models::{ModelKind, ModelRow, NewModel};
+pub use participants::{NewParticipant, ParticipantRow};
+pub use schema::SCHEMA_VERSION;
+pub use sessions::{Condition, SessionProgress, SessionRow};
+pub use study_import::ImportSummary;
+
+/// Errors of the store.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// The file exists but is not a SQLite database (or is damaged).
+    #[error(
+        "{path} is not a FABCO study store (not a SQLite database, or damaged: {reason}); it was left untouched"
+    )]
+    NotAStore {
+        /// The file.
+        path: String,
+        /// What SQLite or the header check said.
+        reason: String,
+    },
+    /// Written by a newer FABCO.
+    #[error(
+        "{path} was written by a newer FABCO (store schema {found}, this build knows up to {known}); it was left untouched — use a newer build"
+    )]
+    NewerSchema {
+        /// The file.
+        path: String,
+        /// Its schema version.
+        found: i64,
+        /// The newest this build knows.
+        known: i64,
+    },
+    /// Another process holds the store.
+    #[error("{path} is locked by another process (is another FABCO app or `fabco study` writing to it?): {reason}")]
+    Locked {
+        /// The file.
+        path: String,
+        /// SQLite's words.
+        reason: String,
+    },
+    /// A value the store refuses.
+    #[error("invalid {what}: {reason}")]
+    Invalid {
+        /// What.
+        what: String,
+        /// Why.
+        reason: String,
+    },
+    /// A row that should be there is not.
+    #[error("{0} not found in the store")]
+    NotFound(String),
+    /// Creating the folder of the store failed.
+    #[error("cannot create {path}: {source}")]
+    Io {
+        /// The folder.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Anything else SQLite reports.
+    #[error("store {path}: {source}")]
+    Sqlite {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: rusqlite::Error,
+    },
+}
+
+/// Result of the store.
+pub type StoreResult<T> = Result<T, StoreError>;
+
+/// The first 16 bytes of every SQLite 3 database file.
+const SQLITE_HEADER: &[u8; 16] = b"SQLite format 3\0";
+
+/// How long a write waits for another process's transaction before reporting a lock.
+const BUSY_TIMEOUT: Duration = Duration::from_millis(1500);
+
+/// An open study store.
+#[derive(Debug)]
+pub struct Store {
+    conn: Connection,
+    path: PathBuf,
+}
+
+/// Seconds since the Unix epoch, now.
+pub fn now_unix_s() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// The default location: `<user data dir>/fabco/study.sqlite3`
+/// (`~/.local/share/fabco/study.sqlite3` on Linux).
+pub fn default_store_path() -> PathBuf {
+    dirs::data_dir()
+        .unwrap_or_else(|| PathBuf::from("."))
+        .join("fabco")
+        .join("study.sqlite3")
+}
+
+impl Store {
+    /// Open (or create) the store at `path`, migrating an older schema.
+    pub fn open(path: &Path) -> StoreResult<Self> {
+        let display = path.display().to_string();
+        check_header(path)?;
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| StoreError::Io {
+                path: dir.display().to_string(),
+                source,
+            })?;
+        }
+        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
+            | OpenFlags::SQLITE_OPEN_CREATE
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX
+            | OpenFlags::SQLITE_OPEN_URI;
+        let conn = Connection::open_with_flags(path, flags).map_err(|e| classify(&display, e))?;
+        let store = Self {
+            conn,
+            path: path.to_path_buf(),
+        };
+        store.configure()?;
+        schema::migrate(&store.conn, &display)?;
+        Ok(store)
+    }
+
+    fn configure(&self) -> StoreResult<()> {
+        let c = &self.conn;
+        c.busy_timeout(BUSY_TIMEOUT).map_err(|e| self.err(e))?;
+        // Reading the schema version first touches the file: a damaged file fails here,
+        // before anything is written to it.
+        let version: i64 = c
+            .query_row("PRAGMA user_version", [], |r| r.get(0))
+            .map_err(|e| self.err(e))?;
+        if version > SCHEMA_VERSION {
+            return Err(StoreError::NewerSchema {
+                path: self.path.display().to_string(),
+                found: version,
+                known: SCHEMA_VERSION,
+            });
+        }
+        let mode: String = c
+            .query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))
+            .map_err(|e| self.err(e))?;
+        if !mode.eq_ignore_ascii_case("wal") {
+            return Err(StoreError::Invalid {
+                what: "journal mode".into(),
+                reason: format!("SQLite refused WAL (got {mode}); is the store on a network file system?"),
+            });
+        }
+        c.pragma_update(None, "synchronous", "FULL")
+            .map_err(|e| self.err(e))?;
+        c.pragma_update(None, "foreign_keys", "ON")
+            .map_err(|e| self.err(e))?;
+        Ok(())
+    }
+
+    /// Where the store lives.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The schema version of the open store.
+    pub fn schema_version(&self) -> StoreResult<i64> {
+        self.conn
+            .query_row("PRAGMA user_version", [], |r| r.get(0))
+            .map_err(|e| self.err(e))
+    }
+
+    /// `PRAGMA integrity_check`: `Ok(())` when SQLite finds nothing wrong.
+    pub fn integrity_check(&self) -> StoreResult<()> {
+        let mut stmt = self
+            .conn
+            .prepare("PRAGMA integrity_check")
+            .map_err(|e| self.err(e))?;
+        let rows: Vec<String> = stmt
+            .query_map([], |r| r.get(0))
+            .map_err(|e| self.err(e))?
+            .collect::<Result<_, _>>()
+            .map_err(|e| self.err(e))?;
+        if rows.len() == 1 && rows[0] == "ok" {
+            Ok(())
+        } else {
+            Err(StoreError::NotAStore {
+                path: self.path.display().to_string(),
+                reason: rows.join("; "),
+            })
+        }
+    }
+
+    fn err(&self, e: rusqlite::Error) -> StoreError {
+        classify(&self.path.display().to_string(), e)
+    }
+}
+
+/// Refuse a file that exists, is not empty and does not start with SQLite's header.
+fn check_header(path: &Path) -> StoreResult<()> {
+    use std::io::Read;
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return Ok(()); // missing: created on open
+    };
+    let mut head = [0u8; 16];
+    let mut got = 0;
+    while got < head.len() {
+        match f.read(&mut head[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) => {
+                return Err(StoreError::NotAStore {
+                    path: path.display().to_string(),
+                    reason: e.to_string(),
+                });
+            }
+        }
+    }
+    if got == 0 || (got == head.len() && &head == SQLITE_HEADER) {
+        return Ok(());
+    }
+    Err(StoreError::NotAStore {
+        path: path.display().to_string(),
+        reason: "the file does not start with the SQLite header".into(),
+    })
+}
+
+/// Map SQLite's error codes to the store's errors.
+fn classify(path: &str, e: rusqlite::Error) -> StoreError {
+    use rusqlite::ErrorCode;
+    if let rusqlite::Error::SqliteFailure(f, msg) = &e {
+        let reason = msg.clone().unwrap_or_else(|| f.to_string());
+        match f.code {
+            ErrorCode::NotADatabase | ErrorCode::DatabaseCorrupt => {
+                return StoreError::NotAStore {
+                    path: path.into(),
+                    reason,
+                };
+            }
+            ErrorCode::DatabaseBusy | ErrorCode::DatabaseLocked => {
+                return StoreError::Locked {
+                    path: path.into(),
+                    reason,
+                };
+            }
+            _ => {}
+        }
+    }
+    StoreError::Sqlite {
+        path: path.into(),
+        source: e,
+    }
+}

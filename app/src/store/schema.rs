@@ -1,0 +1,178 @@
+//! The schema of the store and its migrations. `PRAGMA user_version` holds the version; each
+//! migration runs in one transaction with the version bump, so a store is always at a
+//! version this list names. Add a migration at the end; never edit one that has shipped.
+
+use rusqlite::Connection;
+
+use super::{StoreResult, classify};
+
+/// Column names of a pose in the workspace frame as six numbers (m, rad; fixed-axis XYZ Euler).
+pub(crate) const POSE6_COLUMNS: [&str; 6] = ["x_m", "y_m", "z_m", "rx_rad", "ry_rad", "rz_rad"];
+/// Column names of a pose as position and unit quaternion (raw tracker frames).
+pub(crate) const POSE7_COLUMNS: [&str; 7] = ["x_m", "y_m", "z_m", "qx", "qy", "qz", "qw"];
+/// Column names of the per-axis feasibility residual (normalised pose units, no dimension).
+pub(crate) const RESIDUAL_COLUMNS: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+/// Column names of a TCP twist (m/s, rad/s).
+pub(crate) const TWIST_COLUMNS: [&str; 6] = ["vx_mps", "vy_mps", "vz_mps", "wx_radps", "wy_radps", "wz_radps"];
+
+fn prefixed(prefix: &str, cols: &[&str], ty: &str, nullable: bool) -> String {
+    cols.iter()
+        .map(|c| {
+            format!(
+                "{prefix}_{c} {ty}{}",
+                if nullable { "" } else { " NOT NULL" }
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(",\n    ")
+}
+
+/// Migration 1: participants, models, sessions, demonstrations with frames and steps.
+fn migration_1() -> String {
+    format!(
+        "
+CREATE TABLE participants (
+    id INTEGER PRIMARY KEY,
+    code TEXT NOT NULL UNIQUE CHECK (length(trim(code)) > 0),
+    name TEXT,
+    notes TEXT NOT NULL DEFAULT '',
+    -- The synthetic demonstrator that plays this participant on the simulated bench (its
+    -- TOML), and its adapted traits after the latest demonstration (JSON).
+    synthetic_profile_toml TEXT,
+    synthetic_state_json TEXT,
+    created_at_unix_s REAL NOT NULL
+);
+CREATE TABLE models (
+    id INTEGER PRIMARY KEY,
+    kind TEXT NOT NULL CHECK (kind IN ('idm', 'fdm', 'policy')),
+    path TEXT NOT NULL,
+    sha256 TEXT NOT NULL,
+    config_json TEXT NOT NULL,
+    made_by TEXT NOT NULL,
+    created_at_unix_s REAL NOT NULL,
+    UNIQUE (kind, sha256)
+);
+CREATE TABLE sessions (
+    id INTEGER PRIMARY KEY,
+    participant_id INTEGER NOT NULL REFERENCES participants(id),
+    condition TEXT NOT NULL CHECK (condition IN ('with_feedback', 'without_feedback')),
+    order_index INTEGER NOT NULL CHECK (order_index IN (1, 2)),
+    demonstrations_target INTEGER NOT NULL CHECK (demonstrations_target > 0),
+    bench TEXT NOT NULL,
+    source TEXT NOT NULL,
+    created_at_unix_s REAL NOT NULL,
+    completed_at_unix_s REAL,
+    UNIQUE (participant_id, condition)
+);
+CREATE TABLE demonstrations (
+    id INTEGER PRIMARY KEY,
+    session_id INTEGER NOT NULL REFERENCES sessions(id),
+    attempt INTEGER NOT NULL CHECK (attempt > 0),
+    accepted_index INTEGER CHECK (accepted_index > 0),
+    status TEXT NOT NULL CHECK (status IN ('accepted', 'redone', 'rejected')),
+    stop_reason TEXT NOT NULL,
+    reject_reason TEXT,
+    feedback_shown INTEGER NOT NULL CHECK (feedback_shown IN (0, 1)),
+    recorded_at_unix_s REAL NOT NULL,
+    decided_at_unix_s REAL NOT NULL,
+    control_period_s REAL,
+    tracking_stats_json TEXT,
+    idm_model_id INTEGER REFERENCES models(id),
+    fdm_model_id INTEGER REFERENCES models(id),
+    sigma_w REAL,
+    residual_norm TEXT,
+    mean_w REAL,
+    share_below_half REAL,
+    insertion_outcome TEXT,
+    UNIQUE (session_id, attempt),
+    UNIQUE (session_id, accepted_index),
+    CHECK ((status = 'accepted') = (accepted_index IS NOT NULL))
+);
+CREATE INDEX demonstrations_by_session ON demonstrations (session_id, status);
+CREATE TABLE tracker_frames (
+    demonstration_id INTEGER NOT NULL REFERENCES demonstrations(id),
+    frame_index INTEGER NOT NULL,
+    time_s REAL NOT NULL,
+    {interface},
+    {pipette},
+    gripper_opening_m REAL,
+    PRIMARY KEY (demonstration_id, frame_index)
+) WITHOUT ROWID;
+CREATE TABLE demonstration_steps (
+    demonstration_id INTEGER NOT NULL REFERENCES demonstrations(id),
+    step INTEGER NOT NULL,
+    time_s REAL NOT NULL,
+    {interface6},
+    {pipette6},
+    gripper_opening_m REAL NOT NULL,
+    tracked INTEGER NOT NULL CHECK (tracked IN (0, 1)),
+    -- Feasibility of the transition leaving this step (the last step: the one entering it).
+    w REAL,
+    valid INTEGER CHECK (valid IN (0, 1)),
+    {residual},
+    {action},
+    PRIMARY KEY (demonstration_id, step)
+) WITHOUT ROWID;
+",
+        interface = prefixed("interface", &POSE7_COLUMNS, "REAL", true),
+        pipette = prefixed("pipette", &POSE7_COLUMNS, "REAL", true),
+        interface6 = prefixed("interface", &POSE6_COLUMNS, "REAL", false),
+        pipette6 = prefixed("pipette", &POSE6_COLUMNS, "REAL", false),
+        residual = prefixed("residual", &RESIDUAL_COLUMNS, "REAL", true),
+        action = prefixed("idm", &TWIST_COLUMNS, "REAL", true),
+    )
+}
+
+/// The newest schema this build knows.
+pub const SCHEMA_VERSION: i64 = 1;
+
+fn migrations() -> Vec<String> {
+    vec![migration_1()]
+}
+
+/// Bring the store at `conn` to [`SCHEMA_VERSION`], one transaction per migration.
+pub(crate) fn migrate(conn: &Connection, path: &str) -> StoreResult<()> {
+    let err = |e| classify(path, e);
+    let current: i64 = conn
+        .query_row("PRAGMA user_version", [], |r| r.get(0))
+        .map_err(err)?;
+    for (i, sql) in migrations().iter().enumerate() {
+        let version = i as i64 + 1;
+        if version <= current {
+            continue;
+        }
+        conn.execute_batch(&format!(
+            "BEGIN IMMEDIATE;\n{sql}\nPRAGMA user_version = {version};\nCOMMIT;"
+        ))
+        .map_err(|e| {
+            // Leave no half-applied migration behind (a failed batch keeps its transaction).
+            let _ = conn.execute_batch("ROLLBACK");
+            err(e)
+        })?;
+        log::info!("store {path}: schema migrated to version {version}");
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_schema_creates_in_memory() {
+        let c = Connection::open_in_memory().expect("memory db");
+        migrate(&c, ":memory:").expect("migrate");
+        let v: i64 = c.query_row("PRAGMA user_version", [], |r| r.get(0)).expect("version");
+        assert_eq!(v, SCHEMA_VERSION);
+        // Running again changes nothing.
+        migrate(&c, ":memory:").expect("migrate twice");
+        let cols: i64 = c
+            .query_row(
+                "SELECT count(*) FROM pragma_table_info('demonstration_steps')",
+                [],
+                |r| r.get(0),
+            )
+            .expect("columns");
+        assert_eq!(cols, 3 + 6 + 6 + 1 + 1 + 2 + 6 + 6);
+    }
+}

@@ -1,0 +1,121 @@
+//! `fabco study --write-store`: the synthetic study's participants, sessions and every
+//! attempt (frames, steps, feasibility) in the same format the app writes.
+
+use fabco_hw::TrackingStats;
+use fabco_learning::StudyResults;
+
+use super::{AttemptStatus, Condition, NewAttempt, NewParticipant, ScoredBy, Store, StoreError, StoreResult, StopReason, now_unix_s};
+
+/// What an import wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ImportSummary {
+    /// Participants created.
+    pub participants: usize,
+    /// Sessions created.
+    pub sessions: usize,
+    /// Accepted demonstrations.
+    pub accepted: usize,
+    /// Rejected attempts.
+    pub rejected: usize,
+}
+
+impl Store {
+    /// Write `results` (scored by the models with store ids `idm_model_id` /
+    /// `fdm_model_id`); participant codes get `code_prefix` in front ("seed0-P1") so several
+    /// studies can share a store. One transaction per attempt.
+    pub fn import_study(
+        &mut self,
+        results: &StudyResults,
+        idm_model_id: i64,
+        fdm_model_id: i64,
+        code_prefix: &str,
+        profiles: &[(String, String)],
+    ) -> StoreResult<ImportSummary> {
+        let mut summary = ImportSummary::default();
+        let mut names: Vec<&str> = Vec::new();
+        for d in &results.demonstrations {
+            if !names.contains(&d.participant.as_str()) {
+                names.push(&d.participant);
+            }
+        }
+        let norm = results.feasibility.norm.to_string();
+        for name in names {
+            let code = format!("{code_prefix}{name}");
+            if self.participant_by_code(&code)?.is_some() {
+                return Err(StoreError::Invalid {
+                    what: "participant id".into(),
+                    reason: format!("`{code}` is already in the store (use another --seed or store)"),
+                });
+            }
+            let p = self.create_participant(&NewParticipant {
+                code,
+                name: None,
+                notes: format!(
+                    "synthetic participant of `fabco study --preset {} --seed {}`",
+                    results.preset, results.seed
+                ),
+                synthetic_profile_toml: profiles.iter().find(|(n, _)| n == name).map(|(_, t)| t.clone()),
+            })?;
+            summary.participants += 1;
+            let mut demos: Vec<_> = results.demonstrations.iter().filter(|d| d.participant == name).collect();
+            demos.sort_by_key(|d| (d.session, d.index));
+            for d in demos {
+                let condition = if d.feedback {
+                    Condition::WithFeedback
+                } else {
+                    Condition::WithoutFeedback
+                };
+                let target = results
+                    .demonstrations
+                    .iter()
+                    .filter(|x| x.participant == name && x.feedback == d.feedback)
+                    .count();
+                let fresh = self.session_for(p.id, condition)?.is_none();
+                let session = self.open_session(p.id, condition, target.max(1), "simulated", "fabco study")?;
+                summary.sessions += usize::from(fresh);
+                for r in &d.rejected {
+                    self.save_attempt(&NewAttempt {
+                        session_id: session.id,
+                        status: AttemptStatus::Rejected,
+                        stop_reason: StopReason::SourceEnded,
+                        reject_reason: Some(r.reason.clone()),
+                        feedback_shown: d.feedback,
+                        recorded_at_unix_s: now_unix_s(),
+                        frames: &r.frames,
+                        demonstration: None,
+                        scored: None,
+                        insertion_outcome: None,
+                        synthetic_state_json: None,
+                        tracking: TrackingStats {
+                            frames: r.frames.len(),
+                            ..TrackingStats::default()
+                        },
+                    })?;
+                    summary.rejected += 1;
+                }
+                self.save_attempt(&NewAttempt {
+                    session_id: session.id,
+                    status: AttemptStatus::Accepted,
+                    stop_reason: StopReason::SourceEnded,
+                    reject_reason: None,
+                    feedback_shown: d.feedback,
+                    recorded_at_unix_s: now_unix_s(),
+                    frames: &d.frames,
+                    demonstration: Some(&d.demonstration),
+                    scored: Some(ScoredBy {
+                        report: &d.feasibility,
+                        idm_model_id,
+                        fdm_model_id,
+                        sigma_w: results.feasibility.sigma_w,
+                        residual_norm: &norm,
+                    }),
+                    insertion_outcome: d.insertion_outcome.clone(),
+                    synthetic_state_json: None,
+                    tracking: d.demonstration.stats,
+                })?;
+                summary.accepted += 1;
+            }
+        }
+        Ok(summary)
+    }
+}

@@ -1,0 +1,226 @@
+//! The study store: schema, refusals that leave files untouched, locks, attempts round trip.
+
+use fabco::store::{AttemptStatus, Condition, NewAttempt, NewParticipant, SCHEMA_VERSION, StopReason, Store, StoreError};
+use fabco_hw::sim::{Participant, ParticipantConfig, capture_take};
+use fabco_hw::{BenchConfig, TaskScene};
+use rand::SeedableRng;
+
+fn participant(code: &str) -> NewParticipant {
+    NewParticipant {
+        code: code.into(),
+        name: Some("Ada".into()),
+        notes: "right-handed".into(),
+        synthetic_profile_toml: None,
+    }
+}
+
+/// A real captured demonstration (no models needed for the store's own tests).
+fn take(seed: u64) -> (Vec<fabco_hw::TrackerFrame>, fabco_hw::Demonstration) {
+    let bench = BenchConfig::default_sim();
+    let scene = TaskScene::new(&bench);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let person = Participant::new(ParticipantConfig::shipped().remove(1), &bench);
+    let start = scene.random_demonstration_start(&mut rng);
+    let motion = person.demonstrate(&scene, &start, &mut rng);
+    let (frames, demo) = capture_take(&motion, &bench, seed).expect("capture");
+    (frames, demo.expect("tracked"))
+}
+
+/// A feasibility report with known values (the store's tests need no models).
+fn report_for(demo: &fabco_hw::Demonstration) -> fabco_learning::FeasibilityReport {
+    let n = demo.len() - 1;
+    let transition_w: Vec<f64> = (0..n).map(|t| t as f64 / n as f64).collect();
+    let mut pose_w = transition_w.clone();
+    pose_w.push(transition_w[n - 1]);
+    fabco_learning::FeasibilityReport {
+        residual: (0..n).map(|t| [t as f64 * 1e-3; 6]).collect(),
+        idm_actions: (0..n).map(|t| [t as f64 * 1e-2; 6]).collect(),
+        valid: vec![true; n],
+        transition_w,
+        pose_w,
+    }
+}
+
+fn attempt<'a>(
+    session_id: i64,
+    status: AttemptStatus,
+    frames: &'a [fabco_hw::TrackerFrame],
+    demo: &'a fabco_hw::Demonstration,
+) -> NewAttempt<'a> {
+    NewAttempt {
+        session_id,
+        status,
+        stop_reason: StopReason::SourceEnded,
+        reject_reason: None,
+        feedback_shown: true,
+        recorded_at_unix_s: 1.0,
+        frames,
+        demonstration: Some(demo),
+        scored: None,
+        insertion_outcome: Some("success".into()),
+        synthetic_state_json: None,
+        tracking: demo.stats,
+    }
+}
+
+fn register(s: &mut Store, kind: &str) -> i64 {
+    s.register_model(&fabco::store::NewModel {
+        kind: if kind == "idm" { fabco::store::ModelKind::Idm } else { fabco::store::ModelKind::Fdm },
+        path: format!("/models/{kind}.bpk"),
+        sha256: format!("{kind}-hash"),
+        config_json: "{}".into(),
+        made_by: "test".into(),
+    })
+    .expect("register")
+}
+
+#[test]
+fn a_new_store_has_the_schema_and_reopens() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("nested/study.sqlite3");
+    {
+        let mut s = Store::open(&path).expect("create");
+        assert_eq!(s.schema_version().expect("version"), SCHEMA_VERSION);
+        s.create_participant(&participant("P1")).expect("participant");
+    }
+    let s = Store::open(&path).expect("reopen");
+    let ps = s.participants().expect("list");
+    assert_eq!(ps.len(), 1);
+    assert_eq!(ps[0].code, "P1");
+    assert_eq!(ps[0].name.as_deref(), Some("Ada"));
+    s.integrity_check().expect("integrity");
+}
+
+#[test]
+fn duplicate_and_empty_participant_ids_are_refused() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut s = Store::open(&dir.path().join("s.sqlite3")).expect("open");
+    s.create_participant(&participant("P1")).expect("first");
+    let e = s.create_participant(&participant(" P1 ")).expect_err("duplicate");
+    assert!(e.to_string().contains("already"), "{e}");
+    let e = s.create_participant(&participant("  ")).expect_err("empty");
+    assert!(e.to_string().contains("empty"), "{e}");
+}
+
+#[test]
+fn a_file_that_is_not_a_database_is_refused_and_left_untouched() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("notes.sqlite3");
+    let bytes = b"these are my lab notes, not a database\n".repeat(200);
+    std::fs::write(&path, &bytes).expect("write");
+    let e = Store::open(&path).expect_err("refused");
+    assert!(matches!(e, StoreError::NotAStore { .. }), "{e}");
+    assert!(e.to_string().contains("left untouched"), "{e}");
+    assert_eq!(std::fs::read(&path).expect("read"), bytes);
+}
+
+#[test]
+fn a_store_from_a_newer_schema_is_refused_and_left_untouched() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("newer.sqlite3");
+    {
+        let c = rusqlite::Connection::open(&path).expect("sqlite");
+        c.execute_batch("CREATE TABLE future (x); PRAGMA user_version = 99;").expect("future schema");
+    }
+    let before = std::fs::read(&path).expect("read");
+    let e = Store::open(&path).expect_err("refused");
+    match &e {
+        StoreError::NewerSchema { found, known, .. } => {
+            assert_eq!((*found, *known), (99, SCHEMA_VERSION));
+        }
+        other => panic!("wrong error: {other}"),
+    }
+    assert!(e.to_string().contains("newer"), "{e}");
+    assert_eq!(std::fs::read(&path).expect("read"), before);
+    assert!(!dir.path().join("newer.sqlite3-wal").exists(), "no WAL was started");
+}
+
+#[test]
+fn a_store_locked_by_another_writer_gives_a_clear_error_and_keeps_its_data() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("locked.sqlite3");
+    let mut a = Store::open(&path).expect("open a");
+    a.create_participant(&participant("P1")).expect("p1");
+    let holder = rusqlite::Connection::open(&path).expect("holder");
+    holder.execute_batch("BEGIN IMMEDIATE; INSERT INTO participants (code, notes, created_at_unix_s) VALUES ('X', '', 0);").expect("hold the write lock");
+    let e = a.create_participant(&participant("P2")).expect_err("locked");
+    assert!(matches!(e, StoreError::Locked { .. }), "{e}");
+    assert!(e.to_string().contains("locked by another process"), "{e}");
+    holder.execute_batch("ROLLBACK").expect("release");
+    let codes: Vec<String> = a.participants().expect("list").into_iter().map(|p| p.code).collect();
+    assert_eq!(codes, ["P1"]);
+    a.create_participant(&participant("P2")).expect("after release");
+}
+
+#[test]
+fn attempts_keep_frames_steps_and_decisions_and_redone_ones_are_not_accepted() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut s = Store::open(&dir.path().join("s.sqlite3")).expect("open");
+    let p = s.create_participant(&participant("P1")).expect("p");
+    let session = s
+        .open_session(p.id, Condition::WithFeedback, 2, "simulated", "test")
+        .expect("session");
+    assert_eq!(session.order_index, 1);
+    let (frames, demo) = take(3);
+    let report = report_for(&demo);
+    let scored = fabco::store::ScoredBy {
+        report: &report,
+        idm_model_id: register(&mut s, "idm"),
+        fdm_model_id: register(&mut s, "fdm"),
+        sigma_w: 0.15,
+        residual_norm: "l1",
+    };
+    let redone = s
+        .save_attempt(&attempt(session.id, AttemptStatus::Redone, &frames, &demo))
+        .expect("redone");
+    let mut a = attempt(session.id, AttemptStatus::Accepted, &frames, &demo);
+    a.scored = Some(scored);
+    let accepted = s.save_attempt(&a).expect("accepted");
+    let progress = s.session_progress(session.id).expect("progress");
+    assert_eq!((progress.accepted, progress.attempts, progress.target), (1, 2, 2));
+    let rows = s.demonstrations(session.id).expect("rows");
+    assert_eq!(rows.len(), 2);
+    assert_eq!((rows[0].id, rows[0].status, rows[0].accepted_index), (redone, AttemptStatus::Redone, None));
+    assert_eq!((rows[1].id, rows[1].status, rows[1].accepted_index), (accepted, AttemptStatus::Accepted, Some(1)));
+    let back = s.load_demonstration(accepted).expect("load");
+    assert_eq!(back.row.frames, frames.len());
+    assert_eq!(back.steps.len(), demo.len());
+    for (k, st) in back.steps.iter().enumerate() {
+        assert_eq!(st.interface, demo.interface[k], "step {k}");
+        assert_eq!(st.pipette, demo.pipette[k], "step {k}");
+        assert_eq!(st.tracked, demo.tracked[k]);
+        assert_eq!(st.w, Some(report.pose_w[k]), "step {k}");
+        assert_eq!(st.residual, Some(report.pose_residual()[k]));
+        assert_eq!(st.idm_action, report.idm_actions.get(k).copied());
+    }
+    assert!((back.row.mean_w.expect("mean w") - report.mean_w()).abs() < 1e-12);
+    assert!(s.load_demonstration(redone).expect("redone").steps.iter().all(|st| st.w.is_none()));
+    // The other condition becomes session 2.
+    let other = s
+        .open_session(p.id, Condition::WithoutFeedback, 2, "simulated", "test")
+        .expect("second");
+    assert_eq!(other.order_index, 2);
+    // Reopening a session resumes it (its target stays).
+    let again = s
+        .open_session(p.id, Condition::WithFeedback, 9, "simulated", "test")
+        .expect("resume");
+    assert_eq!((again.id, again.demonstrations_target), (session.id, 2));
+}
+
+#[test]
+fn an_accepted_attempt_without_steps_or_a_rejection_without_reason_is_refused() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut s = Store::open(&dir.path().join("s.sqlite3")).expect("open");
+    let p = s.create_participant(&participant("P1")).expect("p");
+    let session = s
+        .open_session(p.id, Condition::WithFeedback, 2, "simulated", "test")
+        .expect("session");
+    let (frames, demo) = take(4);
+    let mut a = attempt(session.id, AttemptStatus::Accepted, &frames, &demo);
+    a.demonstration = None;
+    assert!(s.save_attempt(&a).is_err());
+    let mut r = attempt(session.id, AttemptStatus::Rejected, &frames, &demo);
+    r.demonstration = None;
+    assert!(s.save_attempt(&r).is_err(), "a rejection needs its reason");
+    assert_eq!(s.session_progress(session.id).expect("progress").attempts, 0, "nothing half-written");
+}

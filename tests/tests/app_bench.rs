@@ -1,0 +1,231 @@
+//! The bench app driven by egui_kittest with simulated time (the harness advances egui's clock
+//! by a fixed step; nothing waits on the wall clock): set up a participant, demonstrate with a
+//! synthetic participant, review, accept or redo; the condition without feedback shows no
+//! feasibility; a take tracking rejects offers only Redo. Snapshots (lavapipe) of the setup,
+//! demonstrate and feedback screens go through the project's one snapshot function.
+
+use std::sync::{Arc, Mutex, OnceLock};
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use fabco::bench_session::Phase;
+use fabco::gui::{AppOptions, AppState, FabcoApp};
+use fabco::store::{AttemptStatus, Condition};
+use fabco_hw::BenchConfig;
+use fabco_learning::backend::BackendChoice;
+use fabco_tests::dynamics::small_dynamics;
+use fabco_tests::snapshot::assert_snapshot;
+
+/// A small IDM/FDM saved once for every test of this file.
+fn models_dir() -> &'static std::path::Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = small_dynamics(150, 11);
+        let dir = tempfile::tempdir().expect("tmp");
+        let models = dir.path().join("small");
+        d.idm.save(&models).expect("save idm");
+        d.fdm.save(&models).expect("save fdm");
+        dir
+    })
+    .path()
+}
+
+struct Bench {
+    harness: Harness<'static, FabcoApp>,
+    _dir: tempfile::TempDir,
+}
+
+fn bench_app(bench: BenchConfig) -> Bench {
+    let dir = tempfile::tempdir().expect("tmp");
+    let options = AppOptions {
+        store_path: dir.path().join("study.sqlite3"),
+        bench,
+        model_roots: vec![models_dir().to_path_buf()],
+        models_dir: dir.path().join("app-models"),
+        backend: BackendChoice::Cpu,
+        msaa: 1,
+        script: None,
+        frame_stats: false,
+    };
+    let state = AppState::new(options).expect("app state");
+    let result = Arc::new(Mutex::new(None));
+    let harness = Harness::builder()
+        .with_size([960.0, 600.0])
+        .with_step_dt(0.05)
+        .with_max_steps(20)
+        .wgpu()
+        .build_eframe(move |cc| FabcoApp::new(cc, state, result));
+    Bench { harness, _dir: dir }
+}
+
+fn click(h: &mut Harness<'static, FabcoApp>, label: &str) {
+    h.get_by_label(label).click();
+    h.run_steps(3);
+}
+
+fn snapshot(h: &mut Harness<'static, FabcoApp>, name: &str) {
+    let img = h.render().expect("render");
+    let (width, height) = (img.width(), img.height());
+    assert_snapshot(
+        name,
+        &fabco_render::Image {
+            width,
+            height,
+            rgba: img.into_raw(),
+        },
+    );
+}
+
+/// Create the participant the form suggests (P1, played by the synthetic P1) and open
+/// `condition`.
+fn set_up(h: &mut Harness<'static, FabcoApp>, condition: Condition) {
+    h.run_steps(3);
+    click(h, "Create participant");
+    assert_eq!(h.state().state.store.participants().expect("list").len(), 1);
+    if condition == Condition::WithoutFeedback {
+        click(h, "Without feedback (control)");
+    }
+    click(h, "Start session");
+    let s = h.state().state.session.as_ref().expect("a session is open");
+    assert_eq!(s.condition(), condition);
+}
+
+fn phase_is_review(h: &Harness<'static, FabcoApp>) -> bool {
+    h.state()
+        .state
+        .session
+        .as_ref()
+        .is_some_and(|s| matches!(s.phase, Phase::Review(_)))
+}
+
+/// Start a take and step simulated time until the feedback view is up.
+fn demonstrate(h: &mut Harness<'static, FabcoApp>) {
+    click(h, "Start demonstration (Space)");
+    for _ in 0..600 {
+        if phase_is_review(h) {
+            h.run_steps(2);
+            return;
+        }
+        h.step();
+    }
+    panic!("the take did not stop within 30 s of simulated time");
+}
+
+fn accepted(h: &Harness<'static, FabcoApp>) -> Vec<fabco::store::DemonstrationRow> {
+    h.state()
+        .state
+        .store
+        .all_demonstrations()
+        .expect("rows")
+        .into_iter()
+        .filter(|d| d.status == AttemptStatus::Accepted)
+        .collect()
+}
+
+#[test]
+fn demonstrate_review_with_colour_bar_and_accept_stores_it_with_w() {
+    let mut b = bench_app(BenchConfig::default_sim());
+    let h = &mut b.harness;
+    h.run_steps(3);
+    snapshot(h, "app_setup");
+    set_up(h, Condition::WithFeedback);
+    assert!(h.query_by_label_contains("demonstration 1 of 50, with feedback").is_some());
+    click(h, "Start demonstration (Space)");
+    h.run_steps(40);
+    assert!(
+        h.state().state.session.as_ref().is_some_and(|s| matches!(s.phase, Phase::Recording { .. })),
+        "2 s in, the take is still being recorded"
+    );
+    snapshot(h, "app_demonstrate");
+    for _ in 0..600 {
+        if phase_is_review(h) {
+            break;
+        }
+        h.step();
+    }
+    assert!(phase_is_review(h), "the take stopped by itself");
+    h.run_steps(2);
+    // The feedback view: colour bar and the summary's feasibility.
+    assert!(h.query_by_label("Feasibility w").is_some(), "colour bar");
+    assert!(h.query_by_label_contains("Mean feasibility w =").is_some());
+    assert!(h.query_by_label("Accept (Enter)").is_some() && h.query_by_label("Redo (R)").is_some());
+    snapshot(h, "app_feedback");
+    let shown_w = {
+        let s = h.state().state.session.as_ref().expect("session");
+        let r = s.review().expect("review");
+        r.scored.report.as_ref().expect("scored").mean_w()
+    };
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    let rows = accepted(h);
+    assert_eq!(rows.len(), 1);
+    let w = rows[0].mean_w.expect("w stored");
+    assert!((w - shown_w).abs() < 1e-12, "stored {w} vs shown {shown_w}");
+    assert!(rows[0].feedback_shown && rows[0].frames > 100 && rows[0].steps > 10);
+    let stored = h.state().state.store.load_demonstration(rows[0].id).expect("load");
+    assert!(stored.steps.iter().all(|s| s.w.is_some_and(|w| (0.0..=1.0).contains(&w))));
+    // Back on the demonstrate screen with the next one.
+    assert!(h.query_by_label_contains("demonstration 2 of 50").is_some());
+}
+
+#[test]
+fn redo_keeps_the_attempt_but_not_as_accepted() {
+    let mut b = bench_app(BenchConfig::default_sim());
+    let h = &mut b.harness;
+    set_up(h, Condition::WithFeedback);
+    demonstrate(h);
+    h.key_press(egui::Key::R);
+    h.run_steps(3);
+    let rows = h.state().state.store.all_demonstrations().expect("rows");
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0].status, AttemptStatus::Redone);
+    assert_eq!(rows[0].accepted_index, None);
+    assert!(rows[0].frames > 100, "the redone take keeps its frames");
+    assert!(accepted(h).is_empty());
+    assert!(h.query_by_label_contains("demonstration 1 of 50").is_some(), "still the first");
+}
+
+#[test]
+fn without_feedback_no_feasibility_is_visible_but_w_is_stored() {
+    let mut b = bench_app(BenchConfig::default_sim());
+    let h = &mut b.harness;
+    set_up(h, Condition::WithoutFeedback);
+    demonstrate(h);
+    assert!(h.query_by_label("Accept (Enter)").is_some());
+    assert!(h.query_by_label("Feasibility w").is_none(), "no colour bar");
+    assert!(h.query_all_by_label_contains("easib").next().is_none(), "no feasibility text");
+    assert!(h.query_all_by_label_contains("w =").next().is_none(), "no scores");
+    assert!(h.query_by_label_contains("without feedback").is_some());
+    // The path is plain: one colour, no scalar.
+    let scene = h.state().state.scene_view.scene();
+    assert!(scene.paths.iter().all(|p| matches!(p.colors, fabco_render::scene::PathColors::Solid(_))));
+    click(h, "Accept (Enter)");
+    let rows = accepted(h);
+    assert_eq!(rows.len(), 1);
+    assert!(!rows[0].feedback_shown);
+    assert!(rows[0].mean_w.is_some(), "w is computed and stored all the same");
+}
+
+#[test]
+fn a_take_tracking_rejects_offers_only_redo() {
+    let mut bench = BenchConfig::default_sim();
+    // Occlusions everywhere: every take loses far more than the rules allow.
+    bench.mocap.dropout_start_probability = 0.3;
+    bench.mocap.dropout_mean_frames = 30.0;
+    let mut b = bench_app(bench);
+    let h = &mut b.harness;
+    set_up(h, Condition::WithFeedback);
+    demonstrate(h);
+    assert!(h.query_by_label("Accept (Enter)").is_none(), "no Accept");
+    assert!(h.query_by_label("Redo (R)").is_some());
+    assert!(h.query_by_label("Motion capture lost too much of this take.").is_some());
+    assert!(h.query_by_label_contains("please repeat the demonstration").is_some(), "says why");
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    assert!(h.state().state.store.all_demonstrations().expect("rows").is_empty(), "Enter does not accept");
+    click(h, "Redo (R)");
+    let rows = h.state().state.store.all_demonstrations().expect("rows");
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0].status, AttemptStatus::Rejected);
+    assert!(rows[0].frames > 0);
+}
