@@ -38,7 +38,8 @@ fn main() {
     let bench = BenchConfig::default_sim();
     let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
     let mut arm = sim_bench(&bench).expect("sim");
-    let data = collect_random_motion(&mut arm, &RandomMotion::new(&bench), 12, 0, &mut |_| {}).expect("collect");
+    let data =
+        collect_random_motion(&mut arm, &RandomMotion::new(&bench), 12, 0, &mut |_| {}).expect("collect");
     let (train, val) = data.split(0.25, 0).expect("split");
     let model = |hidden: &[usize]| {
         let s = |seed| DynamicsSettings {
@@ -51,8 +52,10 @@ fn main() {
             },
             fdm_target: FdmTarget::Delta,
         };
-        let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &s(1), &cpu, &mut |_| {}).expect("idm");
-        let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &s(2), &cpu, &mut |_| {}).expect("fdm");
+        let idm =
+            DynamicsModel::train(DynamicsKind::Idm, &train, &val, &s(1), &cpu, &mut |_| {}).expect("idm");
+        let fdm =
+            DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &s(2), &cpu, &mut |_| {}).expect("fdm");
         FeasibilityModel::new(idm, fdm, FeasibilitySettings::default()).expect("scorer")
     };
     // One synthetic take, its frames kept.
@@ -61,7 +64,8 @@ fn main() {
     let person = Participant::new(ParticipantConfig::shipped().remove(1), &bench);
     let start = scene.random_demonstration_start(&mut rng);
     let motion = person.demonstrate(&scene, &start, &mut rng);
-    let mut tracker = SimTracker::new(&motion, &bench.mocap, rand::rngs::StdRng::seed_from_u64(4)).expect("tracker");
+    let mut tracker =
+        SimTracker::new(&motion, &bench.mocap, rand::rngs::StdRng::seed_from_u64(4)).expect("tracker");
     let mut frames = Vec::new();
     while let Some(f) = tracker.next_frame().expect("frame") {
         frames.push(f);
@@ -83,7 +87,11 @@ fn main() {
         for k in 0..n {
             let i = 1 + k % (p.len() - 2);
             let t = Instant::now();
-            std::hint::black_box(scorer.score_transition(&p[i - 1], &p[i], &p[i + 1]).expect("score"));
+            std::hint::black_box(
+                scorer
+                    .score_transition(&p[i - 1], &p[i], &p[i + 1])
+                    .expect("score"),
+            );
             stream.push(t.elapsed().as_secs_f64() * 1e3);
         }
         let mut stop = Vec::with_capacity(n / 4 + 1);
@@ -113,5 +121,8 @@ fn main() {
             stop.len()
         );
     }
-    println!("on {} ({:?})", ctx.adapter_info.name, ctx.adapter_info.device_type);
+    println!(
+        "on {} ({:?})",
+        ctx.adapter_info.name, ctx.adapter_info.device_type
+    );
 }

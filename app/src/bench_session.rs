@@ -24,8 +24,8 @@ pub enum Phase {
     Ready,
     /// Recording a take.
     Recording {
-        /// The take so far.
-        recording: LiveRecording,
+        /// The take so far (boxed: it is large beside the other phases).
+        recording: Box<LiveRecording>,
         /// UI time the take began, seconds.
         started_at_secs: f64,
     },
@@ -116,7 +116,11 @@ impl BenchSession {
             &source.label(),
         )?;
         let progress = store.session_progress(session.id)?;
-        let phase = if progress.is_done() { Phase::Complete } else { Phase::Ready };
+        let phase = if progress.is_done() {
+            Phase::Complete
+        } else {
+            Phase::Ready
+        };
         Ok(Self {
             participant,
             session,
@@ -164,7 +168,11 @@ impl BenchSession {
         let start = self.scene.random_demonstration_start(&mut rng);
         self.source.begin(&start, seed)?;
         self.phase = Phase::Recording {
-            recording: LiveRecording::new(&self.bench, self.source.tracker_name(), self.source.rate_hz()),
+            recording: Box::new(LiveRecording::new(
+                &self.bench,
+                self.source.tracker_name(),
+                self.source.rate_hz(),
+            )),
             started_at_secs: now_secs,
         };
         Ok(())
@@ -295,7 +303,11 @@ impl BenchSession {
             accepted_index: (status == AttemptStatus::Accepted).then_some(self.progress.accepted),
         };
         self.last_saved = Some(saved.clone());
-        self.phase = if self.progress.is_done() { Phase::Complete } else { Phase::Ready };
+        self.phase = if self.progress.is_done() {
+            Phase::Complete
+        } else {
+            Phase::Ready
+        };
         Ok(saved)
     }
 }

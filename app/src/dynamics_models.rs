@@ -115,12 +115,15 @@ fn guess_provenance(dir: &Path) -> String {
         .and_then(Path::file_name)
         .and_then(|n| n.to_str())
         .unwrap_or("");
+    let known = |p: &str| fabco_learning::presets::PRESET_NAMES.contains(&p);
     match parent.strip_prefix("study-") {
-        Some(preset) => format!("fabco study --preset {preset} (no provenance file; inferred from the folder)"),
-        None if !parent.is_empty() => format!(
+        Some(preset) if known(preset) => {
+            format!("fabco study --preset {preset} (no provenance file; inferred from the folder)")
+        }
+        None if known(parent) => format!(
             "fabco collect --preset {parent} && fabco train-dynamics --preset {parent} (no provenance file; inferred from the folder)"
         ),
-        None => "unknown (no provenance file)".into(),
+        _ => "not recorded (no provenance file beside the models)".into(),
     }
 }
 
@@ -136,8 +139,14 @@ pub fn discover(roots: &[PathBuf]) -> Vec<ModelSet> {
     };
     for root in roots {
         visit(root);
-        let Ok(level1) = std::fs::read_dir(root) else { continue };
-        let mut dirs: Vec<PathBuf> = level1.flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+        let Ok(level1) = std::fs::read_dir(root) else {
+            continue;
+        };
+        let mut dirs: Vec<PathBuf> = level1
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.is_dir())
+            .collect();
         dirs.sort();
         for d in dirs {
             if d.extension().is_some_and(|e| e == "partial") {
@@ -145,7 +154,11 @@ pub fn discover(roots: &[PathBuf]) -> Vec<ModelSet> {
             }
             visit(&d);
             if let Ok(level2) = std::fs::read_dir(&d) {
-                let mut sub: Vec<PathBuf> = level2.flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+                let mut sub: Vec<PathBuf> = level2
+                    .flatten()
+                    .map(|e| e.path())
+                    .filter(|p| p.is_dir())
+                    .collect();
                 sub.sort();
                 for s in sub {
                     visit(&s);
@@ -180,16 +193,20 @@ pub struct LoadedModels {
 /// returns their store ids.
 pub fn register(store: &mut Store, dir: &Path, made_by: &str) -> Result<(i64, i64)> {
     let mut ids = [0i64; 2];
-    for (i, (kind, store_kind)) in [(DynamicsKind::Idm, ModelKind::Idm), (DynamicsKind::Fdm, ModelKind::Fdm)]
-        .into_iter()
-        .enumerate()
+    for (i, (kind, store_kind)) in [
+        (DynamicsKind::Idm, ModelKind::Idm),
+        (DynamicsKind::Fdm, ModelKind::Fdm),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let (record, meta) = model_paths(dir, kind);
         ids[i] = store.register_model(&NewModel {
             kind: store_kind,
             path: record.display().to_string(),
             sha256: sha256_file(&record)?,
-            config_json: std::fs::read_to_string(&meta).with_context(|| format!("reading {}", meta.display()))?,
+            config_json: std::fs::read_to_string(&meta)
+                .with_context(|| format!("reading {}", meta.display()))?,
             made_by: made_by.to_owned(),
         })?;
     }

@@ -4,7 +4,8 @@
 
 use fabco_hw::{BenchConfig, Pose, Pose6, PoseLimits};
 use fabco_render::scene::{
-    Axes, Cylinder, Grid, Legend, Marker, MarkerShape, Path as ScenePath, PathColors, Segment, WireBox, srgb_rgba,
+    Axes, Cylinder, Grid, Legend, Marker, MarkerShape, Path as ScenePath, PathColors, Segment, WireBox,
+    srgb_rgba,
 };
 use fabco_render::{ColorMap, Scene};
 use glam::{DVec3, Quat, Vec3};
@@ -128,7 +129,10 @@ pub fn live_scene(
             .collect();
         let path = if show_feasibility {
             // Unscored steps (the first, untracked ones) take the grey of "not known yet".
-            let values: Vec<f32> = trail.iter().map(|(_, w)| w.map_or(f32::NAN, |w| w as f32)).collect();
+            let values: Vec<f32> = trail
+                .iter()
+                .map(|(_, w)| w.map_or(f32::NAN, |w| w as f32))
+                .collect();
             if values.iter().all(|v| v.is_nan()) {
                 ScenePath {
                     colors: PathColors::Solid(srgb_rgba(UNSCORED_SRGB, 1.0)),
@@ -150,7 +154,10 @@ pub fn live_scene(
                 ..ScenePath::primary(pts, Vec::new())
             }
         };
-        s.paths.push(ScenePath { smooth: false, ..path });
+        s.paths.push(ScenePath {
+            smooth: false,
+            ..path
+        });
     }
     s
 }

@@ -167,4 +167,3 @@ impl ScalarSequence {
         seq.validate(origin)
     }
 }
-

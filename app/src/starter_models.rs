@@ -144,8 +144,13 @@ impl StarterTraining {
                 val_loss,
             } => {
                 let f = epoch as f32 / epochs.max(1) as f32;
-                self.progress = if what == "IDM" { 0.15 + 0.6 * f } else { 0.75 + 0.25 * f };
-                self.stage = format!("training the {what}: epoch {epoch} of {epochs} (validation L1 {val_loss:.4})");
+                self.progress = if what == "IDM" {
+                    0.15 + 0.6 * f
+                } else {
+                    0.75 + 0.25 * f
+                };
+                self.stage =
+                    format!("training the {what}: epoch {epoch} of {epochs} (validation L1 {val_loss:.4})");
             }
             StarterEvent::Finished(dir) => {
                 self.progress = 1.0;

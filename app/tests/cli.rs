@@ -1,21 +1,9 @@
 //! The CLI end to end with the smoke preset: collect, train, evaluate.
 
-use std::process::Command;
+mod support;
 
 fn fabco(args: &[&str], dir: &std::path::Path) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_fabco"))
-        .args(args)
-        .current_dir(dir)
-        .env("FABCO_BACKEND", "cpu")
-        .output()
-        .expect("run fabco");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(out.status.success(), "fabco {args:?} failed:\n{text}");
-    text
+    support::fabco_ok(dir, args)
 }
 
 #[test]
@@ -53,9 +41,8 @@ fn bad_input_gives_a_clear_error() {
         "trajectory,step\n0,0\n",
     )
     .expect("write");
-    let out = Command::new(env!("CARGO_BIN_EXE_fabco"))
+    let out = support::fabco_command(dir.path())
         .args(["train-dynamics", "--preset", "smoke"])
-        .current_dir(dir.path())
         .output()
         .expect("run");
     assert!(!out.status.success());
@@ -67,10 +54,9 @@ fn bad_input_gives_a_clear_error() {
         fabco_hw::config::DEFAULT_BENCH_TOML.replace("dls_damping = 0.002", "dls_damping = -3"),
     )
     .expect("write");
-    let out = Command::new(env!("CARGO_BIN_EXE_fabco"))
+    let out = support::fabco_command(dir.path())
         .args(["collect", "--preset", "smoke", "--bench"])
         .arg(&bench)
-        .current_dir(dir.path())
         .output()
         .expect("run");
     assert!(!out.status.success());
@@ -87,11 +73,9 @@ fn the_text_demo_runs() {
 #[test]
 fn without_a_display_the_app_exits_non_zero_with_one_clear_line() {
     let dir = tempfile::tempdir().expect("tmp");
-    let out = Command::new(env!("CARGO_BIN_EXE_fabco"))
-        .current_dir(dir.path())
+    let out = support::fabco_command(dir.path())
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
-        .env("XDG_DATA_HOME", dir.path())
         .env("RUST_LOG", "off")
         .output()
         .expect("run");
@@ -145,9 +129,8 @@ fn renders_a_pose_csv_and_a_turntable() {
     assert!(bytes.windows(4).any(|w| w == b"acTL"));
     // A NaN pose is a clear error.
     std::fs::write(dir.path().join("bad.csv"), "x_m,y_m,z_m,w\n0,0,0,1\nNaN,0,0,1\n").expect("write");
-    let out = Command::new(env!("CARGO_BIN_EXE_fabco"))
+    let out = support::fabco_command(dir.path())
         .args(["render", "bad.csv", "--out", "x.png"])
-        .current_dir(dir.path())
         .output()
         .expect("run");
     assert!(!out.status.success());
@@ -224,20 +207,48 @@ fn smoke_study_writes_all_four_outputs() {
     let store = fabco::store::Store::open(&dir.path().join("study.sqlite3")).expect("store");
     store.integrity_check().expect("integrity");
     let ps = store.participants().expect("participants");
-    assert_eq!(ps.iter().map(|p| p.code.as_str()).collect::<Vec<_>>(), ["smoke-seed1-P1", "smoke-seed1-P2", "smoke-seed1-P3", "smoke-seed1-P4"]);
+    assert_eq!(
+        ps.iter().map(|p| p.code.as_str()).collect::<Vec<_>>(),
+        [
+            "smoke-seed1-P1",
+            "smoke-seed1-P2",
+            "smoke-seed1-P3",
+            "smoke-seed1-P4"
+        ]
+    );
     assert!(ps.iter().all(|p| p.synthetic_profile_toml.is_some()));
     let demos = store.all_demonstrations().expect("demos");
-    let accepted: Vec<_> = demos.iter().filter(|d| d.status == fabco::store::AttemptStatus::Accepted).collect();
+    let accepted: Vec<_> = demos
+        .iter()
+        .filter(|d| d.status == fabco::store::AttemptStatus::Accepted)
+        .collect();
     assert_eq!(accepted.len(), 48);
-    assert!(accepted.iter().all(|d| d.frames > 100 && d.steps > 10 && d.mean_w.is_some()));
+    assert!(
+        accepted
+            .iter()
+            .all(|d| d.frames > 100 && d.steps > 10 && d.mean_w.is_some())
+    );
     // The feasibility in the store is the study's (the first demonstration of P1 with feedback).
-    let csv_w: f64 = read("feasibility.csv").lines().nth(1).expect("P1").split(',').nth(1).expect("mean").parse().expect("w");
+    let csv_w: f64 = read("feasibility.csv")
+        .lines()
+        .nth(1)
+        .expect("P1")
+        .split(',')
+        .nth(1)
+        .expect("mean")
+        .parse()
+        .expect("w");
     let sessions = store.sessions().expect("sessions");
     let p1_fb = sessions
         .iter()
         .find(|s| s.participant_id == ps[0].id && s.condition == fabco::store::Condition::WithFeedback)
         .expect("P1 with feedback");
-    let ws: Vec<f64> = store.demonstrations(p1_fb.id).expect("rows").iter().filter_map(|d| d.mean_w).collect();
+    let ws: Vec<f64> = store
+        .demonstrations(p1_fb.id)
+        .expect("rows")
+        .iter()
+        .filter_map(|d| d.mean_w)
+        .collect();
     let mean = ws.iter().sum::<f64>() / ws.len() as f64;
     assert!((mean - csv_w).abs() < 5e-4, "store {mean} vs report {csv_w}");
 }

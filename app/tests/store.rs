@@ -1,9 +1,23 @@
 //! The study store: schema, refusals that leave files untouched, locks, attempts round trip.
 
-use fabco::store::{AttemptStatus, Condition, NewAttempt, NewParticipant, SCHEMA_VERSION, StopReason, Store, StoreError};
+use fabco::store::{
+    AttemptStatus, Condition, NewAttempt, NewParticipant, ParticipantRow, SCHEMA_VERSION, SessionRow,
+    StopReason, Store, StoreError,
+};
 use fabco_hw::sim::{Participant, ParticipantConfig, capture_take};
 use fabco_hw::{BenchConfig, TaskScene};
 use rand::SeedableRng;
+
+/// A fresh store with participant P1 and their session with feedback (2 demonstrations).
+fn store_with_session() -> (tempfile::TempDir, Store, ParticipantRow, SessionRow) {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut s = Store::open(&dir.path().join("s.sqlite3")).expect("open");
+    let p = s.create_participant(&participant("P1")).expect("p");
+    let session = s
+        .open_session(p.id, Condition::WithFeedback, 2, "simulated", "test")
+        .expect("session");
+    (dir, s, p, session)
+}
 
 fn participant(code: &str) -> NewParticipant {
     NewParticipant {
@@ -65,7 +79,11 @@ fn attempt<'a>(
 
 fn register(s: &mut Store, kind: &str) -> i64 {
     s.register_model(&fabco::store::NewModel {
-        kind: if kind == "idm" { fabco::store::ModelKind::Idm } else { fabco::store::ModelKind::Fdm },
+        kind: if kind == "idm" {
+            fabco::store::ModelKind::Idm
+        } else {
+            fabco::store::ModelKind::Fdm
+        },
         path: format!("/models/{kind}.bpk"),
         sha256: format!("{kind}-hash"),
         config_json: "{}".into(),
@@ -120,7 +138,8 @@ fn a_store_from_a_newer_schema_is_refused_and_left_untouched() {
     let path = dir.path().join("newer.sqlite3");
     {
         let c = rusqlite::Connection::open(&path).expect("sqlite");
-        c.execute_batch("CREATE TABLE future (x); PRAGMA user_version = 99;").expect("future schema");
+        c.execute_batch("CREATE TABLE future (x); PRAGMA user_version = 99;")
+            .expect("future schema");
     }
     let before = std::fs::read(&path).expect("read");
     let e = Store::open(&path).expect_err("refused");
@@ -132,7 +151,10 @@ fn a_store_from_a_newer_schema_is_refused_and_left_untouched() {
     }
     assert!(e.to_string().contains("newer"), "{e}");
     assert_eq!(std::fs::read(&path).expect("read"), before);
-    assert!(!dir.path().join("newer.sqlite3-wal").exists(), "no WAL was started");
+    assert!(
+        !dir.path().join("newer.sqlite3-wal").exists(),
+        "no WAL was started"
+    );
 }
 
 #[test]
@@ -142,24 +164,28 @@ fn a_store_locked_by_another_writer_gives_a_clear_error_and_keeps_its_data() {
     let mut a = Store::open(&path).expect("open a");
     a.create_participant(&participant("P1")).expect("p1");
     let holder = rusqlite::Connection::open(&path).expect("holder");
-    holder.execute_batch("BEGIN IMMEDIATE; INSERT INTO participants (code, notes, created_at_unix_s) VALUES ('X', '', 0);").expect("hold the write lock");
+    holder
+        .execute_batch(
+            "BEGIN IMMEDIATE; INSERT INTO participants (code, notes, created_at_unix_s) VALUES ('X', '', 0);",
+        )
+        .expect("hold the write lock");
     let e = a.create_participant(&participant("P2")).expect_err("locked");
     assert!(matches!(e, StoreError::Locked { .. }), "{e}");
     assert!(e.to_string().contains("locked by another process"), "{e}");
     holder.execute_batch("ROLLBACK").expect("release");
-    let codes: Vec<String> = a.participants().expect("list").into_iter().map(|p| p.code).collect();
+    let codes: Vec<String> = a
+        .participants()
+        .expect("list")
+        .into_iter()
+        .map(|p| p.code)
+        .collect();
     assert_eq!(codes, ["P1"]);
     a.create_participant(&participant("P2")).expect("after release");
 }
 
 #[test]
 fn attempts_keep_frames_steps_and_decisions_and_redone_ones_are_not_accepted() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let mut s = Store::open(&dir.path().join("s.sqlite3")).expect("open");
-    let p = s.create_participant(&participant("P1")).expect("p");
-    let session = s
-        .open_session(p.id, Condition::WithFeedback, 2, "simulated", "test")
-        .expect("session");
+    let (_dir, mut s, p, session) = store_with_session();
     assert_eq!(session.order_index, 1);
     let (frames, demo) = take(3);
     let report = report_for(&demo);
@@ -180,21 +206,42 @@ fn attempts_keep_frames_steps_and_decisions_and_redone_ones_are_not_accepted() {
     assert_eq!((progress.accepted, progress.attempts, progress.target), (1, 2, 2));
     let rows = s.demonstrations(session.id).expect("rows");
     assert_eq!(rows.len(), 2);
-    assert_eq!((rows[0].id, rows[0].status, rows[0].accepted_index), (redone, AttemptStatus::Redone, None));
-    assert_eq!((rows[1].id, rows[1].status, rows[1].accepted_index), (accepted, AttemptStatus::Accepted, Some(1)));
+    assert_eq!(
+        (rows[0].id, rows[0].status, rows[0].accepted_index),
+        (redone, AttemptStatus::Redone, None)
+    );
+    assert_eq!(
+        (rows[1].id, rows[1].status, rows[1].accepted_index),
+        (accepted, AttemptStatus::Accepted, Some(1))
+    );
     let back = s.load_demonstration(accepted).expect("load");
     assert_eq!(back.row.frames, frames.len());
     assert_eq!(back.steps.len(), demo.len());
     for (k, st) in back.steps.iter().enumerate() {
-        assert_eq!(st.interface, demo.interface[k], "step {k}");
-        assert_eq!(st.pipette, demo.pipette[k], "step {k}");
+        // SQLite's REAL is an IEEE double: the round trip is bit-exact.
+        assert_eq!(
+            st.interface.map(f64::to_bits),
+            demo.interface[k].map(f64::to_bits),
+            "step {k}"
+        );
+        assert_eq!(
+            st.pipette.map(f64::to_bits),
+            demo.pipette[k].map(f64::to_bits),
+            "step {k}"
+        );
         assert_eq!(st.tracked, demo.tracked[k]);
         assert_eq!(st.w, Some(report.pose_w[k]), "step {k}");
         assert_eq!(st.residual, Some(report.pose_residual()[k]));
         assert_eq!(st.idm_action, report.idm_actions.get(k).copied());
     }
     assert!((back.row.mean_w.expect("mean w") - report.mean_w()).abs() < 1e-12);
-    assert!(s.load_demonstration(redone).expect("redone").steps.iter().all(|st| st.w.is_none()));
+    assert!(
+        s.load_demonstration(redone)
+            .expect("redone")
+            .steps
+            .iter()
+            .all(|st| st.w.is_none())
+    );
     // The other condition becomes session 2.
     let other = s
         .open_session(p.id, Condition::WithoutFeedback, 2, "simulated", "test")
@@ -209,12 +256,7 @@ fn attempts_keep_frames_steps_and_decisions_and_redone_ones_are_not_accepted() {
 
 #[test]
 fn an_accepted_attempt_without_steps_or_a_rejection_without_reason_is_refused() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let mut s = Store::open(&dir.path().join("s.sqlite3")).expect("open");
-    let p = s.create_participant(&participant("P1")).expect("p");
-    let session = s
-        .open_session(p.id, Condition::WithFeedback, 2, "simulated", "test")
-        .expect("session");
+    let (_dir, mut s, _p, session) = store_with_session();
     let (frames, demo) = take(4);
     let mut a = attempt(session.id, AttemptStatus::Accepted, &frames, &demo);
     a.demonstration = None;
@@ -222,5 +264,9 @@ fn an_accepted_attempt_without_steps_or_a_rejection_without_reason_is_refused() 
     let mut r = attempt(session.id, AttemptStatus::Rejected, &frames, &demo);
     r.demonstration = None;
     assert!(s.save_attempt(&r).is_err(), "a rejection needs its reason");
-    assert_eq!(s.session_progress(session.id).expect("progress").attempts, 0, "nothing half-written");
+    assert_eq!(
+        s.session_progress(session.id).expect("progress").attempts,
+        0,
+        "nothing half-written"
+    );
 }

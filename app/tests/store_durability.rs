@@ -18,7 +18,9 @@ fn acknowledged_demonstrations_survive_sigkill() {
     let models = support::smoke_models(dir.path());
     let store_path = dir.path().join("durable.sqlite3");
     // A different kill point on every run, printed so a failure can be replayed.
-    let seed = SystemTime::now().duration_since(UNIX_EPOCH).map_or(7, |d| d.as_nanos() as u64);
+    let seed = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(7, |d| d.as_nanos() as u64);
     println!("kill-point seed {seed}");
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut acknowledged: Vec<(i64, String)> = Vec::new();
@@ -26,7 +28,14 @@ fn acknowledged_demonstrations_survive_sigkill() {
         let kill_after = rng.random_range(1..6usize);
         let extra_delay = Duration::from_millis(rng.random_range(0..40));
         let mut child = support::fabco_command(dir.path())
-            .args(["--store", "durable.sqlite3", "store-soak", "--count", "100000", "--models"])
+            .args([
+                "--store",
+                "durable.sqlite3",
+                "store-soak",
+                "--count",
+                "100000",
+                "--models",
+            ])
             .arg(&models)
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
@@ -66,7 +75,10 @@ fn acknowledged_demonstrations_survive_sigkill() {
             assert_eq!(row.status.as_str(), status);
             assert!(row.frames > 0, "demonstration {id} lost its frames");
             if row.status == AttemptStatus::Accepted {
-                assert!(row.steps > 0 && row.mean_w.is_some(), "demonstration {id} lost its steps");
+                assert!(
+                    row.steps > 0 && row.mean_w.is_some(),
+                    "demonstration {id} lost its steps"
+                );
             }
         }
     }

@@ -32,7 +32,15 @@ pub fn smoke_models(dir: &Path) -> PathBuf {
     fabco_ok(dir, &["collect", "--preset", "smoke", "--out", "robot.csv"]);
     fabco_ok(
         dir,
-        &["train-dynamics", "--preset", "smoke", "--data", "robot.csv", "--out", "models"],
+        &[
+            "train-dynamics",
+            "--preset",
+            "smoke",
+            "--data",
+            "robot.csv",
+            "--out",
+            "models",
+        ],
     );
     dir.join("models")
 }

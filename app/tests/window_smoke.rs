@@ -19,7 +19,18 @@ fn a_scripted_session_in_a_real_window_stores_one_demonstration() {
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x800x24"])
         .arg(env!("CARGO_BIN_EXE_fabco"))
-        .args(["--store", "window.sqlite3", "app", "--script", "accept-one", "--hold-feedback-secs", "0.5", "--msaa", "1", "--models"])
+        .args([
+            "--store",
+            "window.sqlite3",
+            "app",
+            "--script",
+            "accept-one",
+            "--hold-feedback-secs",
+            "0.5",
+            "--msaa",
+            "1",
+            "--models",
+        ])
         .arg(&models)
         .current_dir(dir.path())
         .env("FABCO_BACKEND", "cpu")
@@ -36,7 +47,10 @@ fn a_scripted_session_in_a_real_window_stores_one_demonstration() {
     assert!(text.contains("script: demonstration"), "{text}");
     let store = Store::open(&dir.path().join("window.sqlite3")).expect("store");
     let rows = store.all_demonstrations().expect("rows");
-    let accepted: Vec<_> = rows.iter().filter(|r| r.status == AttemptStatus::Accepted).collect();
+    let accepted: Vec<_> = rows
+        .iter()
+        .filter(|r| r.status == AttemptStatus::Accepted)
+        .collect();
     assert_eq!(accepted.len(), 1, "{rows:?}");
     assert!(accepted[0].frames > 100 && accepted[0].steps > 10);
     assert!(accepted[0].mean_w.is_some_and(|w| (0.0..=1.0).contains(&w)));

@@ -223,8 +223,16 @@ impl FeasibilityModel {
     /// and one through the FDM. A live view calls this for the newest transition only, as
     /// each control step arrives; [`FeasibilityModel::score`] gives the same numbers for a
     /// whole sequence.
-    pub fn score_transition(&self, prev: &Pose6, cur: &Pose6, next: &Pose6) -> LearningResult<TransitionScore> {
-        if let Some(k) = [prev, cur, next].iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+    pub fn score_transition(
+        &self,
+        prev: &Pose6,
+        cur: &Pose6,
+        next: &Pose6,
+    ) -> LearningResult<TransitionScore> {
+        if let Some(k) = [prev, cur, next]
+            .iter()
+            .position(|p| p.iter().any(|v| !v.is_finite()))
+        {
             return Err(LearningError::InvalidSetting {
                 field: format!("transition pose {k}"),
                 reason: "is not finite".into(),

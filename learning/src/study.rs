@@ -48,7 +48,10 @@ impl StudyPreset {
         if !STUDY_PRESET_NAMES.contains(&name) {
             return Err(LearningError::InvalidSetting {
                 field: "preset".into(),
-                reason: format!("unknown study preset `{name}` (use {})", STUDY_PRESET_NAMES.join(", ")),
+                reason: format!(
+                    "unknown study preset `{name}` (use {})",
+                    STUDY_PRESET_NAMES.join(", ")
+                ),
             });
         }
         let dynamics = DynamicsPreset::by_name(name)?;
@@ -384,7 +387,9 @@ pub fn run_study(
                     let (frames, captured) = capture_take(&motion, bench, capture_seed)?;
                     match captured {
                         Ok(d) => break (motion, d, frames),
-                        Err(HwError::DemonstrationRejected(reason)) if rejected.len() + 1 < p.max_attempts => {
+                        Err(HwError::DemonstrationRejected(reason))
+                            if rejected.len() + 1 < p.max_attempts =>
+                        {
                             on_event(StudyEvent::Rejected {
                                 participant: pc.name.clone(),
                                 reason: reason.clone(),
@@ -415,7 +420,9 @@ pub fn run_study(
                     rejected_attempts: rejected.len(),
                     rejected,
                     frames,
-                    insertion_outcome: scene.check_demonstration(&demo.pipette).map(|o| o.label().to_owned()),
+                    insertion_outcome: scene
+                        .check_demonstration(&demo.pipette)
+                        .map(|o| o.label().to_owned()),
                     demonstration: demo,
                     feasibility: report,
                     mean_w,

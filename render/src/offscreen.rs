@@ -108,7 +108,8 @@ impl OffscreenTarget {
             attach | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING,
             &[OFFSCREEN_FORMAT],
         );
-        let msaa = (sample_count > 1).then(|| tex("offscreen msaa", OFFSCREEN_FORMAT, sample_count, attach, &[]));
+        let msaa =
+            (sample_count > 1).then(|| tex("offscreen msaa", OFFSCREEN_FORMAT, sample_count, attach, &[]));
         let depth = tex("offscreen depth", DEPTH_FORMAT, sample_count, attach, &[]);
         let output_srgb_view = output.create_view(&wgpu::TextureViewDescriptor {
             format: Some(OFFSCREEN_FORMAT),
@@ -266,7 +267,10 @@ impl OffscreenTarget {
             .get_or_insert_with(|| renderer.create_frame_data(&ctx.device));
         renderer.upload_scene(&ctx.device, &ctx.queue, frame, scene, self.width, self.height);
         renderer.upload_camera(&ctx.queue, frame, camera, t_secs, self.width, self.height);
-        let frame = self.frame.as_ref().ok_or_else(|| RenderError::Readback("no draw data".into()))?;
+        let frame = self
+            .frame
+            .as_ref()
+            .ok_or_else(|| RenderError::Readback("no draw data".into()))?;
         self.draw(&ctx.device, &ctx.queue, renderer, frame);
         self.read_image(&ctx.device, &ctx.queue)
     }

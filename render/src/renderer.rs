@@ -73,7 +73,10 @@ impl VertexBuffer {
 
     /// The buffer and its element count, when there is something to draw.
     fn drawable(&self) -> Option<(&wgpu::Buffer, u32)> {
-        self.buffer.as_ref().filter(|_| self.count > 0).map(|b| (b, self.count))
+        self.buffer
+            .as_ref()
+            .filter(|_| self.count > 0)
+            .map(|b| (b, self.count))
     }
 
     /// Bytes allocated on the GPU.

@@ -16,32 +16,52 @@ use fabco_learning::backend::BackendChoice;
 use fabco_tests::dynamics::small_dynamics;
 use fabco_tests::snapshot::assert_snapshot;
 
+/// A folder with a fixed name (the screens show paths, and the snapshots must not depend on
+/// a random temporary name), emptied when made and removed when dropped.
+struct FixedDir(std::path::PathBuf);
+
+impl FixedDir {
+    fn new(name: &str) -> Self {
+        let p = std::env::temp_dir().join(name);
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).expect("create test folder");
+        Self(p)
+    }
+}
+
+impl Drop for FixedDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// A small IDM/FDM saved once for every test of this file.
 fn models_dir() -> &'static std::path::Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
+    static DIR: OnceLock<FixedDir> = OnceLock::new();
+    &DIR.get_or_init(|| {
         let d = small_dynamics(150, 11);
-        let dir = tempfile::tempdir().expect("tmp");
-        let models = dir.path().join("small");
+        let dir = FixedDir::new("fabco-app-bench-models");
+        let models = dir.0.join("small");
         d.idm.save(&models).expect("save idm");
         d.fdm.save(&models).expect("save fdm");
         dir
     })
-    .path()
+    .0
 }
 
 struct Bench {
     harness: Harness<'static, FabcoApp>,
-    _dir: tempfile::TempDir,
+    _dir: FixedDir,
 }
 
-fn bench_app(bench: BenchConfig) -> Bench {
-    let dir = tempfile::tempdir().expect("tmp");
+/// The app on a fresh store in a folder named after the test (`name`).
+fn bench_app(name: &str, bench: BenchConfig) -> Bench {
+    let dir = FixedDir::new(&format!("fabco-app-bench-{name}"));
     let options = AppOptions {
-        store_path: dir.path().join("study.sqlite3"),
+        store_path: dir.0.join("study.sqlite3"),
         bench,
         model_roots: vec![models_dir().to_path_buf()],
-        models_dir: dir.path().join("app-models"),
+        models_dir: dir.0.join("app-models"),
         backend: BackendChoice::Cpu,
         msaa: 1,
         script: None,
@@ -51,6 +71,7 @@ fn bench_app(bench: BenchConfig) -> Bench {
     let result = Arc::new(Mutex::new(None));
     let harness = Harness::builder()
         .with_size([960.0, 600.0])
+        .with_theme(egui::Theme::Light)
         .with_step_dt(0.05)
         .with_max_steps(20)
         .wgpu()
@@ -124,16 +145,23 @@ fn accepted(h: &Harness<'static, FabcoApp>) -> Vec<fabco::store::DemonstrationRo
 
 #[test]
 fn demonstrate_review_with_colour_bar_and_accept_stores_it_with_w() {
-    let mut b = bench_app(BenchConfig::default_sim());
+    let mut b = bench_app("accept", BenchConfig::default_sim());
     let h = &mut b.harness;
     h.run_steps(3);
     snapshot(h, "app_setup");
     set_up(h, Condition::WithFeedback);
-    assert!(h.query_by_label_contains("demonstration 1 of 50, with feedback").is_some());
+    assert!(
+        h.query_by_label_contains("Demonstration 1 of 50, with feedback")
+            .is_some()
+    );
     click(h, "Start demonstration (Space)");
     h.run_steps(40);
     assert!(
-        h.state().state.session.as_ref().is_some_and(|s| matches!(s.phase, Phase::Recording { .. })),
+        h.state()
+            .state
+            .session
+            .as_ref()
+            .is_some_and(|s| matches!(s.phase, Phase::Recording { .. })),
         "2 s in, the take is still being recorded"
     );
     snapshot(h, "app_demonstrate");
@@ -150,6 +178,7 @@ fn demonstrate_review_with_colour_bar_and_accept_stores_it_with_w() {
     assert!(h.query_by_label_contains("Mean feasibility w =").is_some());
     assert!(h.query_by_label("Accept (Enter)").is_some() && h.query_by_label("Redo (R)").is_some());
     snapshot(h, "app_feedback");
+    pick_a_point_then_orbit_and_resume(h);
     let shown_w = {
         let s = h.state().state.session.as_ref().expect("session");
         let r = s.review().expect("review");
@@ -162,15 +191,110 @@ fn demonstrate_review_with_colour_bar_and_accept_stores_it_with_w() {
     let w = rows[0].mean_w.expect("w stored");
     assert!((w - shown_w).abs() < 1e-12, "stored {w} vs shown {shown_w}");
     assert!(rows[0].feedback_shown && rows[0].frames > 100 && rows[0].steps > 10);
-    let stored = h.state().state.store.load_demonstration(rows[0].id).expect("load");
-    assert!(stored.steps.iter().all(|s| s.w.is_some_and(|w| (0.0..=1.0).contains(&w))));
+    let stored = h
+        .state()
+        .state
+        .store
+        .load_demonstration(rows[0].id)
+        .expect("load");
+    assert!(
+        stored
+            .steps
+            .iter()
+            .all(|s| s.w.is_some_and(|w| (0.0..=1.0).contains(&w)))
+    );
     // Back on the demonstrate screen with the next one.
-    assert!(h.query_by_label_contains("demonstration 2 of 50").is_some());
+    assert!(h.query_by_label_contains("Demonstration 2 of 50").is_some());
+}
+
+/// Click a point of the path: its w, worst axis and limits appear. A drag orbits and pauses the
+/// auto-rotation; a double-click resumes it.
+fn pick_a_point_then_orbit_and_resume(h: &mut Harness<'static, FabcoApp>) {
+    assert!(
+        h.state().state.scene_view.is_auto_rotating(),
+        "the feedback view turns"
+    );
+    h.step();
+    let point = {
+        let s = h.state().state.session.as_ref().expect("session");
+        let demo = s
+            .review()
+            .expect("review")
+            .scored
+            .take
+            .demonstration
+            .as_ref()
+            .expect("demo");
+        let p = demo.interface[demo.interface.len() / 2];
+        glam::Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32)
+    };
+    let pos = h
+        .state()
+        .state
+        .scene_view
+        .project(point)
+        .expect("the middle of the path is on screen");
+    let button = |pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    h.hover_at(pos);
+    h.step();
+    h.event(button(true));
+    h.step();
+    h.event(button(false));
+    h.run_steps(2);
+    assert!(
+        h.query_by_label("Selected point").is_some(),
+        "a clicked point is pinned"
+    );
+    assert!(h.query_by_label_contains("worst axis:").is_some());
+    assert!(h.query_all_by_label_contains(": w = ").next().is_some());
+    // Orbit with a left-drag: the rotation pauses.
+    let far = pos + egui::vec2(80.0, 10.0);
+    h.event(button(true));
+    h.step();
+    h.hover_at(far);
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: far,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run_steps(2);
+    assert!(
+        !h.state().state.scene_view.is_auto_rotating(),
+        "a drag pauses the rotation"
+    );
+    // Double-click resumes it.
+    for _ in 0..2 {
+        h.event(egui::Event::PointerButton {
+            pos: far,
+            button: egui::PointerButton::Primary,
+            pressed: true,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.event(egui::Event::PointerButton {
+            pos: far,
+            button: egui::PointerButton::Primary,
+            pressed: false,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    h.run_steps(2);
+    assert!(
+        h.state().state.scene_view.is_auto_rotating(),
+        "a double-click resumes the rotation"
+    );
 }
 
 #[test]
 fn redo_keeps_the_attempt_but_not_as_accepted() {
-    let mut b = bench_app(BenchConfig::default_sim());
+    let mut b = bench_app("redo", BenchConfig::default_sim());
     let h = &mut b.harness;
     set_up(h, Condition::WithFeedback);
     demonstrate(h);
@@ -182,23 +306,34 @@ fn redo_keeps_the_attempt_but_not_as_accepted() {
     assert_eq!(rows[0].accepted_index, None);
     assert!(rows[0].frames > 100, "the redone take keeps its frames");
     assert!(accepted(h).is_empty());
-    assert!(h.query_by_label_contains("demonstration 1 of 50").is_some(), "still the first");
+    assert!(
+        h.query_by_label_contains("Demonstration 1 of 50").is_some(),
+        "still the first"
+    );
 }
 
 #[test]
 fn without_feedback_no_feasibility_is_visible_but_w_is_stored() {
-    let mut b = bench_app(BenchConfig::default_sim());
+    let mut b = bench_app("without-feedback", BenchConfig::default_sim());
     let h = &mut b.harness;
     set_up(h, Condition::WithoutFeedback);
     demonstrate(h);
     assert!(h.query_by_label("Accept (Enter)").is_some());
     assert!(h.query_by_label("Feasibility w").is_none(), "no colour bar");
-    assert!(h.query_all_by_label_contains("easib").next().is_none(), "no feasibility text");
+    assert!(
+        h.query_all_by_label_contains("easib").next().is_none(),
+        "no feasibility text"
+    );
     assert!(h.query_all_by_label_contains("w =").next().is_none(), "no scores");
     assert!(h.query_by_label_contains("without feedback").is_some());
     // The path is plain: one colour, no scalar.
     let scene = h.state().state.scene_view.scene();
-    assert!(scene.paths.iter().all(|p| matches!(p.colors, fabco_render::scene::PathColors::Solid(_))));
+    assert!(
+        scene
+            .paths
+            .iter()
+            .all(|p| matches!(p.colors, fabco_render::scene::PathColors::Solid(_)))
+    );
     click(h, "Accept (Enter)");
     let rows = accepted(h);
     assert_eq!(rows.len(), 1);
@@ -212,17 +347,32 @@ fn a_take_tracking_rejects_offers_only_redo() {
     // Occlusions everywhere: every take loses far more than the rules allow.
     bench.mocap.dropout_start_probability = 0.3;
     bench.mocap.dropout_mean_frames = 30.0;
-    let mut b = bench_app(bench);
+    let mut b = bench_app("tracking-rejected", bench);
     let h = &mut b.harness;
     set_up(h, Condition::WithFeedback);
     demonstrate(h);
     assert!(h.query_by_label("Accept (Enter)").is_none(), "no Accept");
     assert!(h.query_by_label("Redo (R)").is_some());
-    assert!(h.query_by_label("Motion capture lost too much of this take.").is_some());
-    assert!(h.query_by_label_contains("please repeat the demonstration").is_some(), "says why");
+    assert!(
+        h.query_by_label("Motion capture lost too much of this take.")
+            .is_some()
+    );
+    assert!(
+        h.query_by_label_contains("please repeat the demonstration")
+            .is_some(),
+        "says why"
+    );
     h.key_press(egui::Key::Enter);
     h.run_steps(3);
-    assert!(h.state().state.store.all_demonstrations().expect("rows").is_empty(), "Enter does not accept");
+    assert!(
+        h.state()
+            .state
+            .store
+            .all_demonstrations()
+            .expect("rows")
+            .is_empty(),
+        "Enter does not accept"
+    );
     click(h, "Redo (R)");
     let rows = h.state().state.store.all_demonstrations().expect("rows");
     assert_eq!(rows.len(), 1);

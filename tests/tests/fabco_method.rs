@@ -95,6 +95,41 @@ fn feasibility_has_one_weight_per_pose_and_flags_untracked_steps() {
 }
 
 #[test]
+fn scoring_one_transition_gives_the_numbers_of_the_whole_sequence() {
+    // The app's live trail scores the newest transition only; it must agree with scoring the
+    // whole path afterwards (batched inference may differ in the last float bits).
+    let t = trained();
+    let poses = &t.val[1].poses;
+    let whole = t.scorer.score(poses, None).expect("score");
+    for k in [0, 1, poses.len() / 2, poses.len() - 2] {
+        let prev = if k == 0 { poses[0] } else { poses[k - 1] };
+        let one = t
+            .scorer
+            .score_transition(&prev, &poses[k], &poses[k + 1])
+            .expect("transition");
+        assert!(
+            (one.w - whole.transition_w[k]).abs() < 1e-5,
+            "w at {k}: {} vs {}",
+            one.w,
+            whole.transition_w[k]
+        );
+        for a in 0..6 {
+            assert!(
+                (one.residual[a] - whole.residual[k][a]).abs() < 1e-5,
+                "residual {a} at {k}"
+            );
+            assert!(
+                (one.idm_action[a] - whole.idm_actions[k][a]).abs() < 1e-5,
+                "action {a} at {k}"
+            );
+        }
+    }
+    let mut bad = poses[2];
+    bad[3] = f64::NAN;
+    assert!(t.scorer.score_transition(&poses[0], &poses[1], &bad).is_err());
+}
+
+#[test]
 fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
     let mut s = Samples::new(3, 2);
     for i in 0..300 {

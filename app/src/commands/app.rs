@@ -24,12 +24,13 @@ pub fn run(bench: BenchConfig, a: &AppArgs, backend: BackendChoice, store: &Path
     if ![1, 4].contains(&a.msaa) {
         bail!("--msaa must be 1 or 4, got {}", a.msaa);
     }
-    let script = match &a.script {
-        Some(name) => Some(Script::by_name(name, a.hold_feedback_secs).ok_or_else(|| {
-            anyhow::anyhow!("unknown script `{name}` (use {})", SCRIPT_NAMES.join(", "))
-        })?),
-        None => None,
-    };
+    let script =
+        match &a.script {
+            Some(name) => Some(Script::by_name(name, a.hold_feedback_secs).ok_or_else(|| {
+                anyhow::anyhow!("unknown script `{name}` (use {})", SCRIPT_NAMES.join(", "))
+            })?),
+            None => None,
+        };
     // The folders named on the command line come first (the first pair found is selected).
     let mut model_roots = a.models.clone();
     model_roots.push(PathBuf::from("runs"));

@@ -8,8 +8,8 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use fabco_hw::BenchConfig;
 use fabco_hw::sim::ParticipantConfig;
-use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::FeasibilitySettings;
+use fabco_learning::backend::{self, BackendChoice};
 
 use crate::bench_session::{BenchSession, Phase};
 use crate::cli::StoreSoakArgs;
@@ -26,7 +26,8 @@ pub fn run(bench: &BenchConfig, a: &StoreSoakArgs, choice: BackendChoice, store_
         made_by: "fabco store-soak".into(),
         summary: String::new(),
     };
-    let models = dynamics_models::load_and_register(&set, &backend, FeasibilitySettings::default(), &mut store)?;
+    let models =
+        dynamics_models::load_and_register(&set, &backend, FeasibilitySettings::default(), &mut store)?;
     let cfg = ParticipantConfig::shipped().remove(1);
     let code = format!("soak-{}", std::process::id());
     let participant = store.create_participant(&NewParticipant {
@@ -55,7 +56,10 @@ pub fn run(bench: &BenchConfig, a: &StoreSoakArgs, choice: BackendChoice, store_
             t += 0.05;
             session.tick(t, &input)?;
         }
-        let saved = if session.review().is_some_and(crate::bench_session::Review::is_rejected) {
+        let saved = if session
+            .review()
+            .is_some_and(crate::bench_session::Review::is_rejected)
+        {
             session.redo(&mut store)?
         } else {
             session.accept(&mut store)?

@@ -69,6 +69,9 @@ pub fn run(a: &TrainArgs, choice: BackendChoice) -> Result<()> {
         validation_trajectories: val.len(),
     };
     std::fs::write(out.join("split.json"), serde_json::to_string_pretty(&split)?)?;
-    write_provenance(&out, &format!("{} (data: {})", command_line(), data_path.display()))?;
+    write_provenance(
+        &out,
+        &format!("{} (data: {})", command_line(), data_path.display()),
+    )?;
     Ok(())
 }

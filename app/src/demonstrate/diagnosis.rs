@@ -152,7 +152,11 @@ pub fn diagnose_step(
                 limit_radps: arm.tcp_angular_speed_limit_radps,
             });
         }
-        let before = if t == 0 { Some((DVec3::ZERO, DVec3::ZERO)) } else { velocity(demo, t - 1) };
+        let before = if t == 0 {
+            Some((DVec3::ZERO, DVec3::ZERO))
+        } else {
+            velocity(demo, t - 1)
+        };
         if let Some((v0, w0)) = before {
             let a = (v - v0).length() / dt;
             let alpha = (w - w0).length() / dt;

@@ -3,8 +3,8 @@
 //! the live trail), the insertion check; then the finished take, resampled and scored whole.
 
 use fabco_hw::{
-    BenchConfig, Demonstration, HwError, InsertionMonitor, Pose, Pose6, RecordedTake, TaskScene, TrackerFrame,
-    record_demonstration, resample_at,
+    BenchConfig, Demonstration, HwError, InsertionMonitor, Pose, Pose6, RecordedTake, TaskScene,
+    TrackerFrame, record_demonstration, resample_at,
 };
 use fabco_learning::{FeasibilityModel, FeasibilityReport, LearningResult};
 
@@ -104,9 +104,14 @@ impl LiveRecording {
 
     /// Take new frames (in time order), resample every control step that now has a frame
     /// after it, check the insertion, and score each new transition alone with `scorer`.
-    pub fn push_frames(&mut self, frames: &[TrackerFrame], scorer: Option<&FeasibilityModel>) -> LearningResult<()> {
+    pub fn push_frames(
+        &mut self,
+        frames: &[TrackerFrame],
+        scorer: Option<&FeasibilityModel>,
+    ) -> LearningResult<()> {
         for f in frames {
-            let in_order = f.time_secs.is_finite() && self.frames.last().is_none_or(|p| f.time_secs > p.time_secs);
+            let in_order =
+                f.time_secs.is_finite() && self.frames.last().is_none_or(|p| f.time_secs > p.time_secs);
             // A frame out of time order is kept (the whole take is refused when it ends, with
             // the tracker's words) but stops the live resampling, which needs ordered frames.
             self.out_of_order |= !in_order;
@@ -166,7 +171,8 @@ impl LiveRecording {
     /// refusal, to be stored and redone.
     pub fn finish(self, stop_reason: StopReason, bench: &BenchConfig) -> FinishedTake {
         let mut take = RecordedTake::new(self.tracker_name.clone(), self.rate_hz, &self.frames);
-        let demonstration = match record_demonstration(&mut take, bench.arm.control_period_secs, &bench.mocap) {
+        let demonstration = match record_demonstration(&mut take, bench.arm.control_period_secs, &bench.mocap)
+        {
             Ok(d) => Ok(d),
             Err(HwError::DemonstrationRejected(why)) => Err(why),
             Err(e) => Err(e.to_string()),

@@ -20,11 +20,18 @@ pub struct SyntheticSource {
 impl SyntheticSource {
     /// The participant of `config` at the bench, continuing from `saved_traits` (JSON of
     /// [`Traits`]) when a session is resumed.
-    pub fn new(config: ParticipantConfig, bench: &BenchConfig, saved_traits: Option<&str>) -> Result<Self, SourceError> {
+    pub fn new(
+        config: ParticipantConfig,
+        bench: &BenchConfig,
+        saved_traits: Option<&str>,
+    ) -> Result<Self, SourceError> {
         let mut person = Participant::new(config, bench);
         if let Some(json) = saved_traits {
             let traits: Traits = serde_json::from_str(json).map_err(|e| {
-                SourceError::Unavailable(format!("the saved state of {} is unreadable: {e}", person.config.name))
+                SourceError::Unavailable(format!(
+                    "the saved state of {} is unreadable: {e}",
+                    person.config.name
+                ))
             })?;
             person.restore(traits)?;
         }

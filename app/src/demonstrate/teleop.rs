@@ -3,7 +3,9 @@
 //! capture tracks it with its measurement noise, so a demonstration needs no hardware.
 
 use fabco_hw::sim::PoseNoise;
-use fabco_hw::{BenchConfig, Demonstration, GraspOffset, Pose, PoseLimits, TaskScene, TaskStart, TrackerFrame};
+use fabco_hw::{
+    BenchConfig, Demonstration, GraspOffset, Pose, PoseLimits, TaskScene, TaskStart, TrackerFrame,
+};
 use fabco_learning::FeasibilityReport;
 use glam::DQuat;
 use rand::SeedableRng;
@@ -85,10 +87,15 @@ impl DemonstrationSource for TeleopSource {
             if self.next_frame > 0 {
                 let moved = Pose {
                     position_m: self.grip.position_m + input.linear_mps * dt,
-                    rotation: (DQuat::from_scaled_axis(input.angular_radps * dt) * self.grip.rotation).normalize(),
+                    rotation: (DQuat::from_scaled_axis(input.angular_radps * dt) * self.grip.rotation)
+                        .normalize(),
                 };
                 // A hand can go past the robot's limits, but not off the bench.
-                self.grip = if self.reach.contains(&moved) { moved } else { self.reach.clamp(&moved) };
+                self.grip = if self.reach.contains(&moved) {
+                    moved
+                } else {
+                    self.reach.clamp(&moved)
+                };
             }
             let pipette = self.scene.pipette_pose(&self.grip, &self.grasp);
             out.push(TrackerFrame {
@@ -138,6 +145,9 @@ mod tests {
         // Nothing twice.
         assert!(src.poll(1.0, &input).expect("poll").is_empty());
         let first = frames[0].interface.expect("tracked");
-        assert!(first.position_m.distance(start.pose.position_m) < 0.002, "noise only");
+        assert!(
+            first.position_m.distance(start.pose.position_m) < 0.002,
+            "noise only"
+        );
     }
 }

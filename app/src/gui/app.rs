@@ -130,7 +130,9 @@ impl FabcoApp {
     }
 
     fn report_latency(&mut self) {
-        let Some(session) = &self.state.session else { return };
+        let Some(session) = &self.state.session else {
+            return;
+        };
         match session.review() {
             Some(r) if !self.latency_reported => {
                 if let Some(t) = r.stop_began {
@@ -168,8 +170,18 @@ impl eframe::App for FabcoApp {
             .as_ref()
             .is_some_and(|s| matches!(s.phase, Phase::Review(_)));
         let next = match self.screen {
-            ScreenId::Setup => self.setup.ui(ui, frame, &mut self.state),
-            ScreenId::Sessions => self.sessions.ui(ui, frame, &mut self.state),
+            // Form screens sit on a central panel (the root ui has no background); the bench
+            // screens lay out their own panels.
+            ScreenId::Setup => {
+                egui::CentralPanel::default()
+                    .show(ui, |ui| self.setup.ui(ui, frame, &mut self.state))
+                    .inner
+            }
+            ScreenId::Sessions => {
+                egui::CentralPanel::default()
+                    .show(ui, |ui| self.sessions.ui(ui, frame, &mut self.state))
+                    .inner
+            }
             ScreenId::Bench if in_review => self.feedback.ui(ui, frame, &mut self.state),
             ScreenId::Bench => self.demonstrate.ui(ui, frame, &mut self.state),
         };

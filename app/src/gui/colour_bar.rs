@@ -12,8 +12,11 @@ pub fn colour_bar_ui(ui: &mut egui::Ui, map: &ColorMap, height: f32) {
     ui.vertical(|ui| {
         ui.label(egui::RichText::new(COLOUR_BAR_TITLE).strong());
         let bar_w = 18.0;
-        let (rect, _) = ui.allocate_exact_size(Vec2::new(bar_w + 44.0, height), Sense::hover());
-        let bar = Rect::from_min_size(rect.min, Vec2::new(bar_w, height));
+        // Room for the tick labels right of the bar and half a line above and below it.
+        let margin_y = 8.0;
+        let (rect, _) =
+            ui.allocate_exact_size(Vec2::new(bar_w + 84.0, height + 2.0 * margin_y), Sense::hover());
+        let bar = Rect::from_min_size(rect.min + Vec2::new(0.0, margin_y), Vec2::new(bar_w, height));
         let painter = ui.painter_at(rect);
         let bands = 48;
         for i in 0..bands {
@@ -27,7 +30,12 @@ pub fn colour_bar_ui(ui: &mut egui::Ui, map: &ColorMap, height: f32) {
                 Color32::from_rgb(c[0], c[1], c[2]),
             );
         }
-        painter.rect_stroke(bar, 0.0, Stroke::new(1.0, ui.visuals().text_color()), egui::StrokeKind::Outside);
+        painter.rect_stroke(
+            bar,
+            0.0,
+            Stroke::new(1.0, ui.visuals().text_color()),
+            egui::StrokeKind::Outside,
+        );
         for (t, text) in [(1.0, "1 feasible"), (0.5, "0.5"), (0.0, "0 infeasible")] {
             let y = bar.bottom() - t * bar.height();
             painter.line_segment(

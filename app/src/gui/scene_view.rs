@@ -184,7 +184,8 @@ impl SceneView {
             || response.dragged_by(egui::PointerButton::Middle))
             && delta != Vec2::ZERO
         {
-            self.camera.pan(delta.x, delta.y, rect.height(), self.spin_clock_secs);
+            self.camera
+                .pan(delta.x, delta.y, rect.height(), self.spin_clock_secs);
             self.auto_rotate = false;
         }
         if response.hovered() {
@@ -228,7 +229,8 @@ impl SceneView {
                     id,
                 ),
                 None => {
-                    gpu.texture = Some(egui_renderer.register_native_texture(device, &view, wgpu::FilterMode::Linear));
+                    gpu.texture =
+                        Some(egui_renderer.register_native_texture(device, &view, wgpu::FilterMode::Linear));
                 }
             }
             gpu.target = Some(target);

@@ -127,7 +127,10 @@ impl ScriptRunner {
 
     fn advance(&mut self) {
         if let Some(s) = self.current() {
-            log::info!("script: {s:?} done after {:.1} s", self.step_began.elapsed().as_secs_f64());
+            log::info!(
+                "script: {s:?} done after {:.1} s",
+                self.step_began.elapsed().as_secs_f64()
+            );
         }
         self.index += 1;
         self.step_began = Instant::now();
@@ -135,7 +138,9 @@ impl ScriptRunner {
 
     /// Do what the current step needs this frame.
     pub fn tick(&mut self, state: &mut AppState, ctx: &egui::Context) -> ScriptOutcome {
-        let Some(step) = self.current() else { return ScriptOutcome::Finished };
+        let Some(step) = self.current() else {
+            return ScriptOutcome::Finished;
+        };
         if self.step_began.elapsed() > timeout(step) {
             return ScriptOutcome::Failed(format!("{step:?} did not finish within {:?}", timeout(step)));
         }
@@ -172,7 +177,9 @@ impl ScriptRunner {
             }
             S::CreateParticipant => {
                 let existing = state.store.participants()?;
-                let n = (1..).find(|n| !existing.iter().any(|p| p.code == format!("S{n}"))).unwrap_or(1);
+                let n = (1..)
+                    .find(|n| !existing.iter().any(|p| p.code == format!("S{n}")))
+                    .unwrap_or(1);
                 let profile = SHIPPED_PARTICIPANTS
                     .get(self.script.profile)
                     .ok_or_else(|| anyhow::anyhow!("no shipped participant {}", self.script.profile))?;
@@ -186,31 +193,44 @@ impl ScriptRunner {
                 Ok(true)
             }
             S::OpenSession => {
-                let id = self.participant_id.ok_or_else(|| anyhow::anyhow!("no participant"))?;
+                let id = self
+                    .participant_id
+                    .ok_or_else(|| anyhow::anyhow!("no participant"))?;
                 let p = state.store.participant(id)?;
                 state.open_session(&p, self.script.condition, 1, &SourceChoice::Synthetic)?;
                 Ok(true)
             }
             S::StartDemonstration => {
                 let now = ctx.input(|i| i.time);
-                let session = state.session.as_mut().ok_or_else(|| anyhow::anyhow!("no session"))?;
+                let session = state
+                    .session
+                    .as_mut()
+                    .ok_or_else(|| anyhow::anyhow!("no session"))?;
                 session.start(now)?;
                 Ok(true)
             }
-            S::AwaitFeedback => Ok(state.session.as_ref().is_some_and(|s| matches!(s.phase, Phase::Review(_)))),
+            S::AwaitFeedback => Ok(state
+                .session
+                .as_ref()
+                .is_some_and(|s| matches!(s.phase, Phase::Review(_)))),
             S::HoldFeedback => {
                 self.hold_stats.frame();
                 ctx.request_repaint();
                 Ok(self.step_began.elapsed().as_secs_f64() >= self.script.hold_feedback_secs)
             }
             S::Accept => {
-                let session = state.session.as_mut().ok_or_else(|| anyhow::anyhow!("no session"))?;
+                let session = state
+                    .session
+                    .as_mut()
+                    .ok_or_else(|| anyhow::anyhow!("no session"))?;
                 let saved = session.accept(&mut state.store)?;
                 self.saved_id = Some(saved.demonstration_id);
                 Ok(true)
             }
             S::Quit => {
-                let id = self.saved_id.ok_or_else(|| anyhow::anyhow!("nothing was saved"))?;
+                let id = self
+                    .saved_id
+                    .ok_or_else(|| anyhow::anyhow!("nothing was saved"))?;
                 let stored = state.store.load_demonstration(id)?;
                 if stored.steps.is_empty() || stored.row.frames == 0 {
                     anyhow::bail!("demonstration {id} is in the store without its steps or frames");

@@ -134,7 +134,10 @@ impl AppState {
     pub fn refresh_models(&mut self) {
         let mut roots = self.model_roots.clone();
         roots.push(self.models_dir.clone());
-        let selected = self.selected_model.and_then(|i| self.model_sets.get(i)).map(|s| s.dir.clone());
+        let selected = self
+            .selected_model
+            .and_then(|i| self.model_sets.get(i))
+            .map(|s| s.dir.clone());
         self.model_sets = dynamics_models::discover(&roots);
         self.selected_model = selected
             .and_then(|d| self.model_sets.iter().position(|s| s.dir == d))
@@ -192,8 +195,9 @@ impl AppState {
         if let Some(l) = self.loaded.as_ref().filter(|l| l.set.dir == set.dir) {
             return Ok(l.clone());
         }
-        let loaded = dynamics_models::load_and_register(&set, &self.backend, self.feasibility, &mut self.store)
-            .with_context(|| format!("loading the dynamics models in {}", set.dir.display()))?;
+        let loaded =
+            dynamics_models::load_and_register(&set, &self.backend, self.feasibility, &mut self.store)
+                .with_context(|| format!("loading the dynamics models in {}", set.dir.display()))?;
         self.loaded = Some(loaded.clone());
         Ok(loaded)
     }
@@ -231,7 +235,8 @@ impl AppState {
                         participant.code
                     );
                 };
-                let cfg = ParticipantConfig::from_toml_str(toml, &format!("participant {}", participant.code))?;
+                let cfg =
+                    ParticipantConfig::from_toml_str(toml, &format!("participant {}", participant.code))?;
                 Box::new(SyntheticSource::new(
                     cfg,
                     &self.bench,

@@ -189,7 +189,9 @@ pub fn share_below_half(report: &FeasibilityReport) -> f64 {
         .iter()
         .zip(&report.valid)
         .filter(|(_, v)| **v)
-        .fold((0usize, 0usize), |(b, n), (w, _)| (b + usize::from(*w < 0.5), n + 1));
+        .fold((0usize, 0usize), |(b, n), (w, _)| {
+            (b + usize::from(*w < 0.5), n + 1)
+        });
     if n == 0 { f64::NAN } else { below as f64 / n as f64 }
 }
 
@@ -202,12 +204,19 @@ fn column_list(prefix: &str, cols: &[&str]) -> Vec<String> {
 }
 
 fn insert_sql(table: &str, cols: &[String]) -> String {
-    let marks = (1..=cols.len()).map(|i| format!("?{i}")).collect::<Vec<_>>().join(", ");
+    let marks = (1..=cols.len())
+        .map(|i| format!("?{i}"))
+        .collect::<Vec<_>>()
+        .join(", ");
     format!("INSERT INTO {table} ({}) VALUES ({marks})", cols.join(", "))
 }
 
 fn frame_columns() -> Vec<String> {
-    let mut c = vec!["demonstration_id".to_owned(), "frame_index".into(), "time_s".into()];
+    let mut c = vec![
+        "demonstration_id".to_owned(),
+        "frame_index".into(),
+        "time_s".into(),
+    ];
     c.extend(column_list("interface", &POSE7_COLUMNS));
     c.extend(column_list("pipette", &POSE7_COLUMNS));
     c.push("gripper_opening_m".into());
@@ -218,7 +227,12 @@ fn step_columns() -> Vec<String> {
     let mut c = vec!["demonstration_id".to_owned(), "step".into(), "time_s".into()];
     c.extend(column_list("interface", &POSE6_COLUMNS));
     c.extend(column_list("pipette", &POSE6_COLUMNS));
-    c.extend(["gripper_opening_m".into(), "tracked".into(), "w".into(), "valid".into()]);
+    c.extend([
+        "gripper_opening_m".into(),
+        "tracked".into(),
+        "w".into(),
+        "valid".into(),
+    ]);
     c.extend(column_list("residual", &RESIDUAL_COLUMNS));
     c.extend(column_list("idm", &TWIST_COLUMNS));
     c
@@ -349,7 +363,9 @@ impl Store {
     pub fn load_demonstration(&self, id: i64) -> StoreResult<StoredDemonstration> {
         let session_id: Option<i64> = self
             .conn
-            .query_row("SELECT session_id FROM demonstrations WHERE id = ?1", [id], |r| r.get(0))
+            .query_row("SELECT session_id FROM demonstrations WHERE id = ?1", [id], |r| {
+                r.get(0)
+            })
             .optional()
             .map_err(|e| self.err(e))?;
         let session_id = session_id.ok_or_else(|| StoreError::NotFound(format!("demonstration {id}")))?;
@@ -370,11 +386,20 @@ impl Store {
             .query_map([id], |r| {
                 let f = |i: usize| r.get::<_, f64>(i);
                 let six = |from: usize| -> rusqlite::Result<[f64; 6]> {
-                    Ok([f(from)?, f(from + 1)?, f(from + 2)?, f(from + 3)?, f(from + 4)?, f(from + 5)?])
+                    Ok([
+                        f(from)?,
+                        f(from + 1)?,
+                        f(from + 2)?,
+                        f(from + 3)?,
+                        f(from + 4)?,
+                        f(from + 5)?,
+                    ])
                 };
                 let opt6 = |from: usize| -> rusqlite::Result<Option<[f64; 6]>> {
                     let v: Vec<Option<f64>> = (from..from + 6).map(|i| r.get(i)).collect::<Result<_, _>>()?;
-                    Ok(v.iter().all(Option::is_some).then(|| std::array::from_fn(|k| v[k].unwrap_or(f64::NAN))))
+                    Ok(v.iter()
+                        .all(Option::is_some)
+                        .then(|| std::array::from_fn(|k| v[k].unwrap_or(f64::NAN))))
                 };
                 Ok(StepRow {
                     time_s: f(0)?,
@@ -397,7 +422,11 @@ impl Store {
 
 /// A REAL value, NULL when not finite (SQLite has no NaN).
 fn real(x: f64) -> Value {
-    if x.is_finite() { Value::Real(x) } else { Value::Null }
+    if x.is_finite() {
+        Value::Real(x)
+    } else {
+        Value::Null
+    }
 }
 
 fn insert_attempt(tx: &Transaction<'_>, a: &NewAttempt<'_>) -> rusqlite::Result<i64> {
@@ -416,11 +445,12 @@ fn insert_attempt(tx: &Transaction<'_>, a: &NewAttempt<'_>) -> rusqlite::Result<
         None
     };
     let stats = serde_json::to_string(&a.tracking).unwrap_or_default();
-    let (mean_w, below) = a
-        .scored
-        .map_or((None, None), |s| {
-            (finite_or_null(s.report.mean_w()), finite_or_null(share_below_half(s.report)))
-        });
+    let (mean_w, below) = a.scored.map_or((None, None), |s| {
+        (
+            finite_or_null(s.report.mean_w()),
+            finite_or_null(share_below_half(s.report)),
+        )
+    });
     tx.execute(
         "INSERT INTO demonstrations (session_id, attempt, accepted_index, status, stop_reason, reject_reason,
             feedback_shown, recorded_at_unix_s, decided_at_unix_s, control_period_s, tracking_stats_json,

@@ -56,7 +56,9 @@ pub enum StoreError {
         known: i64,
     },
     /// Another process holds the store.
-    #[error("{path} is locked by another process (is another FABCO app or `fabco study` writing to it?): {reason}")]
+    #[error(
+        "{path} is locked by another process (is another FABCO app or `fabco study` writing to it?): {reason}"
+    )]
     Locked {
         /// The file.
         path: String,

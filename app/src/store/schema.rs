@@ -13,16 +13,12 @@ pub(crate) const POSE7_COLUMNS: [&str; 7] = ["x_m", "y_m", "z_m", "qx", "qy", "q
 /// Column names of the per-axis feasibility residual (normalised pose units, no dimension).
 pub(crate) const RESIDUAL_COLUMNS: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 /// Column names of a TCP twist (m/s, rad/s).
-pub(crate) const TWIST_COLUMNS: [&str; 6] = ["vx_mps", "vy_mps", "vz_mps", "wx_radps", "wy_radps", "wz_radps"];
+pub(crate) const TWIST_COLUMNS: [&str; 6] =
+    ["vx_mps", "vy_mps", "vz_mps", "wx_radps", "wy_radps", "wz_radps"];
 
 fn prefixed(prefix: &str, cols: &[&str], ty: &str, nullable: bool) -> String {
     cols.iter()
-        .map(|c| {
-            format!(
-                "{prefix}_{c} {ty}{}",
-                if nullable { "" } else { " NOT NULL" }
-            )
-        })
+        .map(|c| format!("{prefix}_{c} {ty}{}", if nullable { "" } else { " NOT NULL" }))
         .collect::<Vec<_>>()
         .join(",\n    ")
 }
@@ -162,7 +158,9 @@ mod tests {
     fn the_schema_creates_in_memory() {
         let c = Connection::open_in_memory().expect("memory db");
         migrate(&c, ":memory:").expect("migrate");
-        let v: i64 = c.query_row("PRAGMA user_version", [], |r| r.get(0)).expect("version");
+        let v: i64 = c
+            .query_row("PRAGMA user_version", [], |r| r.get(0))
+            .expect("version");
         assert_eq!(v, SCHEMA_VERSION);
         // Running again changes nothing.
         migrate(&c, ":memory:").expect("migrate twice");

@@ -55,7 +55,7 @@ impl Condition {
     /// The counterbalanced order for the participant created `ordinal`-th (0-based): the
     /// 1st, 3rd, ... start with feedback, the 2nd, 4th, ... without (as `fabco study` does).
     pub fn counterbalanced_order(ordinal: usize) -> [Self; 2] {
-        if ordinal % 2 == 0 {
+        if ordinal.is_multiple_of(2) {
             [Self::WithFeedback, Self::WithoutFeedback]
         } else {
             [Self::WithoutFeedback, Self::WithFeedback]
@@ -128,7 +128,8 @@ fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<SessionRow> {
     })
 }
 
-const COLUMNS: &str = "id, participant_id, condition, order_index, demonstrations_target, bench, source, completed_at_unix_s";
+const COLUMNS: &str =
+    "id, participant_id, condition, order_index, demonstrations_target, bench, source, completed_at_unix_s";
 
 impl Store {
     /// The participant's session in `condition`, creating it when there is none. An existing

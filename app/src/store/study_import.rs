@@ -4,7 +4,10 @@
 use fabco_hw::TrackingStats;
 use fabco_learning::StudyResults;
 
-use super::{AttemptStatus, Condition, NewAttempt, NewParticipant, ScoredBy, Store, StoreError, StoreResult, StopReason, now_unix_s};
+use super::{
+    AttemptStatus, Condition, NewAttempt, NewParticipant, ScoredBy, StopReason, Store, StoreError,
+    StoreResult, now_unix_s,
+};
 
 /// What an import wrote.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -57,7 +60,11 @@ impl Store {
                 synthetic_profile_toml: profiles.iter().find(|(n, _)| n == name).map(|(_, t)| t.clone()),
             })?;
             summary.participants += 1;
-            let mut demos: Vec<_> = results.demonstrations.iter().filter(|d| d.participant == name).collect();
+            let mut demos: Vec<_> = results
+                .demonstrations
+                .iter()
+                .filter(|d| d.participant == name)
+                .collect();
             demos.sort_by_key(|d| (d.session, d.index));
             for d in demos {
                 let condition = if d.feedback {
@@ -71,7 +78,8 @@ impl Store {
                     .filter(|x| x.participant == name && x.feedback == d.feedback)
                     .count();
                 let fresh = self.session_for(p.id, condition)?.is_none();
-                let session = self.open_session(p.id, condition, target.max(1), "simulated", "fabco study")?;
+                let session =
+                    self.open_session(p.id, condition, target.max(1), "simulated", "fabco study")?;
                 summary.sessions += usize::from(fresh);
                 for r in &d.rejected {
                     self.save_attempt(&NewAttempt {

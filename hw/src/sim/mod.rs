@@ -5,7 +5,9 @@ pub mod demonstrator;
 pub mod mocap;
 
 pub use arm::{SimArm, nominal_tool_rotation};
-pub use demonstrator::{HandMotion, MotionPhase, Participant, ParticipantConfig, SHIPPED_PARTICIPANTS, Traits};
+pub use demonstrator::{
+    HandMotion, MotionPhase, Participant, ParticipantConfig, SHIPPED_PARTICIPANTS, Traits,
+};
 pub use mocap::{MotionSource, PoseNoise, SimTracker};
 
 use rand::SeedableRng;

@@ -31,7 +31,10 @@ impl DemonstrateScreen {
             let steps = recording.steps();
             let fresh = state.scene_view.content() != LIVE;
             if fresh || steps.len() != self.shown_steps {
-                let trail: Vec<_> = steps.iter().filter_map(|s| Some((s.interface?, s.w_in))).collect();
+                let trail: Vec<_> = steps
+                    .iter()
+                    .filter_map(|s| Some((s.interface?, s.w_in)))
+                    .collect();
                 let now = recording
                     .latest_poses()
                     .map(|(i, p)| (DVec3::new(i[0], i[1], i[2]), p.position_m));
@@ -48,7 +51,11 @@ impl DemonstrateScreen {
 
 fn controls_ui(ui: &mut egui::Ui, session: &mut BenchSession, now_secs: f64) -> Result<(), String> {
     ui.heading(format!("Participant {}", session.participant.code));
-    ui.label(egui::RichText::new(capitalise(&session.progress_line())).size(18.0).strong());
+    ui.label(
+        egui::RichText::new(capitalise(&session.progress_line()))
+            .size(18.0)
+            .strong(),
+    );
     ui.label(format!("source: {}", session.source.label()));
     ui.add_space(8.0);
     let space = ui.input(|i| i.key_pressed(Key::Space)) && !ui.ctx().egui_wants_keyboard_input();
@@ -88,7 +95,9 @@ fn controls_ui(ui: &mut egui::Ui, session: &mut BenchSession, now_secs: f64) -> 
                 session.progress.target,
                 session.condition().label()
             ));
-            ui.label("Give the NASA-TLX questionnaire for this condition, then open the other condition in Setup.");
+            ui.label(
+                "Give the NASA-TLX questionnaire for this condition, then open the other condition in Setup.",
+            );
         }
         Phase::Review(_) => {}
     }

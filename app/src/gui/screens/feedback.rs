@@ -42,7 +42,10 @@ fn summary_ui(ui: &mut egui::Ui, session: &BenchSession, review: &Review) {
     ui.label(format!("stopped: {}", take.stop_reason.label()));
     match &take.demonstration {
         Err(why) => {
-            ui.colored_label(ui.visuals().error_fg_color, "Motion capture lost too much of this take.");
+            ui.colored_label(
+                ui.visuals().error_fg_color,
+                "Motion capture lost too much of this take.",
+            );
             ui.label(why);
         }
         Ok(d) => {
@@ -59,7 +62,11 @@ fn summary_ui(ui: &mut egui::Ui, session: &BenchSession, review: &Review) {
                 && let Some(r) = &review.scored.report
             {
                 ui.add_space(6.0);
-                ui.label(egui::RichText::new(format!("Mean feasibility w = {:.2}", r.mean_w())).size(18.0).strong());
+                ui.label(
+                    egui::RichText::new(format!("Mean feasibility w = {:.2}", r.mean_w()))
+                        .size(18.0)
+                        .strong(),
+                );
                 ui.label(format!(
                     "steps below w = 0.5: {:.0} %",
                     100.0 * crate::store::share_below_half(r)
@@ -81,8 +88,12 @@ impl Screen for FeedbackScreen {
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame, state: &mut AppState) -> Option<ScreenId> {
-        let Some(session) = &state.session else { return Some(ScreenId::Setup) };
-        let Some(review) = session.review() else { return Some(ScreenId::Bench) };
+        let Some(session) = &state.session else {
+            return Some(ScreenId::Setup);
+        };
+        let Some(review) = session.review() else {
+            return Some(ScreenId::Bench);
+        };
         let show = session.shows_feedback();
         let rejected = review.is_rejected();
         let demo = review.scored.take.demonstration.as_ref().ok();
@@ -91,9 +102,11 @@ impl Screen for FeedbackScreen {
             if let Some(d) = demo {
                 let tip = d.pipette.last().map(|p| DVec3::new(p[0], p[1], p[2]));
                 let w = report.filter(|_| show).map(|r| r.pose_w.as_slice());
-                state
-                    .scene_view
-                    .set_scene(demonstration_scene(&state.bench, &d.interface, tip, w), REVIEW, true);
+                state.scene_view.set_scene(
+                    demonstration_scene(&state.bench, &d.interface, tip, w),
+                    REVIEW,
+                    true,
+                );
             } else {
                 state
                     .scene_view
@@ -155,7 +168,8 @@ impl Screen for FeedbackScreen {
             ui.horizontal_top(|ui| {
                 let bar_w = if show && !rejected { 110.0 } else { 0.0 };
                 let size = ui.available_size() - Vec2::new(bar_w, 0.0);
-                let inner = ui.allocate_ui(size, |ui| state.scene_view.ui(ui, frame, Vec2::new(200.0, 150.0)));
+                let inner =
+                    ui.allocate_ui(size, |ui| state.scene_view.ui(ui, frame, Vec2::new(200.0, 150.0)));
                 let view = inner.inner;
                 if show && !rejected {
                     colour_bar_ui(ui, &ColorMap::VIRIDIS, (size.y - 40.0).clamp(80.0, 420.0));
@@ -174,7 +188,9 @@ impl Screen for FeedbackScreen {
                     if let (Some(k), Some(r)) = (hovered_step, report)
                         && let Some(diag) = diagnose_step(&state.bench, d, r, k)
                     {
-                        view.response.clone().on_hover_ui_at_pointer(|ui| diagnosis_ui(ui, &diag));
+                        view.response
+                            .clone()
+                            .on_hover_ui_at_pointer(|ui| diagnosis_ui(ui, &diag));
                     }
                 }
             });
@@ -184,7 +200,9 @@ impl Screen for FeedbackScreen {
         }
         let accept = accept || (enter && !typing && !rejected);
         let redo = redo || (redo_key && !typing);
-        let Some(session) = &mut state.session else { return None };
+        let Some(session) = &mut state.session else {
+            return None;
+        };
         let result = if accept {
             Some(session.accept(&mut state.store))
         } else if redo {
@@ -196,7 +214,10 @@ impl Screen for FeedbackScreen {
             Some(Ok(saved)) => {
                 let text = match saved.accepted_index {
                     Some(k) => format!("demonstration {k} of {} saved", session.progress.target),
-                    None => format!("attempt kept as {} (not used for learning)", saved.status.as_str()),
+                    None => format!(
+                        "attempt kept as {} (not used for learning)",
+                        saved.status.as_str()
+                    ),
                 };
                 state.notify(false, text);
                 Some(ScreenId::Bench)

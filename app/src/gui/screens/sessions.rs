@@ -28,35 +28,58 @@ impl Screen for SessionsScreen {
             ui.label("No sessions yet: start one in Setup.");
         }
         let mut open = None;
-        egui::Grid::new("sessions").striped(true).num_columns(6).show(ui, |ui| {
-            for h in ["participant", "condition", "order", "accepted", "redone / rejected", ""] {
-                ui.label(egui::RichText::new(h).strong());
-            }
-            ui.end_row();
-            for s in &sessions {
-                let Some(p) = participants.iter().find(|p| p.id == s.participant_id) else { continue };
-                let demos = state.store.demonstrations(s.id).unwrap_or_default();
-                let accepted: Vec<_> = demos.iter().filter(|d| d.status == AttemptStatus::Accepted).collect();
-                let other = demos.len() - accepted.len();
-                ui.label(&p.code);
-                ui.label(s.condition.label());
-                ui.label(s.order_index.to_string());
-                let mean_w = (s.condition == Condition::WithFeedback && !accepted.is_empty()).then(|| {
-                    accepted.iter().filter_map(|d| d.mean_w).sum::<f64>() / accepted.len() as f64
-                });
-                ui.label(match mean_w {
-                    Some(w) => format!("{} of {} (mean w {w:.2})", accepted.len(), s.demonstrations_target),
-                    None => format!("{} of {}", accepted.len(), s.demonstrations_target),
-                });
-                ui.label(other.to_string());
-                if s.completed {
-                    ui.label("complete");
-                } else if ui.button(format!("Continue {} {}", p.code, s.condition.label())).clicked() {
-                    open = Some((p.clone(), s.condition, s.demonstrations_target));
+        egui::Grid::new("sessions")
+            .striped(true)
+            .num_columns(6)
+            .show(ui, |ui| {
+                for h in [
+                    "participant",
+                    "condition",
+                    "order",
+                    "accepted",
+                    "redone / rejected",
+                    "",
+                ] {
+                    ui.label(egui::RichText::new(h).strong());
                 }
                 ui.end_row();
-            }
-        });
+                for s in &sessions {
+                    let Some(p) = participants.iter().find(|p| p.id == s.participant_id) else {
+                        continue;
+                    };
+                    let demos = state.store.demonstrations(s.id).unwrap_or_default();
+                    let accepted: Vec<_> = demos
+                        .iter()
+                        .filter(|d| d.status == AttemptStatus::Accepted)
+                        .collect();
+                    let other = demos.len() - accepted.len();
+                    ui.label(&p.code);
+                    ui.label(s.condition.label());
+                    ui.label(s.order_index.to_string());
+                    let mean_w =
+                        (s.condition == Condition::WithFeedback && !accepted.is_empty()).then(|| {
+                            accepted.iter().filter_map(|d| d.mean_w).sum::<f64>() / accepted.len() as f64
+                        });
+                    ui.label(match mean_w {
+                        Some(w) => format!(
+                            "{} of {} (mean w {w:.2})",
+                            accepted.len(),
+                            s.demonstrations_target
+                        ),
+                        None => format!("{} of {}", accepted.len(), s.demonstrations_target),
+                    });
+                    ui.label(other.to_string());
+                    if s.completed {
+                        ui.label("complete");
+                    } else if ui
+                        .button(format!("Continue {} {}", p.code, s.condition.label()))
+                        .clicked()
+                    {
+                        open = Some((p.clone(), s.condition, s.demonstrations_target));
+                    }
+                    ui.end_row();
+                }
+            });
         if let Some((p, condition, target)) = open {
             let source = if p.synthetic_profile_toml.is_some() {
                 SourceChoice::Synthetic

@@ -66,7 +66,9 @@ impl SetupScreen {
     /// Fill the new-participant form with a free code.
     fn suggest_code(&mut self, existing: &[ParticipantRow]) {
         if self.new_code.is_empty() {
-            let n = (1..).find(|n| !existing.iter().any(|p| p.code == format!("P{n}"))).unwrap_or(1);
+            let n = (1..)
+                .find(|n| !existing.iter().any(|p| p.code == format!("P{n}")))
+                .unwrap_or(1);
             self.new_code = format!("P{n}");
             self.new_profile = Some((n - 1) % SHIPPED_PARTICIPANTS.len());
         }
@@ -80,7 +82,11 @@ impl SetupScreen {
                 BenchChoice::Real => "Real bench",
             })
             .show_ui(ui, |ui| {
-                ui.selectable_value(&mut self.bench, BenchChoice::Simulated, "Simulated bench (built-in)");
+                ui.selectable_value(
+                    &mut self.bench,
+                    BenchChoice::Simulated,
+                    "Simulated bench (built-in)",
+                );
                 ui.add_enabled_ui(false, |ui| {
                     ui.selectable_value(
                         &mut self.bench,
@@ -96,7 +102,11 @@ impl SetupScreen {
         state.poll_starter();
         let training = state.starter.as_ref().filter(|s| s.finished.is_none());
         if let Some(st) = training {
-            ui.add(egui::ProgressBar::new(st.progress).show_percentage().animate(true));
+            ui.add(
+                egui::ProgressBar::new(st.progress)
+                    .show_percentage()
+                    .animate(true),
+            );
             ui.label(&st.stage);
             if !st.backend.is_empty() {
                 ui.label(format!("backend: {}", st.backend));
@@ -127,14 +137,17 @@ impl SetupScreen {
                 .and_then(|i| state.model_sets.get(i))
                 .map_or_else(|| "choose".to_owned(), |s| s.dir.display().to_string());
             let mut chosen = state.selected_model;
-            egui::ComboBox::from_label("Models to score with")
+            let l = ui.label("Models to score with");
+            egui::ComboBox::from_id_salt("models")
                 .selected_text(current)
-                .width(420.0)
+                .width(ui.available_width().min(460.0))
                 .show_ui(ui, |ui| {
                     for (i, s) in state.model_sets.iter().enumerate() {
                         ui.selectable_value(&mut chosen, Some(i), s.label());
                     }
-                });
+                })
+                .response
+                .labelled_by(l.id);
             state.selected_model = chosen;
             if let Some(s) = state.selected_model.and_then(|i| state.model_sets.get(i)) {
                 ui.label(format!("made by: {}", s.made_by));
@@ -174,16 +187,21 @@ impl SetupScreen {
             let l = ui.label("Notes");
             ui.text_edit_multiline(&mut self.new_notes).labelled_by(l.id);
             ui.end_row();
-            ui.label("Synthetic demonstrator");
+            let l = ui.label("Synthetic demonstrator");
             egui::ComboBox::from_id_salt("profile")
-                .selected_text(self.new_profile.map_or_else(|| "none (a person demonstrates)".into(), profile_name))
+                .selected_text(
+                    self.new_profile
+                        .map_or_else(|| "none (a person demonstrates)".into(), profile_name),
+                )
                 .width(360.0)
                 .show_ui(ui, |ui| {
                     ui.selectable_value(&mut self.new_profile, None, "none (a person demonstrates)");
                     for i in 0..SHIPPED_PARTICIPANTS.len() {
                         ui.selectable_value(&mut self.new_profile, Some(i), profile_name(i));
                     }
-                });
+                })
+                .response
+                .labelled_by(l.id);
             ui.end_row();
         });
         if ui.button("Create participant").clicked() {
@@ -191,7 +209,10 @@ impl SetupScreen {
                 code: self.new_code.clone(),
                 name: Some(self.new_name.clone()),
                 notes: self.new_notes.clone(),
-                synthetic_profile_toml: self.new_profile.and_then(|i| SHIPPED_PARTICIPANTS.get(i)).map(|(_, t)| (*t).to_owned()),
+                synthetic_profile_toml: self
+                    .new_profile
+                    .and_then(|i| SHIPPED_PARTICIPANTS.get(i))
+                    .map(|(_, t)| (*t).to_owned()),
             };
             match state.create_participant(&p) {
                 Ok(row) => {
@@ -254,14 +275,24 @@ impl SetupScreen {
 impl SetupScreen {
     /// Condition, number of demonstrations, source and the start button.
     fn session_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) -> Option<ScreenId> {
-        let p = self.participant_id.and_then(|id| state.store.participant(id).ok())?;
+        let Some(p) = self
+            .participant_id
+            .and_then(|id| state.store.participant(id).ok())
+        else {
+            ui.heading("Session");
+            ui.label("Create or pick a participant (left) to choose the condition and start a session.");
+            return None;
+        };
         let condition = self.condition_ui(ui, state, &p);
         ui.separator();
         ui.heading("Demonstrations");
         let existing = condition.and_then(|c| state.store.session_for(p.id, c).ok().flatten());
         match &existing {
             Some(s) => {
-                ui.label(format!("{} per condition (set when the session began)", s.demonstrations_target));
+                ui.label(format!(
+                    "{} per condition (set when the session began)",
+                    s.demonstrations_target
+                ));
             }
             None => {
                 ui.horizontal(|ui| {
@@ -277,9 +308,17 @@ impl SetupScreen {
             self.source = SourceChoice::Teleoperation;
         }
         ui.add_enabled_ui(has_profile, |ui| {
-            ui.radio_value(&mut self.source, SourceChoice::Synthetic, "Synthetic participant (played in real time)");
+            ui.radio_value(
+                &mut self.source,
+                SourceChoice::Synthetic,
+                "Synthetic participant (played in real time)",
+            );
         });
-        ui.radio_value(&mut self.source, SourceChoice::Teleoperation, "Teleoperation (keyboard and mouse)");
+        ui.radio_value(
+            &mut self.source,
+            SourceChoice::Teleoperation,
+            "Teleoperation (keyboard and mouse)",
+        );
         ui.add_enabled_ui(false, |ui| {
             let mut no = false;
             ui.radio_value(&mut no, true, "Motion capture (real bench, not connected yet)");
@@ -289,7 +328,11 @@ impl SetupScreen {
         let label = match &existing {
             Some(s) => match state.store.session_progress(s.id) {
                 Ok(pr) if pr.is_done() => "Open session (complete)".to_owned(),
-                Ok(pr) => format!("Resume session — demonstration {} of {}", pr.next_index(), pr.target),
+                Ok(pr) => format!(
+                    "Resume session — demonstration {} of {}",
+                    pr.next_index(),
+                    pr.target
+                ),
                 Err(_) => "Resume session".to_owned(),
             },
             None => "Start session".to_owned(),
