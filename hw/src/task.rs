@@ -208,6 +208,11 @@ pub enum Outcome {
         /// Deepest the tip got below the rim, metres (0 if it never entered).
         max_depth_m: f64,
     },
+    /// The safety layer refused a command (non-finite, say) and stopped the arm.
+    SafetyStop {
+        /// Control step at which it stopped.
+        step: usize,
+    },
 }
 
 impl Outcome {
@@ -224,6 +229,7 @@ impl Outcome {
             Self::TouchedWall { .. } => "touched_wall",
             Self::TooTilted { .. } => "too_tilted",
             Self::Timeout { .. } => "timeout",
+            Self::SafetyStop { .. } => "safety_stop",
         }
     }
 }

@@ -318,7 +318,7 @@ impl DynamicsModel {
                 got: inputs.len() % d,
             });
         }
-        Ok(predict(&self.net, inputs, d, &self.device))
+        predict(&self.net, inputs, d, &self.device)
     }
 
     /// IDM: the action that takes `cur` to `next` given `prev`, for each window.
@@ -378,7 +378,7 @@ impl DynamicsModel {
         if samples.is_empty() {
             return Err(LearningError::NotEnoughData("no evaluation rows".into()));
         }
-        let l1_normalized = mean_l1(&self.net, &samples, &self.device);
+        let l1_normalized = mean_l1(&self.net, &samples, &self.device)?;
         let mut abs_err = [0.0_f64; 6];
         let mut step_motion = [0.0_f64; 6];
         let mut count = 0usize;

@@ -89,16 +89,19 @@ pub fn evaluate_policy(
                 s
             })
             .collect();
-        let actions = policy.act(&states);
+        let actions = policy.act(&states)?;
         for (&i, a) in active.iter().zip(&actions) {
             let t = &mut trials[i];
             t.rollout.requested.push(*a);
             let sent = match t.arm.send_twist(Twist::from_array(*a)) {
                 Ok(s) => s,
                 Err(e) => {
-                    // The safety layer stopped the arm (a non-finite command): a failed trial.
+                    // The safety layer stopped the arm (a non-finite command): a failed trial
+                    // with its own reason.
                     log::warn!("trial {i}: {e}");
-                    t.rollout.outcome = Outcome::Timeout { max_depth_m: 0.0 };
+                    t.rollout.outcome = Outcome::SafetyStop {
+                        step: t.rollout.sent.len(),
+                    };
                     t.done = true;
                     continue;
                 }

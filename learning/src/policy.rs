@@ -22,7 +22,7 @@ use crate::dynamics::NORMALIZATION_PADDING;
 use crate::error::{LearningError, LearningResult};
 use crate::feasibility::FeasibilityReport;
 use crate::mlp::{Mlp, MlpConfig};
-use crate::train::{EpochReport, TrainHistory, TrainSettings, fit_weighted, predict};
+use crate::train::{EpochReport, TrainHistory, TrainSettings, WeightedFit, fit_weighted, predict};
 
 /// Width of the policy state: interface pose + pipette pose.
 pub const STATE_DIM: usize = 12;
@@ -293,16 +293,12 @@ impl Policy {
             sigmoid_output: true,
         };
         let weighted = method.weighted();
-        let (net, history) = fit_weighted(
-            &mlp,
-            &train,
-            weighted.then_some(train_w.as_slice()),
-            &val,
-            weighted.then_some(val_w.as_slice()),
-            &settings.train,
-            &backend.device,
-            on_epoch,
-        )?;
+        let job = WeightedFit {
+            train_weights: weighted.then_some(train_w.as_slice()),
+            val_weights: weighted.then_some(val_w.as_slice()),
+            ..WeightedFit::new(&mlp, &train, &val, &settings.train)
+        };
+        let (net, history) = fit_weighted(&job, &backend.device, on_epoch)?;
         Ok(Self {
             meta: PolicyMeta {
                 method,
@@ -319,17 +315,17 @@ impl Policy {
     }
 
     /// Actions for a batch of states (one forward pass).
-    pub fn act(&self, states: &[[f64; STATE_DIM]]) -> Vec<[f64; 6]> {
+    pub fn act(&self, states: &[[f64; STATE_DIM]]) -> LearningResult<Vec<[f64; 6]>> {
         let mut x = Vec::with_capacity(states.len() * STATE_DIM);
         for s in states {
             self.meta.state_norm.normalize_into(s, &mut x);
         }
-        let y = predict(&self.net, &x, STATE_DIM, &self.device);
-        y.chunks(6)
+        let y = predict(&self.net, &x, STATE_DIM, &self.device)?;
+        Ok(y.chunks(6)
             .map(|r| {
                 let a = self.meta.action_norm.denormalize(r);
                 std::array::from_fn(|k| a.get(k).copied().unwrap_or(f64::NAN))
             })
-            .collect()
+            .collect())
     }
 }

@@ -88,16 +88,11 @@ pub fn fit(
     device: &Device,
     on_epoch: &mut dyn FnMut(&EpochReport),
 ) -> LearningResult<(Mlp, TrainHistory)> {
-    fit_weighted(
-        config,
-        train,
+    let job = WeightedFit {
         train_weights,
-        val,
-        None,
-        settings,
-        device,
-        on_epoch,
-    )
+        ..WeightedFit::new(config, train, val, settings)
+    };
+    fit_weighted(&job, device, on_epoch)
 }
 
 fn check_weights(w: Option<&[f32]>, rows: usize, what: &str) -> LearningResult<()> {
@@ -124,20 +119,63 @@ fn check_weights(w: Option<&[f32]>, rows: usize, what: &str) -> LearningResult<(
     Ok(())
 }
 
+/// One weighted fit: the network, the rows with their optional weights, the schedule and
+/// the optimiser (see [`fit_weighted`]).
+#[derive(Debug, Clone)]
+pub struct WeightedFit<'a> {
+    /// The network to train.
+    pub config: &'a MlpConfig,
+    /// Training rows.
+    pub train: &'a Samples,
+    /// Per-row training weights (`None`: all 1).
+    pub train_weights: Option<&'a [f32]>,
+    /// Validation rows.
+    pub val: &'a Samples,
+    /// Per-row validation weights (`None`: the unweighted L1 picks the checkpoint).
+    pub val_weights: Option<&'a [f32]>,
+    /// Epochs, batch size, learning rate, seed.
+    pub settings: &'a TrainSettings,
+    /// The optimiser (the paper: Adam with burn's defaults; the rate comes from `settings`).
+    pub adam: AdamConfig,
+}
+
+impl<'a> WeightedFit<'a> {
+    /// An unweighted fit of `config` with Adam's defaults.
+    pub fn new(
+        config: &'a MlpConfig,
+        train: &'a Samples,
+        val: &'a Samples,
+        settings: &'a TrainSettings,
+    ) -> Self {
+        Self {
+            config,
+            train,
+            train_weights: None,
+            val,
+            val_weights: None,
+            settings,
+            adam: AdamConfig::new(),
+        }
+    }
+}
+
 /// [`fit`] with validation weights as well: the kept checkpoint has the lowest weighted
 /// validation L1, `sum(w * mean_dims |pred - y|) / sum(w)` (the weighted methods of the paper
 /// select their checkpoint on the loss they optimise).
-#[allow(clippy::too_many_arguments)]
 pub fn fit_weighted(
-    config: &MlpConfig,
-    train: &Samples,
-    train_weights: Option<&[f32]>,
-    val: &Samples,
-    val_weights: Option<&[f32]>,
-    settings: &TrainSettings,
+    job: &WeightedFit<'_>,
     device: &Device,
     on_epoch: &mut dyn FnMut(&EpochReport),
 ) -> LearningResult<(Mlp, TrainHistory)> {
+    let WeightedFit {
+        config,
+        train,
+        train_weights,
+        val,
+        val_weights,
+        settings,
+        ref adam,
+    } = *job;
     settings.validate()?;
     check_weights(val_weights, val.len(), "validation")?;
     check_dims(config, train, "training")?;
@@ -154,7 +192,7 @@ pub fn fit_weighted(
     device.seed(settings.seed);
     let ad = device.clone().autodiff();
     let mut model = config.init(&ad);
-    let mut optim = AdamConfig::new().init();
+    let mut optim = adam.init();
     let mut rng = rand::rngs::StdRng::seed_from_u64(settings.seed ^ 0x5EED);
     let mut order: Vec<usize> = (0..train.len()).collect();
     let mut history = TrainHistory {
@@ -193,8 +231,8 @@ pub fn fit_weighted(
         let train_loss = loss_sum.map_or(0.0, |s| f64::from(s.into_scalar::<f32>())) / rows.max(1) as f64;
         let snapshot = model.valid();
         let val_loss = match val_weights {
-            Some(w) => weighted_l1(&snapshot, val, w, device),
-            None => mean_l1(&snapshot, val, device).iter().sum::<f64>() / val.target_dim as f64,
+            Some(w) => weighted_l1(&snapshot, val, w, device)?,
+            None => mean_l1(&snapshot, val, device)?.iter().sum::<f64>() / val.target_dim as f64,
         };
         let is_best = val_loss < history.best_val_loss;
         if is_best {
@@ -238,7 +276,7 @@ fn check_dims(config: &MlpConfig, s: &Samples, what: &str) -> LearningResult<()>
 const EVAL_CHUNK: usize = 4096;
 
 /// Run a (validation-mode) network on row-major inputs; returns row-major outputs.
-pub fn predict(model: &Mlp, inputs: &[f32], input_dim: usize, device: &Device) -> Vec<f32> {
+pub fn predict(model: &Mlp, inputs: &[f32], input_dim: usize, device: &Device) -> LearningResult<Vec<f32>> {
     let n = inputs.len() / input_dim.max(1);
     let mut out = Vec::new();
     for start in (0..n).step_by(EVAL_CHUNK) {
@@ -251,27 +289,30 @@ pub fn predict(model: &Mlp, inputs: &[f32], input_dim: usize, device: &Device) -
             device,
         );
         let y = model.forward(x).into_data();
-        out.extend(y.try_into_vec::<f32>().unwrap_or_default());
+        let rows = y.try_into_vec::<f32>().map_err(|e| {
+            LearningError::Backend(format!("reading the network's output back failed: {e:?}"))
+        })?;
+        out.extend(rows);
     }
-    out
+    Ok(out)
 }
 
 /// Mean absolute error per output dimension (normalised units).
-pub fn mean_l1(model: &Mlp, s: &Samples, device: &Device) -> Vec<f64> {
-    let pred = predict(model, &s.inputs, s.input_dim, device);
+pub fn mean_l1(model: &Mlp, s: &Samples, device: &Device) -> LearningResult<Vec<f64>> {
+    let pred = predict(model, &s.inputs, s.input_dim, device)?;
     let d = s.target_dim;
     let mut sum = vec![0.0_f64; d];
     for (i, (p, t)) in pred.iter().zip(&s.targets).enumerate() {
         sum[i % d] += f64::from((p - t).abs());
     }
     let n = s.len().max(1) as f64;
-    sum.iter().map(|v| v / n).collect()
+    Ok(sum.iter().map(|v| v / n).collect())
 }
 
 /// Weighted mean L1: `sum_rows(w * mean_dims |pred - y|) / sum(w)` (normalised units).
-pub fn weighted_l1(model: &Mlp, s: &Samples, weights: &[f32], device: &Device) -> f64 {
-    let pred = predict(model, &s.inputs, s.input_dim, device);
-    weighted_l1_of(&pred, &s.targets, s.target_dim, weights)
+pub fn weighted_l1(model: &Mlp, s: &Samples, weights: &[f32], device: &Device) -> LearningResult<f64> {
+    let pred = predict(model, &s.inputs, s.input_dim, device)?;
+    Ok(weighted_l1_of(&pred, &s.targets, s.target_dim, weights))
 }
 
 /// The weighted L1 of predictions against targets (row-major, `dim` values per row).

@@ -5,10 +5,10 @@
 use std::sync::OnceLock;
 
 use fabco_hw::sim::{MotionSource, Participant, ParticipantConfig, SimTracker, capture_demonstration};
-use fabco_hw::{BenchConfig, HwError, Pose, PoseLimits, RobotTrajectory, TaskScene};
+use fabco_hw::{BenchConfig, HwError, Outcome, Pose, PoseLimits, RobotTrajectory, TaskScene};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::feasibility::FeasibilityReport;
-use fabco_learning::train::{fit, fit_weighted, weighted_l1_of};
+use fabco_learning::train::{WeightedFit, fit, fit_weighted, weighted_l1_of};
 use fabco_learning::{
     FeasibilityModel, FeasibilitySettings, Method, MlpConfig, Policy, PolicyData, PolicySettings, Samples,
     TrainSettings, evaluate_policy, trial_starts,
@@ -152,17 +152,12 @@ fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
     let dev = burn::tensor::Device::flex();
     let ones = vec![1.0_f32; s.len()];
     let (_, a) = fit(&config, &s, None, &s, &settings, &dev, &mut |_| {}).expect("fit");
-    let (_, b) = fit_weighted(
-        &config,
-        &s,
-        Some(&ones),
-        &s,
-        Some(&ones),
-        &settings,
-        &dev,
-        &mut |_| {},
-    )
-    .expect("fit");
+    let unit = WeightedFit {
+        train_weights: Some(&ones),
+        val_weights: Some(&ones),
+        ..WeightedFit::new(&config, &s, &s, &settings)
+    };
+    let (_, b) = fit_weighted(&unit, &dev, &mut |_| {}).expect("fit");
     for (x, y) in a.epochs.iter().zip(&b.epochs) {
         assert!((x.train_loss - y.train_loss).abs() < 1e-6, "{x:?} vs {y:?}");
         assert!((x.val_loss - y.val_loss).abs() < 1e-6, "{x:?} vs {y:?}");
@@ -175,12 +170,10 @@ fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
     // Weights that do not fit are errors.
     assert!(
         fit_weighted(
-            &config,
-            &s,
-            Some(&ones[1..]),
-            &s,
-            None,
-            &settings,
+            &WeightedFit {
+                train_weights: Some(&ones[1..]),
+                ..WeightedFit::new(&config, &s, &s, &settings)
+            },
             &dev,
             &mut |_| {}
         )
@@ -245,7 +238,7 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
     };
     let b = backend::select(BackendChoice::Cpu).expect("cpu");
     let norm = t.scorer.idm().meta.normalization.action.clone();
-    let policy = Policy::train(&data, Method::Fabco, &settings, &norm, &b, &mut |_| {}).expect("train");
+    let mut policy = Policy::train(&data, Method::Fabco, &settings, &norm, &b, &mut |_| {}).expect("train");
     let h = &policy.meta.history;
     assert!(
         h.epochs.last().expect("epochs").train_loss < h.epochs[0].train_loss,
@@ -264,6 +257,15 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
     // The same starts give the same rollouts (paired comparisons are reproducible).
     let again = evaluate_policy(&policy, &bench, &starts, 0).expect("rollouts");
     assert_eq!(rollouts, again);
+    // A policy whose actions are not finite: the safety layer stops the arm at once, and the
+    // trial fails with that reason (not as a timeout), the arm where it started.
+    policy.meta.action_norm.min[0] = f64::NAN;
+    let stopped = evaluate_policy(&policy, &bench, &starts, 0).expect("rollouts");
+    for r in &stopped {
+        assert_eq!(r.outcome, Outcome::SafetyStop { step: 0 }, "trial {}", r.trial);
+        assert_eq!(r.outcome.label(), "safety_stop");
+        assert!(r.sent.is_empty() && r.tcp.len() == 1);
+    }
 }
 
 #[test]
