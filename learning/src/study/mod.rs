@@ -1,0 +1,72 @@
+//! The simulated study of the paper, end to end: robot motion data, IDM/FDM, per participant
+//! 50 demonstrations with feedback and 50 without (order counterbalanced), the four policies,
+//! 30 paired trials each, and the statistics of the paper's tables and figures.
+//!
+//! One file per part: `config.rs` (presets and the run's configuration), `cache.rs` (the
+//! dynamics cache), `stages/` (one function per stage: dynamics models, demonstrations,
+//! policies, statistics), `results.rs` (what a run produces), `report.rs` (Markdown) and
+//! `export.rs` (the CSV files).
+
+mod cache;
+mod config;
+mod export;
+mod report;
+mod results;
+pub mod stages;
+
+pub use config::{STUDY_PRESET_NAMES, StudyConfig, StudyPreset};
+pub use results::{
+    DemoRecord, FeasibilityComparison, PolicyRollouts, RejectedTake, StudyEvent, StudyResults, SuccessCell,
+    TransitionRow,
+};
+
+use fabco_hw::BenchConfig;
+
+use crate::backend::SelectedBackend;
+use crate::error::{LearningError, LearningResult};
+
+/// Run the whole study on the simulated bench.
+pub fn run_study(
+    bench: &BenchConfig,
+    cfg: &StudyConfig,
+    backend: &SelectedBackend,
+    on_event: &mut dyn FnMut(StudyEvent),
+) -> LearningResult<StudyResults> {
+    let start_time = std::time::Instant::now();
+    let p = &cfg.preset;
+    if cfg.participants.is_empty() {
+        return Err(LearningError::InvalidSetting {
+            field: "participants".into(),
+            reason: "a study needs at least one participant".into(),
+        });
+    }
+    if p.demonstrations_per_condition < 3 || p.trials == 0 {
+        return Err(LearningError::InvalidSetting {
+            field: "preset".into(),
+            reason: "needs at least 3 demonstrations per condition and 1 trial".into(),
+        });
+    }
+    let models = stages::dynamics::dynamics_models(bench, cfg, backend, on_event)?;
+    let demonstrations = stages::demonstrations::demonstrations(bench, cfg, &models.scorer, on_event)?;
+    let policies =
+        stages::policies::policies(bench, cfg, &models.scorer, &demonstrations, backend, on_event)?;
+    let table1 = stages::statistics::table1(&policies);
+    let feasibility_comparison =
+        stages::statistics::feasibility_comparison(&cfg.participants, &demonstrations);
+    let transition = stages::statistics::transition(&demonstrations, p.demonstrations_per_condition);
+    Ok(StudyResults {
+        preset: p.name.clone(),
+        seed: cfg.seed,
+        backend: backend.description.clone(),
+        feasibility: cfg.feasibility,
+        labels: cfg.labels,
+        dynamics_eval: models.dynamics_eval,
+        calibration: models.calibration,
+        demonstrations,
+        policies,
+        table1,
+        feasibility_comparison,
+        transition,
+        wall_secs: start_time.elapsed().as_secs_f64(),
+    })
+}

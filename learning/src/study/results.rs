@@ -1,0 +1,190 @@
+//! What a study produces: its progress events, the demonstrations, the rollouts and the
+//! statistics of the paper's tables.
+
+use fabco_hw::{Demonstration, TrackerFrame};
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::DynamicsEval;
+use crate::evaluate::Rollout;
+use crate::feasibility::{FeasibilityReport, FeasibilitySettings, SigmaCalibration};
+use crate::policy::{LabelSource, Method};
+use crate::stats::{Proportion, WelchTest};
+
+/// Progress of a study run.
+#[derive(Debug, Clone)]
+pub enum StudyEvent {
+    /// A stage began.
+    Stage(String),
+    /// An epoch of some training finished.
+    Epoch {
+        /// What is trained.
+        what: String,
+        /// 1-based epoch.
+        epoch: usize,
+        /// Of.
+        epochs: usize,
+    },
+    /// A demonstration was recorded.
+    Demonstration {
+        /// Participant.
+        participant: String,
+        /// With feedback.
+        feedback: bool,
+        /// 1-based index.
+        index: usize,
+        /// Its mean feasibility.
+        mean_w: f64,
+    },
+    /// A demonstration was rejected by the motion-capture checks and is repeated.
+    Rejected {
+        /// Participant.
+        participant: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// One recorded demonstration with its feasibility.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DemoRecord {
+    /// Participant name.
+    pub participant: String,
+    /// Made with feasibility feedback.
+    pub feedback: bool,
+    /// 1-based index within the condition.
+    pub index: usize,
+    /// Which session it was in (1 = first).
+    pub session: usize,
+    /// Attempts rejected by motion capture before this one.
+    pub rejected_attempts: usize,
+    /// Those attempts, with their frames (kept for the study store, not serialised).
+    #[serde(skip)]
+    pub rejected: Vec<RejectedTake>,
+    /// Every raw motion-capture frame of the take (kept for the study store, not serialised).
+    #[serde(skip)]
+    pub frames: Vec<TrackerFrame>,
+    /// The demonstration.
+    pub demonstration: Demonstration,
+    /// Its feasibility.
+    pub feasibility: FeasibilityReport,
+    /// The insertion monitor's verdict on the demonstrated pipette path ("success",
+    /// "missed_opening", ...; `None`: it never reached the rim).
+    pub insertion_outcome: Option<String>,
+    /// Mean w.
+    pub mean_w: f64,
+}
+
+/// A take the motion-capture checks rejected.
+#[derive(Debug, Clone)]
+pub struct RejectedTake {
+    /// Its frames.
+    pub frames: Vec<TrackerFrame>,
+    /// Why it was rejected.
+    pub reason: String,
+}
+
+/// A cell of Table I.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SuccessCell {
+    /// Participant.
+    pub participant: String,
+    /// Method.
+    pub method: Method,
+    /// Success rate with its 95 % Wilson interval.
+    pub success: Proportion,
+    /// Failure reasons and counts.
+    pub failures: Vec<(String, usize)>,
+}
+
+/// Feasibility with vs without feedback, for one participant.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FeasibilityComparison {
+    /// Participant.
+    pub participant: String,
+    /// Mean and SD of per-demonstration mean w with feedback.
+    pub with_feedback: (f64, f64),
+    /// The same without feedback.
+    pub without_feedback: (f64, f64),
+    /// Welch's t-test (with - without).
+    pub welch: Option<WelchTest>,
+}
+
+/// The feasibility at one demonstration index across participants.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TransitionRow {
+    /// 1-based index.
+    pub index: usize,
+    /// Mean over participants with feedback.
+    pub mean_with_feedback: f64,
+    /// Variance over participants with feedback.
+    pub var_with_feedback: f64,
+    /// Mean without feedback.
+    pub mean_without_feedback: f64,
+    /// Variance without feedback.
+    pub var_without_feedback: f64,
+}
+
+/// Rollouts of one policy.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PolicyRollouts {
+    /// Participant.
+    pub participant: String,
+    /// Method.
+    pub method: Method,
+    /// Training rows used.
+    pub training_rows: usize,
+    /// Best validation loss.
+    pub best_val_loss: f64,
+    /// Every rollout.
+    pub rollouts: Vec<Rollout>,
+}
+
+/// Everything a study produced.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StudyResults {
+    /// Preset name.
+    pub preset: String,
+    /// Seed.
+    pub seed: u64,
+    /// Backend used.
+    pub backend: String,
+    /// Feasibility settings used.
+    pub feasibility: FeasibilitySettings,
+    /// Where the policies' action labels came from.
+    pub labels: LabelSource,
+    /// Held-out errors of the IDM and FDM.
+    pub dynamics_eval: Vec<DynamicsEval>,
+    /// sigma_w from data.
+    pub calibration: SigmaCalibration,
+    /// Every demonstration.
+    pub demonstrations: Vec<DemoRecord>,
+    /// Every rollout.
+    pub policies: Vec<PolicyRollouts>,
+    /// Table I.
+    pub table1: Vec<SuccessCell>,
+    /// Feasibility with vs without feedback.
+    pub feasibility_comparison: Vec<FeasibilityComparison>,
+    /// Feasibility transition over the demonstrations.
+    pub transition: Vec<TransitionRow>,
+    /// Wall time, seconds.
+    pub wall_secs: f64,
+}
+
+impl StudyResults {
+    /// Participants in order.
+    pub fn participants(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for c in &self.feasibility_comparison {
+            if !out.contains(&c.participant) {
+                out.push(c.participant.clone());
+            }
+        }
+        out
+    }
+
+    pub(super) fn cell(&self, participant: &str, method: Method) -> Option<&SuccessCell> {
+        self.table1
+            .iter()
+            .find(|c| c.participant == participant && c.method == method)
+    }
+}
