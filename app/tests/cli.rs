@@ -162,6 +162,7 @@ fn smoke_study_writes_all_four_outputs() {
         "| P4 |",
         "## Feasibility of demonstrations with vs without feedback",
         "## Feasibility transition",
+        "## Demonstrations (insertion monitor",
         "## sigma_w",
         "calibrated:",
     ] {
@@ -186,6 +187,27 @@ fn smoke_study_writes_all_four_outputs() {
     }
     let transition = read("transition.csv");
     assert_eq!(transition.lines().count(), 1 + 6, "{transition}");
+    // Per participant and condition: 6 demonstrations each, every one checked for insertion.
+    let summary = read("demonstration_summary.csv");
+    assert_eq!(summary.lines().count(), 1 + 4 * 2, "{summary}");
+    for line in summary.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (n, inserted): (usize, usize) = (f[2].parse().expect("n"), f[3].parse().expect("inserted"));
+        let failed: usize = f[4]
+            .split(';')
+            .filter(|s| !s.is_empty())
+            .map(|s| {
+                s.rsplit(':')
+                    .next()
+                    .expect("count")
+                    .parse::<usize>()
+                    .expect("count")
+            })
+            .sum();
+        assert_eq!((n, inserted + failed), (6, 6), "{line}");
+        let (rows, near): (f64, f64) = (f[5].parse().expect("rows"), f[6].parse().expect("near"));
+        assert!(rows > 10.0 && (0.0..=rows).contains(&near), "{line}");
+    }
     let sigma = read("sigma_w.csv");
     let row: Vec<f64> = sigma
         .lines()

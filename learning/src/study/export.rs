@@ -45,6 +45,20 @@ struct TransitionCsvRow {
     var_w_no_feedback: f64,
 }
 
+/// A row of `demonstration_summary.csv`.
+#[derive(Debug, Serialize)]
+struct DemonstrationSummaryRow<'a> {
+    participant: &'a str,
+    feedback: bool,
+    demonstrations: usize,
+    inserted: usize,
+    /// `outcome:count;outcome:count`.
+    failures: String,
+    mean_rows: f64,
+    mean_near_vial_rows: f64,
+    rejected_attempts: usize,
+}
+
 /// The row of `sigma_w.csv`.
 #[derive(Debug, Serialize)]
 struct SigmaRow {
@@ -130,7 +144,8 @@ fn write_csv<R: Serialize>(path: &Path, rows: impl IntoIterator<Item = R>) -> Le
 }
 
 impl StudyResults {
-    /// Write `report.md`, `table1.csv`, `feasibility.csv`, `transition.csv`, `sigma_w.csv`,
+    /// Write `report.md`, `table1.csv`, `feasibility.csv`, `transition.csv`,
+    /// `demonstration_summary.csv`, `sigma_w.csv`,
     /// `demonstrations.csv` (every step of every demonstration with its w and residual) and
     /// `rollouts.csv` (every step of every rollout) into `dir`.
     pub fn write(&self, dir: &Path) -> LearningResult<Vec<PathBuf>> {
@@ -184,6 +199,26 @@ impl StudyResults {
                 mean_w_no_feedback: r.mean_without_feedback,
                 var_w_no_feedback: r.var_without_feedback,
             }),
+        )?;
+        write_csv(
+            &path("demonstration_summary.csv"),
+            self.demonstration_summary
+                .iter()
+                .map(|d| DemonstrationSummaryRow {
+                    participant: &d.participant,
+                    feedback: d.feedback,
+                    demonstrations: d.demonstrations,
+                    inserted: d.inserted,
+                    failures: d
+                        .failures
+                        .iter()
+                        .map(|(l, n)| format!("{l}:{n}"))
+                        .collect::<Vec<_>>()
+                        .join(";"),
+                    mean_rows: d.mean_rows,
+                    mean_near_vial_rows: d.mean_near_vial_rows,
+                    rejected_attempts: d.rejected_attempts,
+                }),
         )?;
         let c = &self.calibration;
         write_csv(
@@ -280,6 +315,7 @@ impl StudyResults {
             "table1.csv",
             "feasibility.csv",
             "transition.csv",
+            "demonstration_summary.csv",
             "sigma_w.csv",
             "demonstrations.csv",
             "rollouts.csv",

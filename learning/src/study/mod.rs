@@ -16,8 +16,8 @@ pub mod stages;
 
 pub use config::{STUDY_PRESET_NAMES, StudyConfig, StudyPreset};
 pub use results::{
-    DemoRecord, FeasibilityComparison, PolicyRollouts, RejectedTake, StudyEvent, StudyResults, SuccessCell,
-    TransitionRow,
+    DemoRecord, DemonstrationSummary, FeasibilityComparison, NEAR_VIAL_RADIUS_M, PolicyRollouts,
+    RejectedTake, StudyEvent, StudyResults, SuccessCell, TransitionRow,
 };
 
 use fabco_hw::BenchConfig;
@@ -54,6 +54,11 @@ pub fn run_study(
     let feasibility_comparison =
         stages::statistics::feasibility_comparison(&cfg.participants, &demonstrations);
     let transition = stages::statistics::transition(&demonstrations, p.demonstrations_per_condition);
+    let demonstration_summary = stages::statistics::demonstration_summary(
+        &fabco_hw::TaskScene::new(bench),
+        &cfg.participants,
+        &demonstrations,
+    );
     Ok(StudyResults {
         preset: p.name.clone(),
         seed: cfg.seed,
@@ -67,6 +72,7 @@ pub fn run_study(
         table1,
         feasibility_comparison,
         transition,
+        demonstration_summary,
         wall_secs: start_time.elapsed().as_secs_f64(),
     })
 }

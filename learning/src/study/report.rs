@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use super::results::StudyResults;
+use super::results::{NEAR_VIAL_RADIUS_M, StudyResults};
 use crate::dynamics::DynamicsKind;
 use crate::policy::{LabelSource, Method};
 use crate::stats::WelchTest;
@@ -114,6 +114,40 @@ impl StudyResults {
                 r.var_with_feedback,
                 r.mean_without_feedback,
                 r.var_without_feedback
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\n## Demonstrations (insertion monitor on the demonstrated pipette path; rows given to policy learning)\n"
+        );
+        let _ = writeln!(
+            s,
+            "| Participant | condition | demonstrations | inserted | failed (outcome) | rows / demonstration | rows within {:.0} mm of the opening | takes rejected by tracking |",
+            NEAR_VIAL_RADIUS_M * 1e3
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+        for d in &self.demonstration_summary {
+            let failed: Vec<String> = d.failures.iter().map(|(l, n)| format!("{l} {n}")).collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} ({}) | {} | {:.1} | {:.1} | {} |",
+                d.participant,
+                if d.feedback {
+                    "with feedback"
+                } else {
+                    "without feedback"
+                },
+                d.demonstrations,
+                d.inserted,
+                pct(d.inserted as f64 / d.demonstrations.max(1) as f64) + " %",
+                if failed.is_empty() {
+                    "-".to_owned()
+                } else {
+                    failed.join(", ")
+                },
+                d.mean_rows,
+                d.mean_near_vial_rows,
+                d.rejected_attempts
             );
         }
         let c = &self.calibration;

@@ -124,6 +124,33 @@ pub struct TransitionRow {
     pub var_without_feedback: f64,
 }
 
+/// Distance from the centre of the vial opening within which a demonstration row counts as
+/// "near the vial", metres.
+pub const NEAR_VIAL_RADIUS_M: f64 = 0.03;
+
+/// What one participant demonstrated in one condition: whether the demonstrations are
+/// successful insertions (the paper's are), and how many rows they give policy learning.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DemonstrationSummary {
+    /// Participant.
+    pub participant: String,
+    /// With feasibility feedback.
+    pub feedback: bool,
+    /// Demonstrations recorded.
+    pub demonstrations: usize,
+    /// Of those, the insertion monitor found a successful insertion in.
+    pub inserted: usize,
+    /// The others' outcomes and counts ("never_reached_rim" when the tip stayed above it).
+    pub failures: Vec<(String, usize)>,
+    /// Mean resampled rows (control steps) per demonstration.
+    pub mean_rows: f64,
+    /// Mean rows per demonstration with the pipette tip within [`NEAR_VIAL_RADIUS_M`] of the
+    /// centre of the opening.
+    pub mean_near_vial_rows: f64,
+    /// Takes rejected by the motion-capture checks (and repeated).
+    pub rejected_attempts: usize,
+}
+
 /// Rollouts of one policy.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PolicyRollouts {
@@ -166,6 +193,9 @@ pub struct StudyResults {
     pub feasibility_comparison: Vec<FeasibilityComparison>,
     /// Feasibility transition over the demonstrations.
     pub transition: Vec<TransitionRow>,
+    /// The demonstrations themselves per participant and condition: insertions, rows.
+    #[serde(default)]
+    pub demonstration_summary: Vec<DemonstrationSummary>,
     /// Wall time, seconds.
     pub wall_secs: f64,
 }

@@ -2,9 +2,13 @@
 //! failure reasons), feasibility with vs without feedback (Welch's t-test), and the
 //! feasibility transition over the demonstrations.
 
+use fabco_hw::TaskScene;
 use fabco_hw::sim::ParticipantConfig;
 
-use super::super::results::{DemoRecord, FeasibilityComparison, PolicyRollouts, SuccessCell, TransitionRow};
+use super::super::results::{
+    DemoRecord, DemonstrationSummary, FeasibilityComparison, NEAR_VIAL_RADIUS_M, PolicyRollouts, SuccessCell,
+    TransitionRow,
+};
 use crate::stats::{mean_sd, welch_t_test, wilson_interval};
 
 /// Table I: one cell per participant and method.
@@ -80,4 +84,64 @@ pub fn transition(demonstrations: &[DemoRecord], demonstrations_per_condition: u
             }
         })
         .collect()
+}
+
+/// Per participant and condition: insertions, failure outcomes, rows and near-vial rows.
+pub fn demonstration_summary(
+    scene: &TaskScene,
+    participants: &[ParticipantConfig],
+    demonstrations: &[DemoRecord],
+) -> Vec<DemonstrationSummary> {
+    let opening = scene.opening_centre_m();
+    let mut out = Vec::new();
+    for pc in participants {
+        for feedback in [true, false] {
+            let demos: Vec<&DemoRecord> = demonstrations
+                .iter()
+                .filter(|d| d.participant == pc.name && d.feedback == feedback)
+                .collect();
+            let n = demos.len();
+            let mut failures: Vec<(String, usize)> = Vec::new();
+            for d in &demos {
+                let label = d.insertion_outcome.as_deref().unwrap_or("never_reached_rim");
+                if label != "success" {
+                    match failures.iter_mut().find(|(l, _)| l == label) {
+                        Some((_, c)) => *c += 1,
+                        None => failures.push((label.to_owned(), 1)),
+                    }
+                }
+            }
+            let per_demo = |f: &dyn Fn(&DemoRecord) -> usize| {
+                if n == 0 {
+                    f64::NAN
+                } else {
+                    demos.iter().map(|d| f(d) as f64).sum::<f64>() / n as f64
+                }
+            };
+            let near = |d: &DemoRecord| {
+                d.demonstration
+                    .pipette
+                    .iter()
+                    .filter(|p| {
+                        let d = [p[0] - opening.x, p[1] - opening.y, p[2] - opening.z];
+                        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= NEAR_VIAL_RADIUS_M
+                    })
+                    .count()
+            };
+            out.push(DemonstrationSummary {
+                participant: pc.name.clone(),
+                feedback,
+                demonstrations: n,
+                inserted: demos
+                    .iter()
+                    .filter(|d| d.insertion_outcome.as_deref() == Some("success"))
+                    .count(),
+                failures,
+                mean_rows: per_demo(&|d| d.demonstration.len()),
+                mean_near_vial_rows: per_demo(&near),
+                rejected_attempts: demos.iter().map(|d| d.rejected_attempts).sum(),
+            });
+        }
+    }
+    out
 }
