@@ -73,7 +73,8 @@ struct SigmaRow {
     transitions: usize,
 }
 
-/// One step of a demonstration in `demonstrations.csv`.
+/// One step of a demonstration in `demonstrations.csv`. (The pose columns are spelled out here
+/// and in [`RolloutStepRow`]: csv's serializer writes no nested or flattened structs.)
 #[derive(Debug, Serialize)]
 struct DemonstrationStepRow<'a> {
     participant: &'a str,
@@ -133,6 +134,15 @@ struct RolloutStepRow<'a> {
     outcome: &'a str,
 }
 
+/// `reason:count;reason:count`.
+fn join_counts(counts: &[(String, usize)]) -> String {
+    counts
+        .iter()
+        .map(|(l, n)| format!("{l}:{n}"))
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
 /// Write `rows` as a CSV file at `path` (header from the row type).
 fn write_csv<R: Serialize>(path: &Path, rows: impl IntoIterator<Item = R>) -> LearningResult<()> {
     let fail = |e: csv::Error| io_err(path)(e.into());
@@ -164,12 +174,7 @@ impl StudyResults {
                 rate: c.success.rate,
                 ci95_low: c.success.low,
                 ci95_high: c.success.high,
-                failures: c
-                    .failures
-                    .iter()
-                    .map(|(l, n)| format!("{l}:{n}"))
-                    .collect::<Vec<_>>()
-                    .join(";"),
+                failures: join_counts(&c.failures),
             }),
         )?;
         write_csv(
@@ -209,12 +214,7 @@ impl StudyResults {
                     feedback: d.feedback,
                     demonstrations: d.demonstrations,
                     inserted: d.inserted,
-                    failures: d
-                        .failures
-                        .iter()
-                        .map(|(l, n)| format!("{l}:{n}"))
-                        .collect::<Vec<_>>()
-                        .join(";"),
+                    failures: join_counts(&d.failures),
                     mean_rows: d.mean_rows,
                     mean_near_vial_rows: d.mean_near_vial_rows,
                     rejected_attempts: d.rejected_attempts,

@@ -11,20 +11,30 @@ use super::super::results::{
 };
 use crate::stats::{mean_sd, welch_t_test, wilson_interval};
 
+/// How often each label occurs, in order of first appearance.
+fn count_labels<'a>(labels: impl Iterator<Item = &'a str>) -> Vec<(String, usize)> {
+    let mut counts: Vec<(String, usize)> = Vec::new();
+    for label in labels {
+        match counts.iter_mut().find(|(l, _)| l == label) {
+            Some((_, c)) => *c += 1,
+            None => counts.push((label.to_owned(), 1)),
+        }
+    }
+    counts
+}
+
 /// Table I: one cell per participant and method.
 pub fn table1(policies: &[PolicyRollouts]) -> Vec<SuccessCell> {
     policies
         .iter()
         .map(|pr| {
             let successes = pr.rollouts.iter().filter(|r| r.outcome.is_success()).count();
-            let mut failures: Vec<(String, usize)> = Vec::new();
-            for r in pr.rollouts.iter().filter(|r| !r.outcome.is_success()) {
-                let label = r.outcome.label().to_owned();
-                match failures.iter_mut().find(|(l, _)| *l == label) {
-                    Some((_, c)) => *c += 1,
-                    None => failures.push((label, 1)),
-                }
-            }
+            let failures = count_labels(
+                pr.rollouts
+                    .iter()
+                    .filter(|r| !r.outcome.is_success())
+                    .map(|r| r.outcome.label()),
+            );
             SuccessCell {
                 participant: pr.participant.clone(),
                 method: pr.method,
@@ -101,16 +111,12 @@ pub fn demonstration_summary(
                 .filter(|d| d.participant == pc.name && d.feedback == feedback)
                 .collect();
             let n = demos.len();
-            let mut failures: Vec<(String, usize)> = Vec::new();
-            for d in &demos {
-                let label = d.insertion_outcome.as_deref().unwrap_or("never_reached_rim");
-                if label != "success" {
-                    match failures.iter_mut().find(|(l, _)| l == label) {
-                        Some((_, c)) => *c += 1,
-                        None => failures.push((label.to_owned(), 1)),
-                    }
-                }
-            }
+            let failures = count_labels(
+                demos
+                    .iter()
+                    .map(|d| d.insertion_outcome.as_deref().unwrap_or("never_reached_rim"))
+                    .filter(|l| *l != "success"),
+            );
             let per_demo = |f: &dyn Fn(&DemoRecord) -> usize| {
                 if n == 0 {
                     f64::NAN
