@@ -163,6 +163,8 @@ fn smoke_study_writes_all_four_outputs() {
         "## Feasibility of demonstrations with vs without feedback",
         "## Feasibility transition",
         "## Demonstrations (insertion monitor",
+        "## Action labels against the true commands",
+        "| demonstrations | near vial | IDM |",
         "## sigma_w",
         "calibrated:",
     ] {

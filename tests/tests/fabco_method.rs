@@ -8,6 +8,7 @@ use fabco_hw::sim::{MotionSource, Participant, ParticipantConfig, SimTracker, ca
 use fabco_hw::{BenchConfig, HwError, Outcome, Pose, PoseLimits, RobotTrajectory, TaskScene};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::feasibility::FeasibilityReport;
+use fabco_learning::label_quality;
 use fabco_learning::train::{WeightedFit, fit, fit_weighted, weighted_l1_of};
 use fabco_learning::{
     FeasibilityModel, FeasibilitySettings, Method, MlpConfig, Policy, PolicyData, PolicySettings, Samples,
@@ -127,6 +128,80 @@ fn scoring_one_transition_gives_the_numbers_of_the_whole_sequence() {
     let mut bad = poses[2];
     bad[3] = f64::NAN;
     assert!(t.scorer.score_transition(&poses[0], &poses[1], &bad).is_err());
+}
+
+#[test]
+fn label_quality_is_measured_against_the_plant_inversion() {
+    let t = trained();
+    let bench = BenchConfig::default_sim();
+    // The robot's own motion is reproduced by the inverted commands, to within millimetres.
+    // They equal the commands sent wherever the arm was not at its acceleration limit; where
+    // it was, other commands give the same pose and the inversion picks one of them, which
+    // leaves the controller's delay line in another state, so a later step can miss slightly
+    // (measured: 1.9 mm at worst on this trajectory).
+    let r = &t.val[0];
+    let inv = fabco_hw::sim::invert_plant(&bench, &r.poses).expect("invert");
+    let worst_residual = inv.residual.iter().copied().fold(0.0_f64, f64::max);
+    let matching = inv
+        .commands
+        .iter()
+        .zip(&r.actions)
+        .filter(|(a, b)| a.iter().zip(*b).all(|(x, y)| (x - y).abs() < 1e-5))
+        .count();
+    println!(
+        "robot motion: largest residual {worst_residual:.2e}; {matching} of {} inverted commands equal the sent ones",
+        inv.commands.len()
+    );
+    assert!(worst_residual < 5e-3, "{worst_residual}");
+    assert!(matching > 0);
+    // On demonstrations: every valid transition lands in one phase, for both labels.
+    let scene = TaskScene::new(&bench);
+    let person = Participant::new(ParticipantConfig::shipped().remove(2), &bench);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(31);
+    let start = scene.random_demonstration_start(&mut rng);
+    let motion = person.demonstrate(&scene, &start, &mut rng);
+    let demo = (0..10)
+        .find_map(|s| capture_demonstration(&motion, &bench, s).ok())
+        .expect("a take");
+    let report = t
+        .scorer
+        .score(&demo.interface, Some(&demo.tracked))
+        .expect("score");
+    let rows = label_quality::demonstration_label_quality(
+        &bench,
+        std::slice::from_ref(&demo),
+        std::slice::from_ref(&report),
+    )
+    .expect("label quality");
+    let valid = report.valid.iter().filter(|v| **v).count();
+    for label in ["IDM", "finite difference"] {
+        let n: usize = rows.iter().filter(|r| r.label == label).map(|r| r.n).sum();
+        assert_eq!(n, valid, "{label}");
+    }
+    assert!(
+        rows.iter().any(|r| r.group == "insertion" && r.n > 0),
+        "the take reaches into the vial"
+    );
+    // The finite-difference velocity of a smooth demonstration is close to the true command
+    // in transport; the tiny IDM is worse than that.
+    let mae = |label: &str| {
+        let r = rows
+            .iter()
+            .find(|r| r.group == "transport" && r.label == label)
+            .expect("row");
+        r.axes[..3].iter().map(|a| a.mae).sum::<f64>() / 3.0
+    };
+    println!("{}", label_quality::markdown_table(&rows));
+    assert!(
+        mae("finite difference") < mae("IDM"),
+        "{} vs {}",
+        mae("finite difference"),
+        mae("IDM")
+    );
+    let robot = label_quality::robot_label_quality(t.scorer.idm(), &t.val).expect("robot rows");
+    assert_eq!(robot.len(), label_quality::SPEED_BIN_EDGES_MPS.len());
+    let total: usize = robot.iter().map(|r| r.n).sum();
+    assert_eq!(total, t.val.iter().map(|r| r.poses.len() - 1).sum::<usize>());
 }
 
 #[test]

@@ -61,6 +61,13 @@ pub fn run(a: &EvalArgs, choice: BackendChoice) -> Result<()> {
         }
         evals.push(e);
     }
+    let idm = DynamicsModel::load(&dir, DynamicsKind::Idm, &selected.device)?;
+    println!(
+        "\nIDM labels on the validation trajectories against the commands sent, by speed\n{}",
+        fabco_learning::label_quality::markdown_table(&fabco_learning::label_quality::robot_label_quality(
+            &idm, &val
+        )?)
+    );
     if let Some(path) = &a.json {
         std::fs::write(path, serde_json::to_string_pretty(&evals)?)?;
     }

@@ -2,12 +2,14 @@
 
 mod arm;
 pub mod demonstrator;
+mod inversion;
 pub mod mocap;
 
 pub use arm::{SimArm, nominal_tool_rotation};
 pub use demonstrator::{
     HandMotion, MotionPhase, Participant, ParticipantConfig, SHIPPED_PARTICIPANTS, Traits,
 };
+pub use inversion::{PlantInversion, invert_plant};
 pub use mocap::{MotionSource, PoseNoise, SimTracker};
 
 use rand::SeedableRng;

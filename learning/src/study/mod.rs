@@ -54,6 +54,10 @@ pub fn run_study(
     let feasibility_comparison =
         stages::statistics::feasibility_comparison(&cfg.participants, &demonstrations);
     let transition = stages::statistics::transition(&demonstrations, p.demonstrations_per_condition);
+    let demos: Vec<_> = demonstrations.iter().map(|d| d.demonstration.clone()).collect();
+    let reports: Vec<_> = demonstrations.iter().map(|d| d.feasibility.clone()).collect();
+    let mut label_quality = crate::label_quality::demonstration_label_quality(bench, &demos, &reports)?;
+    label_quality.extend(models.robot_label_quality);
     let demonstration_summary = stages::statistics::demonstration_summary(
         &fabco_hw::TaskScene::new(bench),
         &cfg.participants,
@@ -72,6 +76,7 @@ pub fn run_study(
         table1,
         feasibility_comparison,
         transition,
+        label_quality,
         demonstration_summary,
         wall_secs: start_time.elapsed().as_secs_f64(),
     })

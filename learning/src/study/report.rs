@@ -150,6 +150,13 @@ impl StudyResults {
                 d.rejected_attempts
             );
         }
+        if !self.label_quality.is_empty() {
+            let _ = writeln!(
+                s,
+                "\n## Action labels against the true commands (demonstrations: plant inversion; robot motion: the command sent)\n"
+            );
+            s.push_str(&crate::label_quality::markdown_table(&self.label_quality));
+        }
         let c = &self.calibration;
         let _ = writeln!(s, "\n## sigma_w\n");
         let _ = writeln!(

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::DynamicsEval;
 use crate::evaluate::Rollout;
 use crate::feasibility::{FeasibilityReport, FeasibilitySettings, SigmaCalibration};
+use crate::label_quality::LabelQualityRow;
 use crate::policy::{LabelSource, Method};
 use crate::stats::{Proportion, WelchTest};
 
@@ -193,6 +194,10 @@ pub struct StudyResults {
     pub feasibility_comparison: Vec<FeasibilityComparison>,
     /// Feasibility transition over the demonstrations.
     pub transition: Vec<TransitionRow>,
+    /// The action labels against the true commands: demonstrations per phase (IDM and finite
+    /// differences against the plant inversion), held-out robot motion by speed.
+    #[serde(default)]
+    pub label_quality: Vec<LabelQualityRow>,
     /// The demonstrations themselves per participant and condition: insertions, rows.
     #[serde(default)]
     pub demonstration_summary: Vec<DemonstrationSummary>,

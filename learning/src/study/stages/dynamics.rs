@@ -11,6 +11,7 @@ use crate::collect::collect_random_motion;
 use crate::dynamics::{DynamicsEval, DynamicsKind, DynamicsModel};
 use crate::error::LearningResult;
 use crate::feasibility::{FeasibilityModel, SigmaCalibration};
+use crate::label_quality::{LabelQualityRow, robot_label_quality};
 
 /// What stage 1 hands on.
 #[derive(Debug)]
@@ -21,6 +22,8 @@ pub struct ScoringModels {
     pub dynamics_eval: Vec<DynamicsEval>,
     /// sigma_w from the robot's held-out motion.
     pub calibration: SigmaCalibration,
+    /// The IDM's labels on that held-out motion against the commands sent, by speed.
+    pub robot_label_quality: Vec<LabelQualityRow>,
 }
 
 /// Collect robot motion and train the IDM/FDM, or load them from the cache.
@@ -81,9 +84,11 @@ pub fn dynamics_models(
     let scorer = FeasibilityModel::new(idm, fdm, cfg.feasibility)?;
     // Scores the robot's held-out motion once: the calibration also reports its mean w.
     let calibration = scorer.calibrate_sigma_w(&val, 0.95, 0.5)?;
+    let robot_label_quality = robot_label_quality(scorer.idm(), &val)?;
     Ok(ScoringModels {
         scorer,
         dynamics_eval,
         calibration,
+        robot_label_quality,
     })
 }
