@@ -26,6 +26,9 @@ fn smoke_preset_collects_trains_and_evaluates() {
         out.contains("IDM on 8 validation trajectories") && out.contains("deg/s"),
         "{out}"
     );
+    // The IDM's labels against the commands sent, one row per speed bin.
+    assert!(out.contains("IDM labels on the validation trajectories"), "{out}");
+    assert_eq!(out.matches("| robot motion |").count(), 4, "{out}");
     let evals: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("eval.json")).expect("json"))
             .expect("parse");
