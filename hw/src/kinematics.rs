@@ -136,7 +136,7 @@ impl Kinematics {
 
 /// Solve a 6x6 linear system by Gaussian elimination with partial pivoting.
 /// The matrix is symmetric positive definite in every use here (J Jᵀ + λ² I).
-fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> [f64; 6] {
+pub(crate) fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> [f64; 6] {
     for col in 0..6 {
         let pivot = (col..6)
             .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))

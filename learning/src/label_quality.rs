@@ -70,6 +70,13 @@ pub fn axis_errors(labels: &[[f64; 6]], truth: &[[f64; 6]]) -> [AxisError; 6] {
     })
 }
 
+/// True when a pipette tip is within [`NEAR_VIAL_M`] of the centre of the vial's opening.
+pub fn near_vial(scene: &TaskScene, tip: &[f64; 6]) -> bool {
+    let c = scene.opening_centre_m();
+    let (dx, dy, dz) = (tip[0] - c.x, tip[1] - c.y, tip[2] - c.z);
+    (dx * dx + dy * dy + dz * dz).sqrt() <= NEAR_VIAL_M
+}
+
 /// The phase of a demonstration transition from its pipette tip: below the rim inside the
 /// opening's clearance is insertion, within [`NEAR_VIAL_M`] of the opening near the vial.
 fn phase(scene: &TaskScene, tip: &[f64; 6]) -> &'static str {
@@ -78,7 +85,7 @@ fn phase(scene: &TaskScene, tip: &[f64; 6]) -> &'static str {
     let radial = (dx * dx + dy * dy).sqrt();
     if dz <= 0.0 && radial <= scene.clearance_radius_m() {
         "insertion"
-    } else if (radial * radial + dz * dz).sqrt() <= NEAR_VIAL_M {
+    } else if near_vial(scene, tip) {
         "near vial"
     } else {
         "transport"
@@ -93,18 +100,17 @@ struct PhaseLabels {
     truth: Vec<[f64; 6]>,
 }
 
-/// The label-quality rows of scored demonstrations (`reports[i]` scores `demos[i]`): IDM and
+/// The label-quality rows of scored demonstrations (each with its feasibility report): IDM and
 /// finite differences against the plant inversion, per phase. Transitions touching an
 /// untracked step are left out.
-pub fn demonstration_label_quality(
+pub fn demonstration_label_quality<'a>(
     bench: &BenchConfig,
-    demos: &[Demonstration],
-    reports: &[FeasibilityReport],
+    scored: impl IntoIterator<Item = (&'a Demonstration, &'a FeasibilityReport)>,
 ) -> LearningResult<Vec<LabelQualityRow>> {
     let scene = TaskScene::new(bench);
     let phases = ["transport", "near vial", "insertion"];
     let mut acc: Vec<PhaseLabels> = vec![PhaseLabels::default(); 3];
-    for (d, r) in demos.iter().zip(reports) {
+    for (d, r) in scored {
         let truth = invert_plant(bench, &d.interface)?;
         for t in 0..d.len().saturating_sub(1) {
             if !r.valid.get(t).copied().unwrap_or(false) {

@@ -33,6 +33,26 @@ fn trained() -> &'static Trained {
     })
 }
 
+/// A take by shipped participant `profile` (seeded), through the simulated motion capture
+/// (repeated until tracking keeps it), scored.
+fn scored_demonstration(
+    scorer: &FeasibilityModel,
+    bench: &BenchConfig,
+    profile: usize,
+    seed: u64,
+) -> (fabco_hw::Demonstration, FeasibilityReport) {
+    let scene = TaskScene::new(bench);
+    let person = Participant::new(ParticipantConfig::shipped().remove(profile), bench);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let start = scene.random_demonstration_start(&mut rng);
+    let motion = person.demonstrate(&scene, &start, &mut rng);
+    let demo = (0..10)
+        .find_map(|s| capture_demonstration(&motion, bench, s).ok())
+        .expect("a take");
+    let report = scorer.score(&demo.interface, Some(&demo.tracked)).expect("score");
+    (demo, report)
+}
+
 fn mean_w(reports: &[FeasibilityReport]) -> f64 {
     reports.iter().map(FeasibilityReport::mean_w).sum::<f64>() / reports.len() as f64
 }
@@ -155,24 +175,8 @@ fn label_quality_is_measured_against_the_plant_inversion() {
     assert!(worst_residual < 5e-3, "{worst_residual}");
     assert!(matching > 0);
     // On demonstrations: every valid transition lands in one phase, for both labels.
-    let scene = TaskScene::new(&bench);
-    let person = Participant::new(ParticipantConfig::shipped().remove(2), &bench);
-    let mut rng = rand::rngs::StdRng::seed_from_u64(31);
-    let start = scene.random_demonstration_start(&mut rng);
-    let motion = person.demonstrate(&scene, &start, &mut rng);
-    let demo = (0..10)
-        .find_map(|s| capture_demonstration(&motion, &bench, s).ok())
-        .expect("a take");
-    let report = t
-        .scorer
-        .score(&demo.interface, Some(&demo.tracked))
-        .expect("score");
-    let rows = label_quality::demonstration_label_quality(
-        &bench,
-        std::slice::from_ref(&demo),
-        std::slice::from_ref(&report),
-    )
-    .expect("label quality");
+    let (demo, report) = scored_demonstration(&t.scorer, &bench, 2, 31);
+    let rows = label_quality::demonstration_label_quality(&bench, [(&demo, &report)]).expect("label quality");
     let valid = report.valid.iter().filter(|v| **v).count();
     for label in ["IDM", "finite difference"] {
         let n: usize = rows.iter().filter(|r| r.label == label).map(|r| r.n).sum();
@@ -347,18 +351,7 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
 fn finite_difference_labels_are_the_demonstrated_velocity() {
     let t = trained();
     let bench = BenchConfig::default_sim();
-    let scene = TaskScene::new(&bench);
-    let person = Participant::new(ParticipantConfig::shipped().remove(1), &bench);
-    let mut rng = rand::rngs::StdRng::seed_from_u64(21);
-    let start = scene.random_demonstration_start(&mut rng);
-    let motion = person.demonstrate(&scene, &start, &mut rng);
-    let demo = (0..10)
-        .find_map(|s| capture_demonstration(&motion, &bench, s).ok())
-        .expect("a take");
-    let report = t
-        .scorer
-        .score(&demo.interface, Some(&demo.tracked))
-        .expect("score");
+    let (demo, report) = scored_demonstration(&t.scorer, &bench, 1, 21);
     let idm =
         PolicyData::from_demonstrations(std::slice::from_ref(&demo), std::slice::from_ref(&report), false)
             .expect("data");

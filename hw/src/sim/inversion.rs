@@ -16,6 +16,7 @@
 use glam::DVec3;
 
 use super::SimArm;
+use crate::kinematics::solve6;
 use crate::{BenchConfig, HwResult, Pose, Pose6, RobotArm, SpeedLimits, Twist};
 
 /// Most Levenberg-Marquardt iterations per step.
@@ -62,31 +63,6 @@ fn within(limits: &SpeedLimits, mut u: [f64; 6]) -> [f64; 6] {
 
 fn norm(v: &[f64; 6]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
-/// Solve `a x = b` (6x6) by Gaussian elimination with partial pivoting; `None` if singular.
-fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
-    for col in 0..6 {
-        let pivot = (col..6).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[pivot][col].abs() < 1e-300 {
-            return None;
-        }
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        for row in col + 1..6 {
-            let f = a[row][col] / a[col][col];
-            for k in col..6 {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = [0.0; 6];
-    for row in (0..6).rev() {
-        let s: f64 = (row + 1..6).map(|k| a[row][k] * x[k]).sum();
-        x[row] = (b[row] - s) / a[row][row];
-    }
-    Some(x)
 }
 
 /// The commands that make the simulated arm of `cfg` follow `poses` (see the module docs).
@@ -141,7 +117,8 @@ pub fn invert_plant(cfg: &BenchConfig, poses: &[Pose6]) -> HwResult<PlantInversi
                 for (i, row) in damped.iter_mut().enumerate() {
                     row[i] += mu * scale;
                 }
-                let Some(du) = solve6(damped, rhs) else { break };
+                // Damped normal equations are symmetric positive definite.
+                let du = solve6(damped, rhs);
                 let candidate = within(&limits, std::array::from_fn(|k| u[k] + du[k]));
                 let ec = step_error(&arm, &candidate, &target)?;
                 if norm(&ec) < norm(&e) {

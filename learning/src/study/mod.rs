@@ -16,8 +16,8 @@ pub mod stages;
 
 pub use config::{STUDY_PRESET_NAMES, StudyConfig, StudyPreset};
 pub use results::{
-    DemoRecord, DemonstrationSummary, FeasibilityComparison, NEAR_VIAL_RADIUS_M, PolicyRollouts,
-    RejectedTake, StudyEvent, StudyResults, SuccessCell, TransitionRow,
+    DemoRecord, DemonstrationSummary, FeasibilityComparison, PolicyRollouts, RejectedTake, StudyEvent,
+    StudyResults, SuccessCell, TransitionRow,
 };
 
 use fabco_hw::BenchConfig;
@@ -54,9 +54,10 @@ pub fn run_study(
     let feasibility_comparison =
         stages::statistics::feasibility_comparison(&cfg.participants, &demonstrations);
     let transition = stages::statistics::transition(&demonstrations, p.demonstrations_per_condition);
-    let demos: Vec<_> = demonstrations.iter().map(|d| d.demonstration.clone()).collect();
-    let reports: Vec<_> = demonstrations.iter().map(|d| d.feasibility.clone()).collect();
-    let mut label_quality = crate::label_quality::demonstration_label_quality(bench, &demos, &reports)?;
+    let mut label_quality = crate::label_quality::demonstration_label_quality(
+        bench,
+        demonstrations.iter().map(|d| (&d.demonstration, &d.feasibility)),
+    )?;
     label_quality.extend(models.robot_label_quality);
     let demonstration_summary = stages::statistics::demonstration_summary(
         &fabco_hw::TaskScene::new(bench),

@@ -4,8 +4,9 @@
 
 use std::fmt::Write as _;
 
-use super::results::{NEAR_VIAL_RADIUS_M, StudyResults};
+use super::results::StudyResults;
 use crate::dynamics::DynamicsKind;
+use crate::label_quality::NEAR_VIAL_M;
 use crate::policy::{LabelSource, Method};
 use crate::stats::WelchTest;
 
@@ -123,7 +124,7 @@ impl StudyResults {
         let _ = writeln!(
             s,
             "| Participant | condition | demonstrations | inserted | failed (outcome) | rows / demonstration | rows within {:.0} mm of the opening | takes rejected by tracking |",
-            NEAR_VIAL_RADIUS_M * 1e3
+            NEAR_VIAL_M * 1e3
         );
         let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
         for d in &self.demonstration_summary {

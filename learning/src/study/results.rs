@@ -125,10 +125,6 @@ pub struct TransitionRow {
     pub var_without_feedback: f64,
 }
 
-/// Distance from the centre of the vial opening within which a demonstration row counts as
-/// "near the vial", metres.
-pub const NEAR_VIAL_RADIUS_M: f64 = 0.03;
-
 /// What one participant demonstrated in one condition: whether the demonstrations are
 /// successful insertions (the paper's are), and how many rows they give policy learning.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -145,7 +141,7 @@ pub struct DemonstrationSummary {
     pub failures: Vec<(String, usize)>,
     /// Mean resampled rows (control steps) per demonstration.
     pub mean_rows: f64,
-    /// Mean rows per demonstration with the pipette tip within [`NEAR_VIAL_RADIUS_M`] of the
+    /// Mean rows per demonstration with the pipette tip within [`crate::label_quality::NEAR_VIAL_M`] of the
     /// centre of the opening.
     pub mean_near_vial_rows: f64,
     /// Takes rejected by the motion-capture checks (and repeated).

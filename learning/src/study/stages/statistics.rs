@@ -6,9 +6,9 @@ use fabco_hw::TaskScene;
 use fabco_hw::sim::ParticipantConfig;
 
 use super::super::results::{
-    DemoRecord, DemonstrationSummary, FeasibilityComparison, NEAR_VIAL_RADIUS_M, PolicyRollouts, SuccessCell,
-    TransitionRow,
+    DemoRecord, DemonstrationSummary, FeasibilityComparison, PolicyRollouts, SuccessCell, TransitionRow,
 };
+use crate::label_quality::near_vial;
 use crate::stats::{mean_sd, welch_t_test, wilson_interval};
 
 /// How often each label occurs, in order of first appearance.
@@ -102,7 +102,6 @@ pub fn demonstration_summary(
     participants: &[ParticipantConfig],
     demonstrations: &[DemoRecord],
 ) -> Vec<DemonstrationSummary> {
-    let opening = scene.opening_centre_m();
     let mut out = Vec::new();
     for pc in participants {
         for feedback in [true, false] {
@@ -128,10 +127,7 @@ pub fn demonstration_summary(
                 d.demonstration
                     .pipette
                     .iter()
-                    .filter(|p| {
-                        let d = [p[0] - opening.x, p[1] - opening.y, p[2] - opening.z];
-                        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= NEAR_VIAL_RADIUS_M
-                    })
+                    .filter(|p| near_vial(scene, p))
                     .count()
             };
             out.push(DemonstrationSummary {
