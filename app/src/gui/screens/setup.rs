@@ -237,21 +237,23 @@ impl SetupScreen {
             order[1].label()
         ));
         // Suggest the first condition not yet complete.
-        let progress = |c: Condition| {
+        // Each condition's progress, read from the store once per frame.
+        let progress = order.map(|c| {
             state
                 .store
                 .session_for(p.id, c)
                 .ok()
                 .flatten()
                 .and_then(|s| state.store.session_progress(s.id).ok())
-        };
+        });
         let suggested = order
             .into_iter()
-            .find(|c| progress(*c).is_none_or(|pr| !pr.is_done()))
-            .unwrap_or(order[0]);
+            .zip(&progress)
+            .find(|(_, pr)| pr.as_ref().is_none_or(|pr| !pr.is_done()))
+            .map_or(order[0], |(c, _)| c);
         let mut condition = self.condition.unwrap_or(suggested);
-        for c in order {
-            let status = match progress(c) {
+        for (c, pr) in order.into_iter().zip(&progress) {
+            let status = match pr {
                 Some(pr) => format!(" — {} of {} accepted", pr.accepted, pr.target),
                 None => String::new(),
             };
