@@ -110,6 +110,28 @@ pub enum NormArg {
     L2,
 }
 
+/// The IDM's representation (`fabco_learning::IdmInput`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum IdmInputArg {
+    /// Three absolute poses, min-max over the workspace -> action (the paper as written).
+    Literal,
+    /// The current pose and the two one-step differences, each on its own range -> action.
+    Differences,
+    /// As `differences`, predicting a clamped correction to the finite-difference twist.
+    FdResidual,
+}
+
+impl IdmInputArg {
+    /// The library's value.
+    pub fn value(self) -> fabco_learning::IdmInput {
+        match self {
+            Self::Literal => fabco_learning::IdmInput::Literal,
+            Self::Differences => fabco_learning::IdmInput::Differences,
+            Self::FdResidual => fabco_learning::IdmInput::FdResidual,
+        }
+    }
+}
+
 /// Where the policies' action labels come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum LabelsArg {
@@ -193,6 +215,32 @@ pub struct TrainArgs {
     /// Seed of the train/validation split.
     #[arg(long, default_value_t = 0)]
     pub split_seed: u64,
+    /// The IDM's representation (default: the preset's, fd-residual; `literal` is the paper as
+    /// written).
+    #[arg(long, value_enum)]
+    pub idm_input: Option<IdmInputArg>,
+    /// Learning-rate schedule of both models (default: the preset's).
+    #[arg(long, value_enum)]
+    pub lr_schedule: Option<LrScheduleArg>,
+}
+
+/// A learning-rate schedule (`fabco_learning::LrSchedule`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LrScheduleArg {
+    /// The same rate throughout.
+    Constant,
+    /// Half a cosine down to 5 % of the rate in the last epoch.
+    Cosine,
+}
+
+impl LrScheduleArg {
+    /// The library's value.
+    pub fn value(self) -> fabco_learning::LrSchedule {
+        match self {
+            Self::Constant => fabco_learning::LrSchedule::Constant,
+            Self::Cosine => fabco_learning::LrSchedule::Cosine { final_fraction: 0.05 },
+        }
+    }
 }
 
 /// `fabco eval-dynamics`.
@@ -277,6 +325,10 @@ pub struct StudyArgs {
     /// Action labels of the policies.
     #[arg(long, value_enum, default_value = "idm")]
     pub labels: LabelsArg,
+    /// The IDM's representation (default: the preset's, fd-residual; `literal` is the paper as
+    /// written).
+    #[arg(long, value_enum)]
+    pub idm_input: Option<IdmInputArg>,
     /// Also write the synthetic study's participants, sessions and demonstrations into the
     /// study store named by the global --store (the format the app uses).
     #[arg(long)]

@@ -28,7 +28,7 @@ fn main() -> Result<ExitCode> {
         None => commands::app::run(bench, &AppArgs::default_for_window(), backend, &store),
         Some(Command::App(a)) => commands::app::run(bench, &a, backend, &store),
         Some(Command::Collect(a)) => ok(commands::collect::run(&bench, &a)),
-        Some(Command::TrainDynamics(a)) => ok(commands::train_dynamics::run(&a, backend)),
+        Some(Command::TrainDynamics(a)) => ok(commands::train_dynamics::run(&bench, &a, backend)),
         Some(Command::EvalDynamics(a)) => ok(commands::eval_dynamics::run(&a, backend)),
         Some(Command::Render(a)) => ok(commands::render::run(&bench, &a)),
         Some(Command::Study(a)) => ok(commands::study::run(&bench, &a, backend, &store)),

@@ -177,7 +177,7 @@ fn run(
         let _ = tx.send(e);
         repaint();
     };
-    let preset = DynamicsPreset::by_name(STARTER_PRESET)?;
+    let preset = DynamicsPreset::by_name(STARTER_PRESET)?.with_control_period(bench.arm.control_period_secs);
     let selected = backend::select(choice)?;
     send(StarterEvent::Backend(selected.description.clone()));
     let mut arm = sim_bench(bench)?;

@@ -172,6 +172,20 @@ pub struct RandomMotionConfig {
     pub exploration_noise_correlation: f64,
     /// Range of the random timing scale of a trajectory.
     pub speed_scale_range: [f64; 2],
+    /// Share of trajectories that are slow and smooth (the regime of a demonstration near the
+    /// vial): minimum-jerk timing on every segment, the timing scale drawn from
+    /// `smooth_speed_scale_range`, the exploration noise scaled with it. 0 (the default for
+    /// bench files without it) records only the constant-speed trajectories above.
+    #[serde(default)]
+    pub smooth_fraction: f64,
+    /// Range of the timing scale of a smooth trajectory (1: the peak speed of a segment reaches
+    /// the speed limits).
+    #[serde(default = "default_smooth_speed_scale_range")]
+    pub smooth_speed_scale_range: [f64; 2],
+}
+
+fn default_smooth_speed_scale_range() -> [f64; 2] {
+    [0.1, 1.0]
 }
 
 impl BenchConfig {
@@ -297,6 +311,17 @@ impl BenchConfig {
         positive("random_motion.speed_scale_range[0]", lo)?;
         if !(hi.is_finite() && hi >= lo) {
             return Err(invalid("random_motion.speed_scale_range", "needs lo <= hi"));
+        }
+        if !(r.smooth_fraction.is_finite() && (0.0..=1.0).contains(&r.smooth_fraction)) {
+            return Err(invalid("random_motion.smooth_fraction", "must be in [0, 1]"));
+        }
+        let [lo, hi] = r.smooth_speed_scale_range;
+        positive("random_motion.smooth_speed_scale_range[0]", lo)?;
+        if !(hi.is_finite() && hi >= lo) {
+            return Err(invalid(
+                "random_motion.smooth_speed_scale_range",
+                "needs lo <= hi",
+            ));
         }
         let sc = &self.scene;
         for i in 0..3 {

@@ -24,7 +24,7 @@ pub use demonstration::{
 pub use error::{HwError, HwResult};
 pub use limits::{PoseLimits, SpeedLimits};
 pub use pose::{POSE_DIM, Pose, Pose6, unwrap_angles};
-pub use random_motion::{RandomMotion, RobotTrajectory};
+pub use random_motion::{RandomMotion, RobotTrajectory, Timing};
 pub use safety::{SafeArm, SafetyReport};
 pub use sim::SimArm;
 pub use task::{GraspOffset, InsertionMonitor, Outcome, TaskScene, TaskStart};

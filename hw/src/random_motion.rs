@@ -23,6 +23,29 @@ pub struct RobotTrajectory {
     pub actions: Vec<[f64; 6]>,
 }
 
+/// Peak over mean speed of a minimum-jerk segment (`s(u) = 10u^3 - 15u^4 + 6u^5`).
+pub const MINIMUM_JERK_PEAK_TO_MEAN: f64 = 1.875;
+
+/// How the reference moves along one segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Timing {
+    /// Constant speed (the paper's reference).
+    Constant,
+    /// Minimum jerk: at rest at both waypoints, smooth in between.
+    MinimumJerk,
+}
+
+impl Timing {
+    /// Path fraction at time fraction `u` in [0, 1] of a segment.
+    pub fn progress(self, u: f64) -> f64 {
+        let u = u.clamp(0.0, 1.0);
+        match self {
+            Self::Constant => u,
+            Self::MinimumJerk => u * u * u * (10.0 - 15.0 * u + 6.0 * u * u),
+        }
+    }
+}
+
 /// The random-motion generator with its tracking policy.
 #[derive(Debug, Clone)]
 pub struct RandomMotion {
@@ -59,8 +82,16 @@ impl RandomMotion {
     }
 
     /// The reference poses: the path through `waypoints` traversed at `speed_scale` times the
-    /// arm's speed limits (translation and rotation weighted by their limits).
+    /// arm's speed limits (translation and rotation weighted by their limits), at constant speed
+    /// on each segment.
     pub fn reference(&self, waypoints: &[Pose], speed_scale: f64) -> Vec<Pose> {
+        self.reference_timed(waypoints, speed_scale, Timing::Constant)
+    }
+
+    /// The reference poses with the given timing of each segment. A minimum-jerk segment starts
+    /// and ends at rest and takes 1.875 times as long, so that its peak speed is what the
+    /// constant timing would hold throughout.
+    pub fn reference_timed(&self, waypoints: &[Pose], speed_scale: f64, timing: Timing) -> Vec<Pose> {
         let n = self.cfg.random_motion.samples_per_trajectory;
         let dt = self.cfg.arm.control_period_secs;
         // Time each segment needs at the speed limits.
@@ -69,7 +100,11 @@ impl RandomMotion {
             .map(|w| {
                 let t_lin = w[0].distance_m(&w[1]) / self.speed.linear_mps;
                 let t_ang = w[0].rotation_to(&w[1]).length() / self.speed.angular_radps;
-                t_lin.max(t_ang).max(1e-9)
+                let secs = t_lin.max(t_ang).max(1e-9);
+                match timing {
+                    Timing::Constant => secs,
+                    Timing::MinimumJerk => secs * MINIMUM_JERK_PEAK_TO_MEAN,
+                }
             })
             .collect();
         (0..=n)
@@ -77,7 +112,7 @@ impl RandomMotion {
                 let mut s = t as f64 * dt * speed_scale;
                 for (i, secs) in seg_secs.iter().enumerate() {
                     if s <= *secs {
-                        return waypoints[i].lerp(&waypoints[i + 1], s / secs);
+                        return waypoints[i].lerp(&waypoints[i + 1], timing.progress(s / secs));
                     }
                     s -= secs;
                 }
@@ -90,9 +125,20 @@ impl RandomMotion {
     pub fn run_trajectory<A: RobotArm>(&self, arm: &mut A, rng: &mut impl Rng) -> HwResult<RobotTrajectory> {
         let rm = &self.cfg.random_motion;
         let waypoints: Vec<Pose> = (0..rm.waypoints).map(|_| self.random_pose(rng)).collect();
-        let [lo, hi] = rm.speed_scale_range;
+        let smooth = rm.smooth_fraction > 0.0 && rng.random_bool(rm.smooth_fraction);
+        let (timing, [lo, hi]) = if smooth {
+            (Timing::MinimumJerk, rm.smooth_speed_scale_range)
+        } else {
+            (Timing::Constant, rm.speed_scale_range)
+        };
         let speed_scale = if hi > lo { rng.random_range(lo..=hi) } else { lo };
-        let reference = self.reference(&waypoints, speed_scale);
+        let reference = self.reference_timed(&waypoints, speed_scale, timing);
+        // A slow, smooth trajectory explores in proportion to its speed.
+        let noise_fraction = if smooth {
+            rm.exploration_noise_fraction * speed_scale.min(1.0)
+        } else {
+            rm.exploration_noise_fraction
+        };
         arm.move_to(&waypoints[0])?;
         let dt = arm.control_period_secs();
         let n = rm.samples_per_trajectory;
@@ -114,7 +160,7 @@ impl RandomMotion {
                 } else {
                     self.speed.angular_radps
                 };
-                a[k] = rm.tracking_gain * a[k] + rm.exploration_noise_fraction * limit * *nk;
+                a[k] = rm.tracking_gain * a[k] + noise_fraction * limit * *nk;
             }
             let sent = arm.send_twist(Twist::from_array(a))?;
             poses.push(pose.to_pose6());

@@ -41,8 +41,11 @@ fn bench_feasibility(c: &mut Criterion) {
                 batch_size: 256,
                 learning_rate: 1e-3,
                 seed,
+                lr_schedule: fabco_learning::train::LrSchedule::Constant,
             },
             fdm_target: FdmTarget::Delta,
+            idm_input: fabco_learning::IdmInput::FdResidual,
+            control_period_secs: fabco_learning::dynamics::default_control_period_secs(),
         };
         let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &cpu, &mut |_| {})
             .expect("idm");

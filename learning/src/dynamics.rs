@@ -1,6 +1,7 @@
 //! The robot's inverse and forward dynamics models (IDM, FDM), learned from random motion.
 //!
-//! * IDM: `(p_{t-1}, p_t, p_{t+1}) -> a_t`, 18 inputs, 6 outputs.
+//! * IDM: `(p_{t-1}, p_t, p_{t+1}) -> a_t`, 18 inputs, 6 outputs, in one of the
+//!   representations of [`IdmInput`] (the paper's literal one, or a linear change of coordinates).
 //! * FDM: `(p_t, a_t) -> p_{t+1}`, 12 inputs, 6 outputs.
 //!
 //! Inputs and targets are min-max normalised with statistics of the training trajectories;
@@ -17,6 +18,8 @@ use serde::{Deserialize, Serialize};
 use crate::backend::SelectedBackend;
 use crate::data::{MinMax, Samples, pose_delta};
 use crate::error::{LearningError, LearningResult, io_err};
+pub use crate::idm_input::idm_samples;
+use crate::idm_input::{FdResidualStats, IdmInput};
 use crate::mlp::{Mlp, MlpConfig};
 use crate::train::{EpochReport, TrainHistory, TrainSettings, fit, mean_l1, predict};
 
@@ -71,6 +74,18 @@ pub struct DynamicsSettings {
     pub train: TrainSettings,
     /// FDM output (ignored by the IDM).
     pub fdm_target: FdmTarget,
+    /// IDM representation (ignored by the FDM). Metadata without it is the paper's literal one.
+    #[serde(default)]
+    pub idm_input: IdmInput,
+    /// Control period of the robot data, seconds (the finite differences of
+    /// [`IdmInput::FdResidual`] divide by it).
+    #[serde(default = "default_control_period_secs")]
+    pub control_period_secs: f64,
+}
+
+/// The paper's control period (10 Hz), for metadata written before the setting existed.
+pub fn default_control_period_secs() -> f64 {
+    0.1
 }
 
 /// Min-max statistics of the training data.
@@ -82,6 +97,9 @@ pub struct Normalization {
     pub action: MinMax,
     /// Of the one-step pose changes.
     pub pose_delta: MinMax,
+    /// Of the corrections to the finite-difference twist (IDM with [`IdmInput::FdResidual`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fd_residual: Option<FdResidualStats>,
 }
 
 /// Widening of every fitted range on each side.
@@ -113,14 +131,8 @@ impl Normalization {
             pose,
             action,
             pose_delta,
+            fd_residual: None,
         })
-    }
-
-    /// Normalised IDM input for one step.
-    pub fn idm_input(&self, prev: &Pose6, cur: &Pose6, next: &Pose6, out: &mut Vec<f32>) {
-        self.pose.normalize_into(prev, out);
-        self.pose.normalize_into(cur, out);
-        self.pose.normalize_into(next, out);
     }
 
     /// Normalised FDM input for one step.
@@ -128,18 +140,6 @@ impl Normalization {
         self.pose.normalize_into(pose, out);
         self.action.normalize_into(action, out);
     }
-}
-
-/// IDM rows of trajectories: every step with a predecessor and a successor.
-pub fn idm_samples(trajs: &[RobotTrajectory], norm: &Normalization) -> Samples {
-    let mut s = Samples::new(3 * POSE_DIM, 6);
-    for t in trajs {
-        for i in 1..t.poses.len().saturating_sub(1) {
-            norm.idm_input(&t.poses[i - 1], &t.poses[i], &t.poses[i + 1], &mut s.inputs);
-            norm.action.normalize_into(&t.actions[i], &mut s.targets);
-        }
-    }
-    s
 }
 
 /// FDM rows of trajectories: every step with a successor.
@@ -205,11 +205,14 @@ impl DynamicsModel {
         backend: &SelectedBackend,
         on_epoch: &mut dyn FnMut(&EpochReport),
     ) -> LearningResult<Self> {
-        let normalization = Normalization::fit(train)?;
+        let mut normalization = Normalization::fit(train)?;
+        if kind == DynamicsKind::Idm && settings.idm_input == IdmInput::FdResidual {
+            normalization.fd_residual = Some(FdResidualStats::fit(train, settings.control_period_secs)?);
+        }
         let (tr, va) = match kind {
             DynamicsKind::Idm => (
-                idm_samples(train, &normalization),
-                idm_samples(val, &normalization),
+                idm_samples(train, &normalization, settings.idm_input)?,
+                idm_samples(val, &normalization, settings.idm_input)?,
             ),
             DynamicsKind::Fdm => (
                 fdm_samples(train, &normalization, settings.fdm_target),
@@ -296,6 +299,15 @@ impl DynamicsModel {
                 ),
             ));
         }
+        if kind == DynamicsKind::Idm
+            && meta.settings.idm_input == IdmInput::FdResidual
+            && meta.normalization.fd_residual.is_none()
+        {
+            return Err(model_err(
+                &meta_path,
+                "an fd-residual IDM without its correction statistics".into(),
+            ));
+        }
         let net = meta
             .mlp
             .init(device)
@@ -325,12 +337,16 @@ impl DynamicsModel {
     pub fn actions(&self, windows: &[[Pose6; 3]]) -> LearningResult<Vec<[f64; 6]>> {
         self.expect(DynamicsKind::Idm)?;
         let n = &self.meta.normalization;
+        let input = self.meta.settings.idm_input;
         let mut x = Vec::with_capacity(windows.len() * 18);
         for w in windows {
-            n.idm_input(&w[0], &w[1], &w[2], &mut x);
+            n.idm_input(input, &w[0], &w[1], &w[2], &mut x);
         }
         let y = self.predict_normalized(&x)?;
-        Ok(y.chunks(6).map(|r| to6(&n.action.denormalize(r))).collect())
+        y.chunks(6)
+            .zip(windows)
+            .map(|(r, w)| n.idm_decode(input, &w[1], &w[2], r))
+            .collect()
     }
 
     /// FDM: the next pose after `action` at `pose`, for each pair.
@@ -372,7 +388,7 @@ impl DynamicsModel {
     pub fn evaluate(&self, trajs: &[RobotTrajectory]) -> LearningResult<DynamicsEval> {
         let n = &self.meta.normalization;
         let samples = match self.kind() {
-            DynamicsKind::Idm => idm_samples(trajs, n),
+            DynamicsKind::Idm => idm_samples(trajs, n, self.meta.settings.idm_input)?,
             DynamicsKind::Fdm => fdm_samples(trajs, n, self.meta.settings.fdm_target),
         };
         if samples.is_empty() {

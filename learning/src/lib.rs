@@ -11,6 +11,7 @@ pub mod dynamics;
 pub mod error;
 pub mod evaluate;
 pub mod feasibility;
+pub mod idm_input;
 pub mod label_quality;
 pub mod mlp;
 pub mod policy;
@@ -27,8 +28,9 @@ pub use evaluate::{Rollout, evaluate_policy, trial_starts};
 pub use feasibility::{
     FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration, TransitionScore,
 };
+pub use idm_input::IdmInput;
 pub use mlp::{Mlp, MlpConfig};
 pub use policy::{LabelSource, Method, Policy, PolicyData, PolicySettings};
 pub use presets::DynamicsPreset;
 pub use study::{StudyConfig, StudyPreset, StudyResults, run_study};
-pub use train::{EpochReport, TrainHistory, TrainSettings};
+pub use train::{EpochReport, LrSchedule, TrainHistory, TrainSettings};

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{DynamicsSettings, FdmTarget};
 use crate::error::{LearningError, LearningResult};
+use crate::idm_input::IdmInput;
 use crate::train::TrainSettings;
 
 /// Hidden widths of the paper's IDM and FDM.
@@ -44,6 +45,9 @@ impl DynamicsPreset {
                 });
             }
         };
+        // Measured in the label-quality report and Table I (see the README): the paper's literal
+        // inputs leave a constant bias of ~9 mm/s in the IDM's labels that misses the vial.
+        let idm_input = IdmInput::FdResidual;
         let settings = |seed| DynamicsSettings {
             hidden: hidden.clone(),
             train: TrainSettings {
@@ -51,8 +55,11 @@ impl DynamicsPreset {
                 batch_size: 256,
                 learning_rate: 1e-3,
                 seed,
+                lr_schedule: crate::train::LrSchedule::Constant,
             },
             fdm_target,
+            idm_input,
+            control_period_secs: crate::dynamics::default_control_period_secs(),
         };
         let mut idm = settings(1);
         if name == "quick" {
@@ -68,5 +75,18 @@ impl DynamicsPreset {
             idm,
             fdm: settings(2),
         })
+    }
+
+    /// The same preset with the IDM in representation `input` (e.g. the paper's literal one).
+    pub fn with_idm_input(mut self, input: IdmInput) -> Self {
+        self.idm.idm_input = input;
+        self
+    }
+
+    /// The same preset for robot data recorded every `secs` seconds (the bench's control period).
+    pub fn with_control_period(mut self, secs: f64) -> Self {
+        self.idm.control_period_secs = secs;
+        self.fdm.control_period_secs = secs;
+        self
     }
 }

@@ -23,6 +23,42 @@ pub struct TrainSettings {
     pub learning_rate: f64,
     /// Seed of the initialisation and the shuffling.
     pub seed: u64,
+    /// How the rate changes over the epochs (settings saved before this existed: constant).
+    #[serde(default)]
+    pub lr_schedule: LrSchedule,
+}
+
+/// The learning rate over the epochs.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum LrSchedule {
+    /// `learning_rate` throughout (the paper gives no schedule).
+    #[default]
+    Constant,
+    /// Half a cosine from `learning_rate` in the first epoch down to
+    /// `final_fraction * learning_rate` in the last.
+    Cosine {
+        /// The last epoch's rate as a fraction of the first's, in (0, 1].
+        final_fraction: f64,
+    },
+}
+
+impl LrSchedule {
+    /// The rate of 1-based `epoch` of `epochs`, starting from `base`.
+    pub fn rate(self, base: f64, epoch: usize, epochs: usize) -> f64 {
+        match self {
+            Self::Constant => base,
+            Self::Cosine { final_fraction } => {
+                let progress = if epochs > 1 {
+                    (epoch.saturating_sub(1)) as f64 / (epochs - 1) as f64
+                } else {
+                    0.0
+                };
+                let low = base * final_fraction;
+                low + 0.5 * (base - low) * (1.0 + (std::f64::consts::PI * progress).cos())
+            }
+        }
+    }
 }
 
 impl TrainSettings {
@@ -42,6 +78,11 @@ impl TrainSettings {
         }
         if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
             return bad("learning_rate", "must be a positive number");
+        }
+        if let LrSchedule::Cosine { final_fraction } = self.lr_schedule
+            && !(final_fraction > 0.0 && final_fraction <= 1.0)
+        {
+            return bad("lr_schedule.final_fraction", "must be in (0, 1]");
         }
         Ok(())
     }
@@ -201,6 +242,9 @@ pub fn fit_weighted(
     };
     let mut best = model.valid();
     for epoch in 1..=settings.epochs {
+        let learning_rate = settings
+            .lr_schedule
+            .rate(settings.learning_rate, epoch, settings.epochs);
         order.shuffle(&mut rng);
         let mut loss_sum: Option<Tensor<1>> = None;
         let mut rows = 0usize;
@@ -225,7 +269,7 @@ pub fn fit_weighted(
             });
             rows += b;
             let grads = GradientsParams::from_grads(loss.backward(), &model);
-            model = optim.step(settings.learning_rate, model, grads);
+            model = optim.step(learning_rate, model, grads);
             history.steps += 1;
         }
         let train_loss = loss_sum.map_or(0.0, |s| f64::from(s.into_scalar::<f32>())) / rows.max(1) as f64;

@@ -3,6 +3,7 @@
 use fabco_hw::RobotTrajectory;
 use fabco_learning::data::CSV_HEADER;
 use fabco_learning::dynamics::{Normalization, idm_samples};
+use fabco_learning::idm_input::{FdResidualStats, IdmInput};
 use fabco_learning::{LearningError, RobotDataset};
 
 fn synthetic(n: usize, len: usize) -> RobotDataset {
@@ -108,12 +109,18 @@ fn split_is_by_trajectory_and_seeded() {
 #[test]
 fn normalisation_maps_training_data_inside_unit_interval() {
     let data = synthetic(4, 10);
-    let norm = Normalization::fit(&data.trajectories).expect("fit");
-    let s = idm_samples(&data.trajectories, &norm);
-    assert_eq!(s.len(), 4 * 8);
-    assert!(s.inputs.iter().chain(&s.targets).all(|v| (0.0..=1.0).contains(v)));
-    // The padding keeps the extremes away from 0 and 1 (sigmoid outputs need not saturate).
-    let lo = s.targets.iter().copied().fold(f32::INFINITY, f32::min);
-    let hi = s.targets.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    assert!(lo > 0.03 && hi < 0.97, "{lo} {hi}");
+    let mut norm = Normalization::fit(&data.trajectories).expect("fit");
+    norm.fd_residual = Some(FdResidualStats::fit(&data.trajectories, 0.1).expect("residual statistics"));
+    for input in IdmInput::ALL {
+        let s = idm_samples(&data.trajectories, &norm, input).expect("samples");
+        assert_eq!(s.len(), 4 * 8);
+        assert!(
+            s.inputs.iter().chain(&s.targets).all(|v| (0.0..=1.0).contains(v)),
+            "{input:?}"
+        );
+        // The padding keeps the extremes away from 0 and 1 (sigmoid outputs need not saturate).
+        let lo = s.targets.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = s.targets.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        assert!(lo > 0.03 && hi < 0.97, "{input:?}: {lo} {hi}");
+    }
 }

@@ -22,8 +22,11 @@ fn tiny_settings(epochs: usize) -> DynamicsSettings {
             batch_size: 64,
             learning_rate: 1e-3,
             seed: 3,
+            lr_schedule: fabco_learning::train::LrSchedule::Constant,
         },
         fdm_target: FdmTarget::Delta,
+        idm_input: fabco_learning::IdmInput::FdResidual,
+        control_period_secs: fabco_learning::dynamics::default_control_period_secs(),
     }
 }
 
@@ -170,4 +173,37 @@ fn wgpu_backend_trains_and_matches_cpu() {
             "{a:?} {b:?}"
         );
     }
+}
+
+/// Held-out mean absolute IDM error in mm/s over the three linear axes.
+fn idm_linear_mae_mmps(input: fabco_learning::IdmInput, data: &RobotDataset) -> f64 {
+    let (tr, va) = data.split(0.25, 0).expect("split");
+    let mut settings = tiny_settings(8);
+    settings.hidden = vec![64, 64];
+    settings.idm_input = input;
+    let m = DynamicsModel::train(DynamicsKind::Idm, &tr, &va, &settings, &cpu(), &mut |_| {}).expect("train");
+    let mae = m.evaluate(&va).expect("eval").mae_mm_deg();
+    (mae[0] + mae[1] + mae[2]) / 3.0
+}
+
+#[test]
+fn the_reparametrised_idm_beats_the_literal_one_on_the_same_data() {
+    use fabco_learning::IdmInput;
+    let data = small_data(40);
+    let literal = idm_linear_mae_mmps(IdmInput::Literal, &data);
+    let differences = idm_linear_mae_mmps(IdmInput::Differences, &data);
+    let residual = idm_linear_mae_mmps(IdmInput::FdResidual, &data);
+    eprintln!(
+        "held-out IDM MAE (mm/s): literal {literal:.1}, differences {differences:.1}, fd-residual {residual:.1}"
+    );
+    // Measured at these sizes (40 trajectories, 64-64, 8 epochs): literal 78.5, differences 37.0,
+    // fd-residual 10.3 mm/s. The assertions keep wide slack (for other float orders).
+    assert!(
+        differences < 0.8 * literal,
+        "differences {differences} vs literal {literal}"
+    );
+    assert!(
+        residual < 0.5 * literal,
+        "fd-residual {residual} vs literal {literal}"
+    );
 }

@@ -40,8 +40,11 @@ pub fn small_dynamics(trajectories: usize, seed: u64) -> SmallDynamics {
             batch_size: 256,
             learning_rate: 2e-3,
             seed,
+            lr_schedule: fabco_learning::train::LrSchedule::Constant,
         },
         fdm_target: FdmTarget::Delta,
+        idm_input: fabco_learning::IdmInput::FdResidual,
+        control_period_secs: fabco_learning::dynamics::default_control_period_secs(),
     };
     let idm =
         DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &b, &mut |_| {}).expect("idm");

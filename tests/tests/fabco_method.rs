@@ -186,8 +186,9 @@ fn label_quality_is_measured_against_the_plant_inversion() {
         rows.iter().any(|r| r.group == "insertion" && r.n > 0),
         "the take reaches into the vial"
     );
-    // The finite-difference velocity of a smooth demonstration is close to the true command
-    // in transport; the tiny IDM is worse than that.
+    // The fd-residual IDM corrects the finite-difference velocity: even this tiny one stays
+    // close to it in transport (measured: IDM 8.8, finite differences 10.2 mm/s), and a broken
+    // decoding (a correction on the wrong scale, a missing clamp) would not.
     let mae = |label: &str| {
         let r = rows
             .iter()
@@ -197,10 +198,10 @@ fn label_quality_is_measured_against_the_plant_inversion() {
     };
     println!("{}", label_quality::markdown_table(&rows));
     assert!(
-        mae("finite difference") < mae("IDM"),
-        "{} vs {}",
-        mae("finite difference"),
-        mae("IDM")
+        mae("IDM") < 2.0 * mae("finite difference") && mae("finite difference") > 0.0,
+        "IDM {} vs finite difference {}",
+        mae("IDM"),
+        mae("finite difference")
     );
     let robot = label_quality::robot_label_quality(t.scorer.idm(), &t.val).expect("robot rows");
     assert_eq!(robot.len(), label_quality::SPEED_BIN_EDGES_MPS.len());
@@ -227,6 +228,7 @@ fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
         batch_size: 64,
         learning_rate: 1e-2,
         seed: 3,
+        lr_schedule: fabco_learning::train::LrSchedule::Constant,
     };
     let dev = burn::tensor::Device::flex();
     let ones = vec![1.0_f32; s.len()];
@@ -312,6 +314,7 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
             batch_size: 256,
             learning_rate: 3e-3,
             seed: 1,
+            lr_schedule: fabco_learning::train::LrSchedule::Constant,
         },
         validation_fraction: 0.25,
     };

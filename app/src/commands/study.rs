@@ -18,6 +18,10 @@ use crate::store::Store;
 /// Run it; `store` is where `--write-store` writes.
 pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Path) -> Result<()> {
     let mut preset = StudyPreset::by_name(a.preset.name())?;
+    preset.dynamics = preset.dynamics.with_control_period(bench.arm.control_period_secs);
+    if let Some(input) = a.idm_input {
+        preset.dynamics = preset.dynamics.with_idm_input(input.value());
+    }
     if let Some(n) = a.demonstrations {
         preset.demonstrations_per_condition = n;
     }

@@ -1,6 +1,7 @@
 //! `fabco train-dynamics`: the IDM and FDM on collected robot motion.
 
 use anyhow::{Context, Result};
+use fabco_hw::BenchConfig;
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, EpochReport, RobotDataset};
 
@@ -9,8 +10,13 @@ use crate::cli::TrainArgs;
 use crate::dynamics_models::write_provenance;
 
 /// Run it.
-pub fn run(a: &TrainArgs, choice: BackendChoice) -> Result<()> {
-    let preset = DynamicsPreset::by_name(a.preset.preset.name())?;
+pub fn run(bench: &BenchConfig, a: &TrainArgs, choice: BackendChoice) -> Result<()> {
+    let mut preset =
+        DynamicsPreset::by_name(a.preset.preset.name())?.with_control_period(bench.arm.control_period_secs);
+    if let Some(input) = a.idm_input {
+        preset = preset.with_idm_input(input.value());
+    }
+    println!("IDM: {}", preset.idm.idm_input.describe());
     let (data_path, out) = dynamics_paths(&preset, a.data.as_ref(), a.out.as_ref());
     let data = RobotDataset::load_csv(&data_path).with_context(|| {
         format!(
@@ -35,6 +41,9 @@ pub fn run(a: &TrainArgs, choice: BackendChoice) -> Result<()> {
     ] {
         if let Some(e) = a.epochs {
             settings.train.epochs = e;
+        }
+        if let Some(schedule) = a.lr_schedule {
+            settings.train.lr_schedule = schedule.value();
         }
         let bar = progress(settings.train.epochs as u64, kind.stem());
         let mut on_epoch = |r: &EpochReport| {

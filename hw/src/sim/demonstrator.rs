@@ -183,6 +183,17 @@ pub struct Style {
     pub excursion_axis: String,
     /// Fraction of the start yaw (rz) they keep when aligning the pipette.
     pub yaw_keep_fraction: f64,
+    /// How much haste carries into the speeds near the vial: the approach and insertion speeds
+    /// are scaled by `haste^coupling`. 1 (the default): a hasty demonstrator is hasty near the
+    /// vial too, so feedback that calms them also slows the approach (and gives more rows
+    /// there); 0: the speeds near the vial are the style's whatever the haste (the experiment
+    /// that separates the two effects of feedback).
+    #[serde(default = "full_coupling")]
+    pub near_vial_haste_coupling: f64,
+}
+
+fn full_coupling() -> f64 {
+    1.0
 }
 
 /// How the participant learns from feedback.
@@ -297,6 +308,13 @@ impl ParticipantConfig {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(origin, name, format!("must be positive, got {v}")));
             }
+        }
+        if !(s.near_vial_haste_coupling.is_finite() && (0.0..=1.0).contains(&s.near_vial_haste_coupling)) {
+            return Err(bad(
+                origin,
+                "style.near_vial_haste_coupling",
+                format!("must be in [0, 1], got {}", s.near_vial_haste_coupling),
+            ));
         }
         if !["x", "y", "z"].contains(&s.excursion_axis.as_str()) {
             return Err(bad(
@@ -550,8 +568,9 @@ impl Participant {
         let rim = grip_at(centre + DVec3::new(0.0, 0.0, 0.003) + e0);
         let bottom = grip_at(centre - DVec3::new(0.0, 0.0, depth) + e0);
         let v_transport = tr.haste * self.linear_limit_mps;
-        let v_approach = st.approach_speed_mps * tr.haste;
-        let v_insert = st.insertion_speed_mps * tr.haste;
+        let near_vial_scale = tr.haste.powf(st.near_vial_haste_coupling);
+        let v_approach = st.approach_speed_mps * near_vial_scale;
+        let v_insert = st.insertion_speed_mps * near_vial_scale;
         let accel = st.hand_accel_mps2 * tr.haste;
         // The geometric path, ~0.5 mm apart, with a blend of the corner at the hover point.
         let a_dir = (hover - p0.position_m).normalize_or_zero();
@@ -775,6 +794,52 @@ mod tests {
                 assert_ne!(a.habits, b.habits, "{} and {}", a.name, b.name);
             }
         }
+    }
+
+    #[test]
+    fn fresh_participants_parse_and_differ_from_the_shipped_ones() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/participants/fresh");
+        let mut fresh = Vec::new();
+        for entry in std::fs::read_dir(&dir).expect("assets/participants/fresh") {
+            let path = entry.expect("entry").path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                fresh.push(ParticipantConfig::load(&path).expect("valid"));
+            }
+        }
+        assert!(fresh.len() >= 3, "{}", fresh.len());
+        for f in &fresh {
+            for s in ParticipantConfig::shipped() {
+                assert_ne!(f.habits, s.habits, "{} copies {}", f.name, s.name);
+            }
+        }
+    }
+
+    #[test]
+    fn near_vial_speed_follows_haste_only_as_far_as_coupled() {
+        let bench = BenchConfig::default_sim();
+        let scene = TaskScene::new(&bench);
+        // Time spent in the approach at full haste and at half of it.
+        let approach_secs = |coupling: f64, haste: f64| {
+            let mut cfg = ParticipantConfig::shipped().remove(1);
+            cfg.style.near_vial_haste_coupling = coupling;
+            cfg.variability = 0.0;
+            let mut p = Participant::new(cfg, &bench);
+            let mut traits = p.current();
+            traits.haste = haste;
+            p.restore(traits).expect("traits");
+            let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+            let start = scene.random_demonstration_start(&mut rng);
+            let m = p.demonstrate(&scene, &start, &mut rng);
+            let n = (m.duration_secs() / 0.005) as usize;
+            (0..n)
+                .filter(|&k| m.phase_at(k as f64 * 0.005) == MotionPhase::Approach)
+                .count() as f64
+                * 0.005
+        };
+        let coupled = approach_secs(1.0, 0.5) / approach_secs(1.0, 1.0);
+        let decoupled = approach_secs(0.0, 0.5) / approach_secs(0.0, 1.0);
+        assert!(coupled > 1.6, "half the haste, {coupled} times the approach time");
+        assert!((decoupled - 1.0).abs() < 0.15, "decoupled: {decoupled}");
     }
 
     #[test]

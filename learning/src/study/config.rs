@@ -61,6 +61,7 @@ impl StudyPreset {
                     batch_size: 256,
                     learning_rate: 1e-3,
                     seed: 7,
+                    lr_schedule: crate::train::LrSchedule::Constant,
                 },
                 validation_fraction: 0.2,
             },

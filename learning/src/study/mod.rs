@@ -59,6 +59,7 @@ pub fn run_study(
         demonstrations.iter().map(|d| (&d.demonstration, &d.feasibility)),
     )?;
     label_quality.extend(models.robot_label_quality);
+    let idm_input = models.scorer.idm().meta.settings.idm_input;
     let demonstration_summary = stages::statistics::demonstration_summary(
         &fabco_hw::TaskScene::new(bench),
         &cfg.participants,
@@ -70,6 +71,7 @@ pub fn run_study(
         backend: backend.description.clone(),
         feasibility: cfg.feasibility,
         labels: cfg.labels,
+        idm_input,
         dynamics_eval: models.dynamics_eval,
         calibration: models.calibration,
         demonstrations,

@@ -32,6 +32,12 @@ impl StudyResults {
             "# FABCO simulated study (preset `{}`, seed {}, backend {})\n",
             self.preset, self.seed, self.backend
         );
+        let _ = writeln!(
+            s,
+            "IDM representation: `{}`, {}.\n",
+            self.idm_input.name(),
+            self.idm_input.describe()
+        );
         if self.labels != LabelSource::Idm {
             let _ = writeln!(
                 s,

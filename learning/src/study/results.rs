@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::DynamicsEval;
 use crate::evaluate::Rollout;
 use crate::feasibility::{FeasibilityReport, FeasibilitySettings, SigmaCalibration};
+use crate::idm_input::IdmInput;
 use crate::label_quality::LabelQualityRow;
 use crate::policy::{LabelSource, Method};
 use crate::stats::{Proportion, WelchTest};
@@ -176,6 +177,9 @@ pub struct StudyResults {
     pub feasibility: FeasibilitySettings,
     /// Where the policies' action labels came from.
     pub labels: LabelSource,
+    /// The IDM's representation (results written before this existed: the paper's literal one).
+    #[serde(default)]
+    pub idm_input: IdmInput,
     /// Held-out errors of the IDM and FDM.
     pub dynamics_eval: Vec<DynamicsEval>,
     /// sigma_w from data.
