@@ -13,3 +13,4 @@ pub mod gui;
 pub mod path_file;
 pub mod starter_models;
 pub mod store;
+pub mod tlx;

@@ -1,5 +1,6 @@
-//! The statistics of the study: mean and sample SD, Welch's t-test (distribution from `statrs`)
-//! and the Wilson score interval of a success rate.
+//! The statistics of the study: mean and sample SD, Welch's t-test and the paired t-test
+//! (distributions from `statrs`), the Wilcoxon signed-rank test (exact for small samples) and
+//! the Wilson score interval of a success rate.
 
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
@@ -45,6 +46,133 @@ pub fn welch_t_test(a: &[f64], b: &[f64]) -> Option<WelchTest> {
     let dist = StudentsT::new(0.0, 1.0, df).ok()?;
     let p_two_sided = (2.0 * dist.sf(t.abs())).min(1.0);
     Some(WelchTest { t, df, p_two_sided })
+}
+
+/// Result of a paired t-test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PairedTest {
+    /// Mean of the differences a - b.
+    pub mean_difference: f64,
+    /// t statistic.
+    pub t: f64,
+    /// Degrees of freedom (pairs - 1).
+    pub df: f64,
+    /// Two-sided p-value.
+    pub p_two_sided: f64,
+}
+
+/// The paired t-test of `a` against `b` (same length, pair by pair), two-sided. `None` with
+/// fewer than two pairs, unequal lengths, or differences that are all equal.
+pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<PairedTest> {
+    if a.len() != b.len() || a.len() < 2 {
+        return None;
+    }
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let (mean, sd) = mean_sd(&d);
+    if !(sd.is_finite() && sd > 0.0) {
+        return None;
+    }
+    let df = (d.len() - 1) as f64;
+    let t = mean / (sd / (d.len() as f64).sqrt());
+    let dist = StudentsT::new(0.0, 1.0, df).ok()?;
+    Some(PairedTest {
+        mean_difference: mean,
+        t,
+        df,
+        p_two_sided: (2.0 * dist.sf(t.abs())).min(1.0),
+    })
+}
+
+/// Result of the Wilcoxon signed-rank test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WilcoxonTest {
+    /// Pairs with a non-zero difference (zeros are dropped).
+    pub n: usize,
+    /// Sum of the ranks of the positive differences (ties share their mean rank).
+    pub w_plus: f64,
+    /// Two-sided p-value.
+    pub p_two_sided: f64,
+    /// True when the p-value is exact (the permutation distribution), false for the normal
+    /// approximation (n > [`WILCOXON_EXACT_MAX_N`]).
+    pub exact: bool,
+}
+
+/// Largest number of non-zero differences for which the exact distribution is computed.
+pub const WILCOXON_EXACT_MAX_N: usize = 30;
+
+/// The Wilcoxon signed-rank test of `a` against `b` (paired), two-sided. Exact (all 2^n sign
+/// patterns, by dynamic programming over doubled ranks so that ties stay exact) up to
+/// [`WILCOXON_EXACT_MAX_N`] pairs, the normal approximation with tie correction above. `None`
+/// with unequal lengths or no non-zero difference.
+pub fn wilcoxon_signed_rank(a: &[f64], b: &[f64]) -> Option<WilcoxonTest> {
+    if a.len() != b.len() {
+        return None;
+    }
+    let d: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| x - y)
+        .filter(|v| *v != 0.0)
+        .collect();
+    let n = d.len();
+    if n == 0 {
+        return None;
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| d[i].abs().total_cmp(&d[j].abs()));
+    // Doubled ranks (integers even with ties: a tie group over ranks r..=s gets r + s).
+    let mut rank2 = vec![0usize; n];
+    let mut k = 0;
+    while k < n {
+        let mut e = k;
+        while e + 1 < n && (d[order[e + 1]].abs() - d[order[k]].abs()).abs() <= 1e-12 {
+            e += 1;
+        }
+        for &i in &order[k..=e] {
+            rank2[i] = (k + 1) + (e + 1);
+        }
+        k = e + 1;
+    }
+    let w2: usize = (0..n).filter(|&i| d[i] > 0.0).map(|i| rank2[i]).sum();
+    let w_plus = w2 as f64 / 2.0;
+    if n <= WILCOXON_EXACT_MAX_N {
+        let total2: usize = rank2.iter().sum();
+        // counts[s] = number of sign patterns whose positive doubled ranks sum to s.
+        let mut counts = vec![0.0_f64; total2 + 1];
+        counts[0] = 1.0;
+        for &r in &rank2 {
+            for s in (r..=total2).rev() {
+                counts[s] += counts[s - r];
+            }
+        }
+        let all = 2f64.powi(n as i32);
+        let lower: f64 = counts[..=w2].iter().sum::<f64>() / all;
+        let upper: f64 = counts[w2..].iter().sum::<f64>() / all;
+        return Some(WilcoxonTest {
+            n,
+            w_plus,
+            p_two_sided: (2.0 * lower.min(upper)).min(1.0),
+            exact: true,
+        });
+    }
+    let nf = n as f64;
+    let mean = nf * (nf + 1.0) / 4.0;
+    let mut tie_term = 0.0;
+    let mut sorted2 = rank2.clone();
+    sorted2.sort_unstable();
+    for g in sorted2.chunk_by(|x, y| x == y) {
+        let t = g.len() as f64;
+        tie_term += t * t * t - t;
+    }
+    let var = nf * (nf + 1.0) * (2.0 * nf + 1.0) / 24.0 - tie_term / 48.0;
+    let z = (w_plus - mean).abs() / var.sqrt();
+    let normal = Normal::new(0.0, 1.0).ok()?;
+    Some(WilcoxonTest {
+        n,
+        w_plus,
+        p_two_sided: (2.0 * normal.sf(z)).min(1.0),
+        exact: false,
+    })
 }
 
 /// A proportion with its confidence interval.
@@ -94,6 +222,55 @@ pub fn wilson_interval(successes: usize, trials: usize, confidence: f64) -> Prop
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn paired_t_test_matches_a_hand_computed_case() {
+        // d = 1, 2, 3: mean 2, SD 1, t = 2 sqrt(3), df 2; for df 2 the tail is
+        // (1 - t / sqrt(t^2 + 2)) / 2, so p = 1 - sqrt(12 / 14).
+        let r = paired_t_test(&[2.0, 4.0, 6.0], &[1.0, 2.0, 3.0]).expect("test");
+        assert!((r.t - 2.0 * 3f64.sqrt()).abs() < 1e-12, "{r:?}");
+        assert!(
+            (r.p_two_sided - (1.0 - (12.0_f64 / 14.0).sqrt())).abs() < 1e-9,
+            "{r:?}"
+        );
+        assert!(
+            paired_t_test(&[1.0, 2.0], &[0.0, 1.0]).is_none(),
+            "constant differences"
+        );
+        assert!(paired_t_test(&[1.0], &[0.0]).is_none());
+    }
+
+    #[test]
+    fn wilcoxon_exact_p_values_match_hand_counts() {
+        // Five positive differences: W+ = 15 is the most extreme of 32 sign patterns.
+        let r = wilcoxon_signed_rank(&[1.0, 2.0, 3.0, 4.0, 5.0], &[0.0; 5]).expect("test");
+        assert!(r.exact && (r.w_plus - 15.0).abs() < 1e-12);
+        assert!((r.p_two_sided - 2.0 / 32.0).abs() < 1e-12, "{r:?}");
+        // Ties and a zero: d = 1, 1, -2, 3, 0 -> ranks 1.5, 1.5, 3, 4, W+ = 7; five of the 16
+        // patterns reach 7 or more, so p = 10 / 16.
+        let r = wilcoxon_signed_rank(&[1.0, 1.0, -2.0, 3.0, 5.0], &[0.0, 0.0, 0.0, 0.0, 5.0]).expect("test");
+        assert_eq!(r.n, 4);
+        assert!((r.w_plus - 7.0).abs() < 1e-12, "{r:?}");
+        assert!((r.p_two_sided - 10.0 / 16.0).abs() < 1e-12, "{r:?}");
+        assert!(wilcoxon_signed_rank(&[1.0], &[1.0]).is_none());
+    }
+
+    #[test]
+    fn wilcoxon_normal_approximation_is_close_to_exact_at_the_switch() {
+        let a: Vec<f64> = (0..WILCOXON_EXACT_MAX_N)
+            .map(|i| (i as f64 * 0.37).sin() + 0.3)
+            .collect();
+        let zeros = vec![0.0; a.len()];
+        let exact = wilcoxon_signed_rank(&a, &zeros).expect("exact");
+        let mut longer = a.clone();
+        longer.push(0.31);
+        let approx = wilcoxon_signed_rank(&longer, &vec![0.0; longer.len()]).expect("approx");
+        assert!(exact.exact && !approx.exact);
+        assert!(
+            (exact.p_two_sided - approx.p_two_sided).abs() < 0.05,
+            "{exact:?} {approx:?}"
+        );
+    }
 
     #[test]
     fn welch_matches_a_hand_checked_case() {

@@ -11,6 +11,7 @@
 mod demonstrations;
 mod models;
 mod participants;
+mod questionnaires;
 mod schema;
 mod sessions;
 mod study_import;
@@ -26,6 +27,7 @@ pub use demonstrations::{
 };
 pub use models::{ModelKind, ModelRow, NewModel};
 pub use participants::{NewParticipant, ParticipantRow};
+pub use questionnaires::{NextItem, QuestionnaireRow, QuestionnaireSettings};
 pub use schema::SCHEMA_VERSION;
 pub use sessions::{Condition, SessionProgress, SessionRow};
 pub use study_import::ImportSummary;

@@ -119,11 +119,48 @@ CREATE TABLE demonstration_steps (
     )
 }
 
+/// Migration 2: NASA-TLX questionnaires, their ratings and pairwise choices, each committed
+/// as it is given. A finished questionnaire is never changed: editing it makes a new version.
+fn migration_2() -> String {
+    "
+CREATE TABLE questionnaires (
+    id INTEGER PRIMARY KEY,
+    participant_id INTEGER NOT NULL REFERENCES participants(id),
+    condition TEXT NOT NULL CHECK (condition IN ('with_feedback', 'without_feedback')),
+    version INTEGER NOT NULL CHECK (version > 0),
+    scale TEXT NOT NULL CHECK (scale IN ('standard_0_100', 'paper_0_9_5')),
+    pairs_offered INTEGER NOT NULL CHECK (pairs_offered IN (0, 1)),
+    pair_seed INTEGER NOT NULL,
+    started_at_unix_s REAL NOT NULL,
+    finished_at_unix_s REAL,
+    UNIQUE (participant_id, condition, version)
+);
+CREATE TABLE tlx_ratings (
+    questionnaire_id INTEGER NOT NULL REFERENCES questionnaires(id),
+    subscale TEXT NOT NULL,
+    position INTEGER NOT NULL CHECK (position >= 0),
+    value REAL NOT NULL,
+    answered_at_unix_s REAL NOT NULL,
+    PRIMARY KEY (questionnaire_id, subscale)
+) WITHOUT ROWID;
+CREATE TABLE tlx_pair_choices (
+    questionnaire_id INTEGER NOT NULL REFERENCES questionnaires(id),
+    pair_index INTEGER NOT NULL CHECK (pair_index BETWEEN 0 AND 14),
+    left_subscale TEXT NOT NULL,
+    right_subscale TEXT NOT NULL,
+    chosen TEXT NOT NULL CHECK (chosen IN (left_subscale, right_subscale)),
+    answered_at_unix_s REAL NOT NULL,
+    PRIMARY KEY (questionnaire_id, pair_index)
+) WITHOUT ROWID;
+"
+    .to_owned()
+}
+
 /// The newest schema this build knows.
-pub const SCHEMA_VERSION: i64 = 1;
+pub const SCHEMA_VERSION: i64 = 2;
 
 fn migrations() -> Vec<String> {
-    vec![migration_1()]
+    vec![migration_1(), migration_2()]
 }
 
 /// Bring the store at `conn` to [`SCHEMA_VERSION`], one transaction per migration.

@@ -1,0 +1,200 @@
+//! The workload table of the paper (its Table II): per subscale and condition the mean ± SD of
+//! the ratings, raw and weighted TLX, and per row the paired t-test and the Wilcoxon
+//! signed-rank test of "with feedback" against "without feedback" over the participants who
+//! answered both. Values are reported on one scale (ratings given on the other are converted,
+//! ends to ends).
+
+use std::fmt::Write as _;
+
+use fabco_learning::stats::{PairedTest, WilcoxonTest, mean_sd, paired_t_test, wilcoxon_signed_rank};
+use serde::Serialize;
+
+use super::{Subscale, TlxScale};
+use crate::store::{Condition, QuestionnaireRow};
+
+/// One row of the table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WorkloadRow {
+    /// A subscale's label, "Raw TLX" or "Weighted TLX".
+    pub measure: String,
+    /// Participants in each condition.
+    pub n_with: usize,
+    /// Participants without feedback.
+    pub n_without: usize,
+    /// Mean and SD with feedback.
+    pub with_feedback: (f64, f64),
+    /// Mean and SD without feedback.
+    pub without_feedback: (f64, f64),
+    /// Paired over participants with both (None: fewer than two pairs or no spread).
+    pub paired_t: Option<PairedTest>,
+    /// The same pairs, Wilcoxon signed-rank.
+    pub wilcoxon: Option<WilcoxonTest>,
+}
+
+/// The finished, newest questionnaire per (participant, condition) of `all`.
+pub fn newest_finished(all: &[QuestionnaireRow]) -> Vec<&QuestionnaireRow> {
+    let mut out: Vec<&QuestionnaireRow> = Vec::new();
+    for q in all.iter().filter(|q| q.finished_at_unix_s.is_some()) {
+        match out
+            .iter_mut()
+            .find(|o| o.participant_id == q.participant_id && o.condition == q.condition)
+        {
+            Some(o) if o.version < q.version => *o = q,
+            Some(_) => {}
+            None => out.push(q),
+        }
+    }
+    out
+}
+
+/// The workload table from finished questionnaires, reported on `scale`.
+pub fn workload_table(all: &[QuestionnaireRow], scale: TlxScale) -> Vec<WorkloadRow> {
+    let finished = newest_finished(all);
+    // Per measure: participant -> value, for each condition.
+    let measure_of = |q: &QuestionnaireRow, m: usize| -> Option<f64> {
+        let ratings = q.ratings.complete().ok()?;
+        let on = |v: f64| v / q.settings.scale.max_value() * scale.max_value();
+        match m {
+            0..=5 => Some(ratings[m].value_on(scale)),
+            6 => q.score().ok().map(|s| on(s.raw)),
+            _ => q.score().ok().and_then(|s| s.weighted).map(on),
+        }
+    };
+    let names: Vec<String> = Subscale::ALL
+        .iter()
+        .map(|s| s.label().to_owned())
+        .chain(["Raw TLX".to_owned(), "Weighted TLX".to_owned()])
+        .collect();
+    names
+        .iter()
+        .enumerate()
+        .map(|(m, measure)| {
+            let values = |c: Condition| -> Vec<(i64, f64)> {
+                finished
+                    .iter()
+                    .filter(|q| q.condition == c)
+                    .filter_map(|q| measure_of(q, m).map(|v| (q.participant_id, v)))
+                    .collect()
+            };
+            let with = values(Condition::WithFeedback);
+            let without = values(Condition::WithoutFeedback);
+            let (a, b): (Vec<f64>, Vec<f64>) = with
+                .iter()
+                .filter_map(|(p, v)| without.iter().find(|(q, _)| q == p).map(|(_, w)| (*v, *w)))
+                .unzip();
+            let only = |x: &[(i64, f64)]| x.iter().map(|(_, v)| *v).collect::<Vec<_>>();
+            WorkloadRow {
+                measure: measure.clone(),
+                n_with: with.len(),
+                n_without: without.len(),
+                with_feedback: mean_sd(&only(&with)),
+                without_feedback: mean_sd(&only(&without)),
+                paired_t: paired_t_test(&a, &b),
+                wilcoxon: wilcoxon_signed_rank(&a, &b),
+            }
+        })
+        .collect()
+}
+
+/// The table as Markdown, in the paper's layout (one row per subscale, then raw and weighted).
+pub fn workload_markdown(rows: &[WorkloadRow], scale: TlxScale) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| NASA-TLX ({}, max {}) | with feedback | without feedback | paired t | p | Wilcoxon W+ | p |",
+        scale.name(),
+        scale.max_value()
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let ms = |(m, sd): (f64, f64), n: usize| {
+        if n == 0 {
+            "-".to_owned()
+        } else {
+            format!("{m:.2} ± {sd:.2} (n {n})")
+        }
+    };
+    for r in rows {
+        let (t, pt) = r.paired_t.map_or(("-".into(), "-".into()), |t| {
+            (format!("{:.2}", t.t), format!("{:.4}", t.p_two_sided))
+        });
+        let (w, pw) = r.wilcoxon.map_or(("-".into(), "-".into()), |w| {
+            (
+                format!("{:.1}", w.w_plus),
+                format!("{:.4}{}", w.p_two_sided, if w.exact { " (exact)" } else { "" }),
+            )
+        });
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {t} | {pt} | {w} | {pw} |",
+            r.measure,
+            ms(r.with_feedback, r.n_with),
+            ms(r.without_feedback, r.n_without)
+        );
+    }
+    s
+}
+
+/// One CSV row per answer (every version, finished or not), as given.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AnswerRow {
+    /// Questionnaire row id.
+    pub questionnaire_id: i64,
+    /// Participant row id.
+    pub participant_id: i64,
+    /// with_feedback / without_feedback.
+    pub condition: &'static str,
+    /// Version of the questionnaire.
+    pub version: i64,
+    /// Scale name.
+    pub scale: &'static str,
+    /// "rating" or "pair".
+    pub kind: &'static str,
+    /// The subscale rated, or the pair as "left|right".
+    pub item: String,
+    /// Rating position on its scale (ratings only).
+    pub position: Option<u8>,
+    /// Rating value on its scale (ratings only).
+    pub value: Option<f64>,
+    /// The subscale chosen (pairs only).
+    pub chosen: Option<&'static str>,
+    /// True once the questionnaire was finished.
+    pub finished: bool,
+}
+
+/// Every answer of every questionnaire.
+pub fn answer_rows(all: &[QuestionnaireRow]) -> Vec<AnswerRow> {
+    let mut out = Vec::new();
+    for q in all {
+        let base = |kind, item: String| AnswerRow {
+            questionnaire_id: q.id,
+            participant_id: q.participant_id,
+            condition: q.condition.as_str(),
+            version: q.version,
+            scale: q.settings.scale.name(),
+            kind,
+            item,
+            position: None,
+            value: None,
+            chosen: None,
+            finished: q.finished_at_unix_s.is_some(),
+        };
+        for s in Subscale::ALL {
+            if let Some(r) = q.ratings.0[s.index()] {
+                out.push(AnswerRow {
+                    position: Some(r.position),
+                    value: Some(r.value()),
+                    ..base("rating", s.key().to_owned())
+                });
+            }
+        }
+        for (p, c) in q.pairs.iter().zip(&q.choices) {
+            if let Some(c) = c {
+                out.push(AnswerRow {
+                    chosen: Some(c.key()),
+                    ..base("pair", format!("{}|{}", p.left.key(), p.right.key()))
+                });
+            }
+        }
+    }
+    out
+}
