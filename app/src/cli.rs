@@ -48,10 +48,59 @@ pub enum Command {
     Study(StudyArgs),
     /// A short text session on the simulated bench (no window).
     Demo,
+    /// The NASA-TLX workload table of the study store (the global --store): mean ± SD per
+    /// subscale and condition, raw and weighted TLX, paired t and Wilcoxon signed-rank tests;
+    /// writes workload.md and tlx_answers.csv (one row per answer).
+    TlxReport(TlxReportArgs),
     /// Accept synthetic demonstrations into a store one by one, printing each acknowledged
     /// id (the durability test kills it).
     #[command(hide = true)]
     StoreSoak(StoreSoakArgs),
+    /// Answer a NASA-TLX questionnaire item by item, printing each committed item and pausing
+    /// between them (the durability test kills it mid-questionnaire).
+    #[command(hide = true)]
+    TlxSoak(TlxSoakArgs),
+}
+
+/// `fabco tlx-report`.
+#[derive(Args, Debug)]
+pub struct TlxReportArgs {
+    /// Folder for workload.md and tlx_answers.csv.
+    #[arg(long, default_value = "runs/tlx")]
+    pub out: PathBuf,
+    /// Scale the table is reported on (answers on the other are converted, ends to ends).
+    #[arg(long, value_enum, default_value = "standard")]
+    pub scale: TlxScaleArg,
+}
+
+/// A NASA-TLX scale.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TlxScaleArg {
+    /// 0-100 in steps of 5.
+    Standard,
+    /// 0-9.5 in steps of 0.5 (the FABCO paper).
+    Paper,
+}
+
+impl TlxScaleArg {
+    /// The library's value.
+    pub fn value(self) -> crate::tlx::TlxScale {
+        match self {
+            Self::Standard => crate::tlx::TlxScale::Standard,
+            Self::Paper => crate::tlx::TlxScale::Paper,
+        }
+    }
+}
+
+/// `fabco tlx-soak` (hidden; the questionnaire durability test).
+#[derive(Args, Debug)]
+pub struct TlxSoakArgs {
+    /// Participant code (created when missing).
+    #[arg(long, default_value = "P1")]
+    pub participant: String,
+    /// Pause after each committed answer, milliseconds.
+    #[arg(long, default_value_t = 20)]
+    pub pause_ms: u64,
 }
 
 /// Experiment sizes of the dynamics models.

@@ -34,5 +34,7 @@ fn main() -> Result<ExitCode> {
         Some(Command::Study(a)) => ok(commands::study::run(&bench, &a, backend, &store)),
         Some(Command::Demo) => ok(commands::demo::run(&bench)),
         Some(Command::StoreSoak(a)) => ok(commands::store_soak::run(&bench, &a, backend, &store)),
+        Some(Command::TlxSoak(a)) => ok(commands::tlx_soak::run(&a, &store)),
+        Some(Command::TlxReport(a)) => ok(commands::tlx_report::run(&a, &store)),
     }
 }

@@ -84,3 +84,86 @@ fn acknowledged_demonstrations_survive_sigkill() {
     }
     assert!(acknowledged.len() >= 3);
 }
+
+/// Kill -9 mid-questionnaire: a child answers a NASA-TLX questionnaire item by item, printing
+/// each committed item; killed after a random number of them, the reopened store resumes at the
+/// item right after the last acknowledged one (or one later, if the kill fell between a commit
+/// and its print), and a rerun finishes it.
+#[test]
+fn an_interrupted_questionnaire_survives_sigkill_and_resumes_at_the_next_item() {
+    use fabco::store::{Condition, NextItem};
+    let dir = tempfile::tempdir().expect("tmp");
+    let seed = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(3, |d| d.as_nanos() as u64);
+    println!("kill-point seed {seed}");
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let kill_after = rng.random_range(2..18usize);
+    let mut child = support::fabco_command(dir.path())
+        .args(["--store", "tlx.sqlite3", "tlx-soak", "--pause-ms", "30"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let mut lines = BufReader::new(child.stdout.take().expect("stdout")).lines();
+    for _ in 0..kill_after {
+        let line = lines.next().expect("child ended early").expect("read");
+        assert!(line.starts_with("ACK "), "{line}");
+    }
+    child.kill().expect("SIGKILL");
+    assert!(!child.wait().expect("wait").success());
+    let late = lines
+        .map_while(Result::ok)
+        .filter(|l| l.starts_with("ACK "))
+        .count();
+    let acknowledged = kill_after + late;
+    let store = Store::open(&dir.path().join("tlx.sqlite3")).expect("reopen");
+    store.integrity_check().expect("integrity_check");
+    let p = store
+        .participant_by_code("P1")
+        .expect("query")
+        .expect("participant");
+    let q = store
+        .latest_questionnaire(p.id, Condition::WithFeedback)
+        .expect("query")
+        .expect("questionnaire");
+    // Items in order: six ratings, then fifteen pairs.
+    let index = |n: NextItem| match n {
+        NextItem::Rating(s) => s.index(),
+        NextItem::Pair(k) => 6 + k,
+        NextItem::Done => 21,
+    };
+    let next = index(q.next_item());
+    assert!(
+        next == acknowledged || next == acknowledged + 1,
+        "acknowledged {acknowledged}, store resumes at item {next}"
+    );
+    drop(store);
+    let out = support::fabco_ok(
+        dir.path(),
+        &["--store", "tlx.sqlite3", "tlx-soak", "--pause-ms", "0"],
+    );
+    assert!(out.contains("DONE"), "{out}");
+    let store = Store::open(&dir.path().join("tlx.sqlite3")).expect("reopen");
+    let q = store.questionnaire(q.id).expect("questionnaire");
+    assert!(q.finished_at_unix_s.is_some() && q.score().is_ok());
+}
+
+/// `fabco tlx-report` on a store with one finished questionnaire writes the table and one CSV
+/// row per answer (6 ratings + 15 pairs).
+#[test]
+fn tlx_report_writes_the_table_and_every_answer() {
+    let dir = tempfile::tempdir().expect("tmp");
+    support::fabco_ok(
+        dir.path(),
+        &["--store", "tlx.sqlite3", "tlx-soak", "--pause-ms", "0"],
+    );
+    let out = support::fabco_ok(
+        dir.path(),
+        &["--store", "tlx.sqlite3", "tlx-report", "--out", "tlx"],
+    );
+    assert!(out.contains("| Mental demand | 35.00"), "{out}");
+    let csv = std::fs::read_to_string(dir.path().join("tlx/tlx_answers.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), 1 + 6 + 15, "{csv}");
+    assert!(dir.path().join("tlx/workload.md").exists());
+}

@@ -7,6 +7,8 @@ pub mod eval_dynamics;
 pub mod render;
 pub mod store_soak;
 pub mod study;
+pub mod tlx_report;
+pub mod tlx_soak;
 pub mod train_dynamics;
 
 use std::path::{Path, PathBuf};

@@ -4,7 +4,9 @@
 use std::sync::{Arc, Mutex};
 
 use super::frame_stats::FrameStats;
-use super::screens::{DemonstrateScreen, FeedbackScreen, Screen, ScreenId, SessionsScreen, SetupScreen};
+use super::screens::{
+    DemonstrateScreen, FeedbackScreen, QuestionnaireScreen, Screen, ScreenId, SessionsScreen, SetupScreen,
+};
 use super::script::{ScriptOutcome, ScriptRunner};
 use super::state::AppState;
 use crate::bench_session::Phase;
@@ -21,6 +23,7 @@ pub struct FabcoApp {
     demonstrate: DemonstrateScreen,
     feedback: FeedbackScreen,
     sessions: SessionsScreen,
+    questionnaire: QuestionnaireScreen,
     script: Option<ScriptRunner>,
     script_result: ScriptResult,
     frame_stats: Option<FrameStats>,
@@ -49,6 +52,7 @@ impl FabcoApp {
             demonstrate: DemonstrateScreen::default(),
             feedback: FeedbackScreen::default(),
             sessions: SessionsScreen,
+            questionnaire: QuestionnaireScreen::default(),
             script,
             script_result,
             frame_stats,
@@ -75,6 +79,7 @@ impl FabcoApp {
                     (ScreenId::Setup, self.setup.title()),
                     (ScreenId::Bench, "Bench"),
                     (ScreenId::Sessions, self.sessions.title()),
+                    (ScreenId::Questionnaire, self.questionnaire.title()),
                 ] {
                     let recording = self
                         .state
@@ -182,6 +187,11 @@ impl eframe::App for FabcoApp {
                     .show(ui, |ui| self.sessions.ui(ui, frame, &mut self.state))
                     .inner
             }
+            ScreenId::Questionnaire => {
+                egui::CentralPanel::default()
+                    .show(ui, |ui| self.questionnaire.ui(ui, frame, &mut self.state))
+                    .inner
+            }
             ScreenId::Bench if in_review => self.feedback.ui(ui, frame, &mut self.state),
             ScreenId::Bench => self.demonstrate.ui(ui, frame, &mut self.state),
         };
@@ -196,6 +206,9 @@ impl eframe::App for FabcoApp {
         if now_in_review != in_review {
             // The take stopped (or was decided) this frame: draw the next screen right away.
             ui.ctx().request_repaint();
+        }
+        if let Some((participant_id, condition)) = self.state.tlx_request.take() {
+            self.questionnaire.open_for(participant_id, condition);
         }
         if let Some(s) = next {
             self.screen = s;

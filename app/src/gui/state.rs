@@ -89,6 +89,8 @@ pub struct AppState {
     pub script: Option<super::script::Script>,
     /// Print frame-time statistics.
     pub frame_stats: bool,
+    /// A screen asked for the NASA-TLX questionnaire of (participant id, condition).
+    pub tlx_request: Option<(i64, Condition)>,
     loaded: Option<LoadedModels>,
 }
 
@@ -124,6 +126,7 @@ impl AppState {
             feasibility: FeasibilitySettings::default(),
             script: o.script,
             frame_stats: o.frame_stats,
+            tlx_request: None,
             loaded: None,
         };
         s.refresh_models();

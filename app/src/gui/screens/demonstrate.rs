@@ -49,7 +49,8 @@ impl DemonstrateScreen {
     }
 }
 
-fn controls_ui(ui: &mut egui::Ui, session: &mut BenchSession, now_secs: f64) -> Result<(), String> {
+/// The controls; `Ok(true)` when the experimenter asked for the condition's NASA-TLX.
+fn controls_ui(ui: &mut egui::Ui, session: &mut BenchSession, now_secs: f64) -> Result<bool, String> {
     ui.heading(format!("Participant {}", session.participant.code));
     ui.label(
         egui::RichText::new(capitalise(&session.progress_line()))
@@ -98,6 +99,9 @@ fn controls_ui(ui: &mut egui::Ui, session: &mut BenchSession, now_secs: f64) -> 
             ui.label(
                 "Give the NASA-TLX questionnaire for this condition, then open the other condition in Setup.",
             );
+            if ui.button("Open the NASA-TLX questionnaire").clicked() {
+                return Ok(true);
+            }
         }
         Phase::Review(_) => {}
     }
@@ -105,7 +109,7 @@ fn controls_ui(ui: &mut egui::Ui, session: &mut BenchSession, now_secs: f64) -> 
         ui.add_space(12.0);
         ui.label("Teleoperation: W/S A/D move, Q/E down/up, I/K J/L tilt, U/O yaw, Shift slow; drag the view to move, scroll for height.");
     }
-    Ok(())
+    Ok(false)
 }
 
 fn capitalise(s: &str) -> String {
@@ -127,13 +131,17 @@ impl Screen for DemonstrateScreen {
             return (ui.button("Go to setup").clicked()).then_some(ScreenId::Setup);
         };
         let mut error = None;
+        let mut open_tlx = false;
         egui::Panel::left("demonstrate controls")
             .default_size(300.0)
-            .show(ui, |ui| {
-                if let Err(e) = controls_ui(ui, session, now) {
-                    error = Some(e);
-                }
+            .show(ui, |ui| match controls_ui(ui, session, now) {
+                Ok(tlx) => open_tlx = tlx,
+                Err(e) => error = Some(e),
             });
+        if open_tlx {
+            state.tlx_request = Some((session.participant.id, session.condition()));
+            return Some(ScreenId::Questionnaire);
+        }
         let recording = matches!(session.phase, Phase::Recording { .. });
         let teleop = session.source.is_teleoperated() && recording;
         self.update_scene(state);

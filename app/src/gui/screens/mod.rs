@@ -3,11 +3,13 @@
 
 mod demonstrate;
 mod feedback;
+mod questionnaire;
 mod sessions;
 mod setup;
 
 pub use demonstrate::DemonstrateScreen;
 pub use feedback::FeedbackScreen;
+pub use questionnaire::QuestionnaireScreen;
 pub use sessions::SessionsScreen;
 pub use setup::SetupScreen;
 
@@ -22,6 +24,8 @@ pub enum ScreenId {
     Bench,
     /// Every session and its progress.
     Sessions,
+    /// NASA-TLX questionnaires.
+    Questionnaire,
 }
 
 /// A screen of the app.

@@ -28,6 +28,7 @@ impl Screen for SessionsScreen {
             ui.label("No sessions yet: start one in Setup.");
         }
         let mut open = None;
+        let mut tlx = None;
         egui::Grid::new("sessions")
             .striped(true)
             .num_columns(6)
@@ -70,7 +71,12 @@ impl Screen for SessionsScreen {
                     });
                     ui.label(other.to_string());
                     if s.completed {
-                        ui.label("complete");
+                        if ui
+                            .button(format!("NASA-TLX {} {}", p.code, s.condition.label()))
+                            .clicked()
+                        {
+                            tlx = Some((p.id, s.condition));
+                        }
                     } else if ui
                         .button(format!("Continue {} {}", p.code, s.condition.label()))
                         .clicked()
@@ -80,6 +86,10 @@ impl Screen for SessionsScreen {
                     ui.end_row();
                 }
             });
+        if let Some(request) = tlx {
+            state.tlx_request = Some(request);
+            return Some(ScreenId::Questionnaire);
+        }
         if let Some((p, condition, target)) = open {
             let source = if p.synthetic_profile_toml.is_some() {
                 SourceChoice::Synthetic

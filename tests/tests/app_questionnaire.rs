@@ -1,0 +1,202 @@
+//! The NASA-TLX screen driven by egui_kittest from the keyboard alone: Tab to each item, the
+//! arrows (and Home / End) to rate, Enter to pick a side of each pair and to submit. A submit
+//! with an item unanswered is refused with a message naming it; the answers are in the store.
+
+use std::sync::{Arc, Mutex};
+
+use egui::Key;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use fabco::gui::screens::ScreenId;
+use fabco::gui::{AppOptions, AppState, FabcoApp};
+use fabco::store::{Condition, NewParticipant, QuestionnaireSettings, Store};
+use fabco::tlx::Subscale;
+use fabco_hw::BenchConfig;
+use fabco_learning::backend::BackendChoice;
+use fabco_tests::snapshot::assert_snapshot;
+
+fn app(dir: &std::path::Path) -> (Harness<'static, FabcoApp>, i64) {
+    let store_path = dir.join("study.sqlite3");
+    let pid = Store::open(&store_path)
+        .expect("store")
+        .create_participant(&NewParticipant {
+            code: "P1".into(),
+            ..NewParticipant::default()
+        })
+        .expect("participant")
+        .id;
+    let options = AppOptions {
+        store_path,
+        bench: BenchConfig::default_sim(),
+        model_roots: vec![],
+        models_dir: dir.join("models"),
+        backend: BackendChoice::Cpu,
+        msaa: 1,
+        script: None,
+        frame_stats: false,
+    };
+    let mut state = AppState::new(options).expect("state");
+    state.tlx_request = Some((pid, Condition::WithFeedback));
+    let result = Arc::new(Mutex::new(None));
+    let mut h = Harness::builder()
+        .with_size([1000.0, 2400.0])
+        .with_step_dt(0.05)
+        .with_max_steps(20)
+        .build_eframe(move |cc| FabcoApp::new(cc, state, result));
+    h.state_mut().show_screen(ScreenId::Questionnaire);
+    h.run_steps(3);
+    (h, pid)
+}
+
+/// Press Tab until the node labelled `label` (the first of that label) has the focus.
+fn tab_to(h: &mut Harness<'static, FabcoApp>, label: &str) {
+    for _ in 0..80 {
+        if h.query_all_by_label(label).any(|n| n.is_focused()) {
+            return;
+        }
+        h.key_press(Key::Tab);
+        h.run_steps(2);
+    }
+    panic!("Tab never reached `{label}`");
+}
+
+fn press(h: &mut Harness<'static, FabcoApp>, key: Key) {
+    h.key_press(key);
+    h.run_steps(2);
+}
+
+#[test]
+fn the_whole_questionnaire_is_filled_from_the_keyboard_and_lands_in_the_store() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (mut h, pid) = app(dir.path());
+    tab_to(&mut h, "Open questionnaire");
+    press(&mut h, Key::Enter);
+    // Ratings: the top end, the bottom end, then one step right of the middle for the rest;
+    // Frustration is left for later.
+    for (k, s) in Subscale::ALL.iter().take(5).enumerate() {
+        tab_to(&mut h, &format!("{} rating", s.label()));
+        match k {
+            0 => press(&mut h, Key::End),
+            1 => press(&mut h, Key::Home),
+            _ => {
+                press(&mut h, Key::ArrowRight);
+                press(&mut h, Key::ArrowRight);
+            }
+        }
+    }
+    tab_to(&mut h, "Submit");
+    press(&mut h, Key::Enter);
+    assert!(
+        h.query_by_label_contains("Frustration is not answered yet")
+            .is_some(),
+        "submit with an item unanswered names it"
+    );
+    tab_to(&mut h, "Frustration rating");
+    press(&mut h, Key::ArrowLeft);
+    // The 15 pairs: from the last rating, Tab reaches each pair's left side every second press.
+    for k in 0..15 {
+        press(&mut h, Key::Tab);
+        press(&mut h, Key::Enter);
+        if k < 14 {
+            press(&mut h, Key::Tab);
+        }
+    }
+    tab_to(&mut h, "Submit");
+    press(&mut h, Key::Enter);
+    assert!(h.query_by_label_contains("questionnaire saved").is_some());
+
+    let store = Store::open(&dir.path().join("study.sqlite3")).expect("store");
+    let q = store
+        .latest_questionnaire(pid, Condition::WithFeedback)
+        .expect("query")
+        .expect("saved");
+    assert!(q.finished_at_unix_s.is_some());
+    let positions: Vec<u8> = q
+        .ratings
+        .complete()
+        .expect("all six")
+        .iter()
+        .map(|r| r.position)
+        .collect();
+    // Standard scale: End = 20, Home = 0; from unanswered the first arrow sets the middle (10)
+    // and the second steps to 11; Frustration got one arrow: the middle.
+    assert_eq!(positions, vec![20, 0, 11, 11, 11, 10]);
+    // Every pair answered with its left side.
+    let chosen: Vec<Subscale> = q.choices.iter().map(|c| c.expect("answered")).collect();
+    let left: Vec<Subscale> = q.pairs.iter().map(|p| p.left).collect();
+    assert_eq!(chosen, left);
+    let score = q.score().expect("score");
+    assert!(score.weighted.is_some());
+}
+
+#[test]
+fn the_form_shows_answered_and_unanswered_items() {
+    // A fixed folder name: the top bar shows the store's path, and the golden must not depend
+    // on a random one.
+    let dir = std::env::temp_dir().join("fabco-app-questionnaire-form");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("folder");
+    let store_path = dir.join("study.sqlite3");
+    let (pid, qid) = {
+        let mut s = Store::open(&store_path).expect("store");
+        let pid = s
+            .create_participant(&NewParticipant {
+                code: "P1".into(),
+                ..NewParticipant::default()
+            })
+            .expect("participant")
+            .id;
+        let q = s
+            .open_questionnaire(
+                pid,
+                Condition::WithoutFeedback,
+                QuestionnaireSettings::default(),
+                1,
+            )
+            .expect("questionnaire");
+        s.answer_rating(q.id, Subscale::MentalDemand, 14).expect("rating");
+        s.answer_rating(q.id, Subscale::PhysicalDemand, 3)
+            .expect("rating");
+        (pid, q.id)
+    };
+    let options = AppOptions {
+        store_path,
+        bench: BenchConfig::default_sim(),
+        model_roots: vec![],
+        models_dir: dir.join("models"),
+        backend: BackendChoice::Cpu,
+        msaa: 1,
+        script: None,
+        frame_stats: false,
+    };
+    let mut state = AppState::new(options).expect("state");
+    state.tlx_request = Some((pid, Condition::WithoutFeedback));
+    let result = Arc::new(Mutex::new(None));
+    let mut h = Harness::builder()
+        .with_size([900.0, 820.0])
+        .with_theme(egui::Theme::Light)
+        .with_step_dt(0.05)
+        .with_max_steps(20)
+        .wgpu()
+        .build_eframe(move |cc| FabcoApp::new(cc, state, result));
+    h.state_mut().show_screen(ScreenId::Questionnaire);
+    h.run_steps(3);
+    h.get_by_label("Open questionnaire").click();
+    h.run_steps(3);
+    assert!(
+        h.query_by_label_contains("next: Temporal demand").is_some(),
+        "resumes at item 3 of {qid}"
+    );
+    let img = h.render().expect("render");
+    let (width, height) = (img.width(), img.height());
+    assert_snapshot(
+        "app_questionnaire",
+        &fabco_render::Image {
+            width,
+            height,
+            rgba: img.into_raw(),
+        },
+    );
+    drop(h);
+    let _ = std::fs::remove_dir_all(&dir);
+}
