@@ -101,6 +101,12 @@ pub struct TlxSoakArgs {
     /// Pause after each committed answer, milliseconds.
     #[arg(long, default_value_t = 20)]
     pub pause_ms: u64,
+    /// Answer about the condition without feedback (default: with feedback).
+    #[arg(long)]
+    pub without_feedback: bool,
+    /// Position of the first rating; the k-th subscale gets `position + k` (clamped).
+    #[arg(long, default_value_t = 7)]
+    pub position: u8,
 }
 
 /// Experiment sizes of the dynamics models.

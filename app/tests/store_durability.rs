@@ -163,7 +163,17 @@ fn tlx_report_writes_the_table_and_every_answer() {
         &["--store", "tlx.sqlite3", "tlx-report", "--out", "tlx"],
     );
     assert!(out.contains("| Mental demand | 35.00"), "{out}");
+    assert!(out.contains("| Frustration | 60.00"), "position 7 + 5: {out}");
     let csv = std::fs::read_to_string(dir.path().join("tlx/tlx_answers.csv")).expect("csv");
     assert_eq!(csv.lines().count(), 1 + 6 + 15, "{csv}");
     assert!(dir.path().join("tlx/workload.md").exists());
+    let png = fabco_render::export::load_png(&dir.path().join("tlx/workload.png")).expect("figure");
+    assert_eq!((png.width, png.height), (1100, 560));
+    // Not blank: the bars are drawn in the conditions' colours.
+    let blue = png
+        .rgba
+        .chunks(4)
+        .filter(|p| p[0] == 0 && p[1] == 114 && p[2] == 178)
+        .count();
+    assert!(blue > 1000, "{blue} pixels of the with-feedback colour");
 }

@@ -1,5 +1,5 @@
 //! `fabco tlx-report`: the NASA-TLX workload table of a study store (the paper's Table II
-//! layout) and every answer as CSV. The store is only read.
+//! layout), its bar chart with ± SD error bars, and every answer as CSV. The store is only read.
 
 use std::path::Path;
 
@@ -8,13 +8,15 @@ use anyhow::{Context, Result};
 use crate::cli::TlxReportArgs;
 use crate::store::Store;
 use crate::tlx::analysis::{answer_rows, workload_markdown, workload_table};
+use crate::tlx::chart::workload_chart;
 
 /// Run it.
 pub fn run(a: &TlxReportArgs, store_path: &Path) -> Result<()> {
     let store = Store::open(store_path)?;
     let all = store.questionnaires()?;
     let scale = a.scale.value();
-    let markdown = workload_markdown(&workload_table(&all, scale), scale);
+    let table = workload_table(&all, scale);
+    let markdown = workload_markdown(&table, scale);
     println!("{markdown}");
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let md_path = a.out.join("workload.md");
@@ -27,12 +29,16 @@ pub fn run(a: &TlxReportArgs, store_path: &Path) -> Result<()> {
         w.serialize(r)?;
     }
     w.flush()?;
+    let png_path = a.out.join("workload.png");
+    let figure = workload_chart(&table, scale, 1100, 560).map_err(anyhow::Error::msg)?;
+    fabco_render::export::save_png(&figure, &png_path)?;
     println!(
-        "{} questionnaires, {} answers -> {}, {}",
+        "{} questionnaires, {} answers -> {}, {}, {}",
         all.len(),
         rows.len(),
         md_path.display(),
-        csv_path.display()
+        csv_path.display(),
+        png_path.display()
     );
     Ok(())
 }

@@ -1,5 +1,5 @@
-//! `fabco tlx-soak` (hidden): resume the participant's questionnaire about the condition with
-//! feedback and answer it item by item (ratings, then pairs), printing `ACK <item>` after each
+//! `fabco tlx-soak` (hidden): resume the participant's questionnaire about a condition (with
+//! feedback unless told) and answer it item by item (ratings, then pairs), printing `ACK <item>` after each
 //! commit and pausing between them. The durability test kills it with SIGKILL part-way and
 //! checks that a reopened store resumes at the item after the last acknowledged one.
 
@@ -21,18 +21,21 @@ pub fn run(a: &TlxSoakArgs, store_path: &Path) -> Result<()> {
             ..NewParticipant::default()
         })?,
     };
-    let q = store.open_questionnaire(
-        participant.id,
-        Condition::WithFeedback,
-        QuestionnaireSettings::default(),
-        5,
-    )?;
+    let condition = if a.without_feedback {
+        Condition::WithoutFeedback
+    } else {
+        Condition::WithFeedback
+    };
+    let settings = QuestionnaireSettings::default();
+    let q = store.open_questionnaire(participant.id, condition, settings, 5)?;
+    let last = settings.scale.positions() - 1;
     let mut out = std::io::stdout().lock();
     loop {
         let q = store.questionnaire(q.id)?;
         match q.next_item() {
             NextItem::Rating(s) => {
-                store.answer_rating(q.id, s, 7)?;
+                let position = a.position.saturating_add(s.index() as u8).min(last);
+                store.answer_rating(q.id, s, position)?;
                 writeln!(out, "ACK rating {}", s.key())?;
             }
             NextItem::Pair(k) => {

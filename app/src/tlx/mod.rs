@@ -12,6 +12,7 @@
 //! analysis works in the fraction or in the study's own scale, never by rounding).
 
 pub mod analysis;
+pub mod chart;
 pub mod pairs;
 pub mod score;
 
