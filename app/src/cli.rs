@@ -48,10 +48,10 @@ pub enum Command {
     Study(StudyArgs),
     /// A short text session on the simulated bench (no window).
     Demo,
-    /// The NASA-TLX workload table of the study store (the global --store): mean ± SD per
-    /// subscale and condition, raw and weighted TLX, paired t and Wilcoxon signed-rank tests;
-    /// writes workload.md and tlx_answers.csv (one row per answer).
-    TlxReport(TlxReportArgs),
+    /// The results of the study store (the global --store), headless: today the NASA-TLX
+    /// workload table (mean ± SD per subscale and condition, raw and weighted TLX, paired t and
+    /// Wilcoxon signed-rank tests) as workload.md, workload.png and tlx_answers.csv.
+    Report(ReportArgs),
     /// Accept synthetic demonstrations into a store one by one, printing each acknowledged
     /// id (the durability test kills it).
     #[command(hide = true)]
@@ -62,11 +62,11 @@ pub enum Command {
     TlxSoak(TlxSoakArgs),
 }
 
-/// `fabco tlx-report`.
+/// `fabco report`.
 #[derive(Args, Debug)]
-pub struct TlxReportArgs {
-    /// Folder for workload.md and tlx_answers.csv.
-    #[arg(long, default_value = "runs/tlx")]
+pub struct ReportArgs {
+    /// Folder for the files.
+    #[arg(long, default_value = "runs/report")]
     pub out: PathBuf,
     /// Scale the table is reported on (answers on the other are converted, ends to ends).
     #[arg(long, value_enum, default_value = "standard")]

@@ -149,19 +149,16 @@ fn an_interrupted_questionnaire_survives_sigkill_and_resumes_at_the_next_item() 
     assert!(q.finished_at_unix_s.is_some() && q.score().is_ok());
 }
 
-/// `fabco tlx-report` on a store with one finished questionnaire writes the table and one CSV
+/// `fabco report` on a store with one finished questionnaire writes the table and one CSV
 /// row per answer (6 ratings + 15 pairs).
 #[test]
-fn tlx_report_writes_the_table_and_every_answer() {
+fn report_writes_the_workload_table_figure_and_every_answer() {
     let dir = tempfile::tempdir().expect("tmp");
     support::fabco_ok(
         dir.path(),
         &["--store", "tlx.sqlite3", "tlx-soak", "--pause-ms", "0"],
     );
-    let out = support::fabco_ok(
-        dir.path(),
-        &["--store", "tlx.sqlite3", "tlx-report", "--out", "tlx"],
-    );
+    let out = support::fabco_ok(dir.path(), &["--store", "tlx.sqlite3", "report", "--out", "tlx"]);
     assert!(out.contains("| Mental demand | 35.00"), "{out}");
     assert!(out.contains("| Frustration | 60.00"), "position 7 + 5: {out}");
     let csv = std::fs::read_to_string(dir.path().join("tlx/tlx_answers.csv")).expect("csv");

@@ -200,3 +200,72 @@ fn the_form_shows_answered_and_unanswered_items() {
     drop(h);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_results_screen_shows_the_workload_table_and_exports_it() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let store_path = dir.path().join("study.sqlite3");
+    {
+        let mut s = Store::open(&store_path).expect("store");
+        for (code, with, without) in [("P1", 4, 8), ("P2", 6, 9)] {
+            let pid = s
+                .create_participant(&NewParticipant {
+                    code: code.into(),
+                    ..NewParticipant::default()
+                })
+                .expect("participant")
+                .id;
+            for (c, pos) in [
+                (Condition::WithFeedback, with),
+                (Condition::WithoutFeedback, without),
+            ] {
+                let settings = QuestionnaireSettings {
+                    pairs_offered: false,
+                    ..QuestionnaireSettings::default()
+                };
+                let q = s.open_questionnaire(pid, c, settings, 1).expect("open");
+                for sub in Subscale::ALL {
+                    s.answer_rating(q.id, sub, pos).expect("rating");
+                }
+                s.finish_questionnaire(q.id).expect("finish");
+            }
+        }
+    }
+    let options = AppOptions {
+        store_path,
+        bench: BenchConfig::default_sim(),
+        model_roots: vec![],
+        models_dir: dir.path().join("models"),
+        backend: BackendChoice::Cpu,
+        msaa: 1,
+        script: None,
+        frame_stats: false,
+    };
+    let state = AppState::new(options).expect("state");
+    let result = Arc::new(Mutex::new(None));
+    let mut h = Harness::builder()
+        .with_size([1200.0, 1200.0])
+        .with_step_dt(0.05)
+        .with_max_steps(20)
+        .build_eframe(move |cc| FabcoApp::new(cc, state, result));
+    h.state_mut().show_screen(ScreenId::Results);
+    h.run_steps(3);
+    // With feedback 20 and 30 (mean 25), without 40 and 45 (mean 42.5), on the 0-100 scale.
+    // Every subscale and raw TLX alike: 7 cells each (no weighted TLX without the pairs).
+    assert_eq!(h.query_all_by_label_contains("25.00 ± 7.07 (n 2)").count(), 7);
+    assert_eq!(h.query_all_by_label_contains("42.50 ± 3.54 (n 2)").count(), 7);
+    let out = dir.path().join("export");
+    h.state_mut().show_screen(ScreenId::Results);
+    let field = h.get_by_role(egui::accesskit::Role::TextInput);
+    field.focus();
+    h.run_steps(2);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::A);
+    h.get_by_role(egui::accesskit::Role::TextInput)
+        .type_text(&out.display().to_string());
+    h.run_steps(2);
+    h.get_by_label("Export (Markdown, PNG, CSV)").click();
+    h.run_steps(3);
+    for f in ["workload.md", "workload.png", "tlx_answers.csv"] {
+        assert!(out.join(f).exists(), "{f} exported");
+    }
+}

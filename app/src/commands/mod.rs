@@ -5,9 +5,9 @@ pub mod collect;
 pub mod demo;
 pub mod eval_dynamics;
 pub mod render;
+pub mod report;
 pub mod store_soak;
 pub mod study;
-pub mod tlx_report;
 pub mod tlx_soak;
 pub mod train_dynamics;
 

@@ -5,7 +5,8 @@ use std::sync::{Arc, Mutex};
 
 use super::frame_stats::FrameStats;
 use super::screens::{
-    DemonstrateScreen, FeedbackScreen, QuestionnaireScreen, Screen, ScreenId, SessionsScreen, SetupScreen,
+    DemonstrateScreen, FeedbackScreen, QuestionnaireScreen, ResultsScreen, Screen, ScreenId, SessionsScreen,
+    SetupScreen,
 };
 use super::script::{ScriptOutcome, ScriptRunner};
 use super::state::AppState;
@@ -24,6 +25,7 @@ pub struct FabcoApp {
     feedback: FeedbackScreen,
     sessions: SessionsScreen,
     questionnaire: QuestionnaireScreen,
+    results: ResultsScreen,
     script: Option<ScriptRunner>,
     script_result: ScriptResult,
     frame_stats: Option<FrameStats>,
@@ -53,6 +55,7 @@ impl FabcoApp {
             feedback: FeedbackScreen::default(),
             sessions: SessionsScreen,
             questionnaire: QuestionnaireScreen::default(),
+            results: ResultsScreen::default(),
             script,
             script_result,
             frame_stats,
@@ -80,6 +83,7 @@ impl FabcoApp {
                     (ScreenId::Bench, "Bench"),
                     (ScreenId::Sessions, self.sessions.title()),
                     (ScreenId::Questionnaire, self.questionnaire.title()),
+                    (ScreenId::Results, self.results.title()),
                 ] {
                     let recording = self
                         .state
@@ -190,6 +194,15 @@ impl eframe::App for FabcoApp {
             ScreenId::Questionnaire => {
                 egui::CentralPanel::default()
                     .show(ui, |ui| self.questionnaire.ui(ui, frame, &mut self.state))
+                    .inner
+            }
+            ScreenId::Results => {
+                egui::CentralPanel::default()
+                    .show(ui, |ui| {
+                        egui::ScrollArea::vertical()
+                            .show(ui, |ui| self.results.ui(ui, frame, &mut self.state))
+                            .inner
+                    })
                     .inner
             }
             ScreenId::Bench if in_review => self.feedback.ui(ui, frame, &mut self.state),

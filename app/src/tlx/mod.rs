@@ -13,6 +13,7 @@
 
 pub mod analysis;
 pub mod chart;
+pub mod export;
 pub mod pairs;
 pub mod score;
 

@@ -4,12 +4,14 @@
 mod demonstrate;
 mod feedback;
 mod questionnaire;
+mod results;
 mod sessions;
 mod setup;
 
 pub use demonstrate::DemonstrateScreen;
 pub use feedback::FeedbackScreen;
 pub use questionnaire::QuestionnaireScreen;
+pub use results::ResultsScreen;
 pub use sessions::SessionsScreen;
 pub use setup::SetupScreen;
 
@@ -26,6 +28,8 @@ pub enum ScreenId {
     Sessions,
     /// NASA-TLX questionnaires.
     Questionnaire,
+    /// Results of the whole store.
+    Results,
 }
 
 /// A screen of the app.

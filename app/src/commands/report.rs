@@ -1,0 +1,30 @@
+//! `fabco report`: the results of a study store, headless. Today the NASA-TLX workload table
+//! (the paper's Table II layout), its figure and every answer as CSV; the store is only read.
+
+use std::path::Path;
+
+use anyhow::Result;
+
+use crate::cli::ReportArgs;
+use crate::store::Store;
+use crate::tlx::analysis::{workload_markdown, workload_table};
+use crate::tlx::export::write_workload_files;
+
+/// Run it.
+pub fn run(a: &ReportArgs, store_path: &Path) -> Result<()> {
+    let store = Store::open(store_path)?;
+    let all = store.questionnaires()?;
+    let scale = a.scale.value();
+    println!("{}", workload_markdown(&workload_table(&all, scale), scale));
+    let files = write_workload_files(&all, scale, &a.out)?;
+    println!(
+        "{} questionnaires -> {}",
+        all.len(),
+        files
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
+}
