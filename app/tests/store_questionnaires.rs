@@ -193,3 +193,84 @@ fn the_workload_table_pairs_participants_and_uses_the_newest_finished_version() 
     // One CSV row per answer: 7 questionnaires x 6 ratings.
     assert_eq!(answer_rows(&all).len(), 7 * 6);
 }
+
+#[test]
+fn the_study_setting_for_new_questionnaires_is_kept_in_the_store() {
+    let (_dir, path, mut s, _pid) = store_with_participant();
+    assert_eq!(
+        s.questionnaire_settings().expect("read"),
+        QuestionnaireSettings::default()
+    );
+    let paper = QuestionnaireSettings {
+        scale: TlxScale::Paper,
+        pairs_offered: false,
+    };
+    s.set_questionnaire_settings(paper).expect("save");
+    drop(s);
+    let s = Store::open(&path).expect("reopen");
+    assert_eq!(s.questionnaire_settings().expect("read"), paper);
+}
+
+#[test]
+fn answers_on_the_paper_scale_give_the_same_table_as_after_conversion_to_the_standard_scale() {
+    use fabco::tlx::analysis::workload_table;
+    let (_dir, _path, mut s, p1) = store_with_participant();
+    let mut ids = vec![p1];
+    for code in ["P2", "P3", "P4"] {
+        ids.push(
+            s.create_participant(&NewParticipant {
+                code: code.into(),
+                ..NewParticipant::default()
+            })
+            .expect("participant")
+            .id,
+        );
+    }
+    let settings = QuestionnaireSettings {
+        scale: TlxScale::Paper,
+        pairs_offered: true,
+    };
+    for (k, pid) in ids.iter().enumerate() {
+        for (c, base) in [(Condition::WithFeedback, 3u8), (Condition::WithoutFeedback, 9u8)] {
+            let q = s.open_questionnaire(*pid, c, settings, k as u64).expect("open");
+            for (j, sub) in Subscale::ALL.iter().enumerate() {
+                // Different patterns per condition, so that the paired differences vary.
+                let spread = if base == 3 {
+                    (k * 2 + j) % 7
+                } else {
+                    (k * 5 + j * 3) % 4
+                };
+                let position = (base + spread as u8).min(19);
+                s.answer_rating(q.id, *sub, position).expect("rating");
+            }
+            let q = s.questionnaire(q.id).expect("reload");
+            for (j, pair) in q.pairs.iter().enumerate() {
+                let side = if (j + k) % 3 == 0 { pair.left } else { pair.right };
+                s.answer_pair(q.id, j, side).expect("pair");
+            }
+            s.finish_questionnaire(q.id).expect("finish");
+        }
+    }
+    let all = s.questionnaires().expect("all");
+    let paper = workload_table(&all, TlxScale::Paper);
+    let standard = workload_table(&all, TlxScale::Standard);
+    let factor = 100.0 / 9.5;
+    for (p, st) in paper.iter().zip(&standard) {
+        assert_eq!(p.measure, st.measure);
+        assert_eq!((p.n_with, p.n_without), (4, 4));
+        for (a, b) in [
+            (p.with_feedback, st.with_feedback),
+            (p.without_feedback, st.without_feedback),
+        ] {
+            assert!(
+                (a.0 * factor - b.0).abs() < 1e-9 && (a.1 * factor - b.1).abs() < 1e-9,
+                "{p:?} {st:?}"
+            );
+        }
+        // Tests are scale-free: the same t, p and W+.
+        let (tp, ts) = (p.paired_t.expect("t"), st.paired_t.expect("t"));
+        assert!((tp.t - ts.t).abs() < 1e-9 && (tp.p_two_sided - ts.p_two_sided).abs() < 1e-9);
+        let (wp, ws) = (p.wilcoxon.expect("w"), st.wilcoxon.expect("w"));
+        assert!((wp.w_plus - ws.w_plus).abs() < 1e-9 && (wp.p_two_sided - ws.p_two_sided).abs() < 1e-12);
+    }
+}

@@ -241,6 +241,24 @@ mod tests {
     }
 
     #[test]
+    fn paired_t_test_of_four_participants_matches_the_closed_form_for_three_df() {
+        // d = -5, -2, -8, -1: mean -4, SD sqrt(10), t = -4 / (sqrt(10) / 2), df 3. For three
+        // degrees of freedom the t CDF has a closed form:
+        // F(t) = 1/2 + (u / (1 + u^2) + atan(u)) / pi with u = t / sqrt(3).
+        let r = paired_t_test(&[10.0, 20.0, 30.0, 40.0], &[15.0, 22.0, 38.0, 41.0]).expect("test");
+        let t = -4.0 / (10f64.sqrt() / 2.0);
+        assert!((r.t - t).abs() < 1e-12 && (r.df - 3.0).abs() < 1e-12, "{r:?}");
+        let u = t.abs() / 3f64.sqrt();
+        let cdf = 0.5 + (u / (1.0 + u * u) + u.atan()) / std::f64::consts::PI;
+        assert!(
+            (r.p_two_sided - 2.0 * (1.0 - cdf)).abs() < 1e-9,
+            "{r:?} vs {}",
+            2.0 * (1.0 - cdf)
+        );
+        assert!((r.p_two_sided - 0.0854).abs() < 1e-3);
+    }
+
+    #[test]
     fn wilcoxon_exact_p_values_match_hand_counts() {
         // Five positive differences: W+ = 15 is the most extreme of 32 sign patterns.
         let r = wilcoxon_signed_rank(&[1.0, 2.0, 3.0, 4.0, 5.0], &[0.0; 5]).expect("test");

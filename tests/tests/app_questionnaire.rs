@@ -15,6 +15,21 @@ use fabco_hw::BenchConfig;
 use fabco_learning::backend::BackendChoice;
 use fabco_tests::snapshot::assert_snapshot;
 
+/// A folder removed when dropped.
+struct FixedFolder(std::path::PathBuf);
+
+impl FixedFolder {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for FixedFolder {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 fn app(dir: &std::path::Path) -> (Harness<'static, FabcoApp>, i64) {
     let store_path = dir.join("study.sqlite3");
     let pid = Store::open(&store_path)
@@ -203,7 +218,11 @@ fn the_form_shows_answered_and_unanswered_items() {
 
 #[test]
 fn the_results_screen_shows_the_workload_table_and_exports_it() {
-    let dir = tempfile::tempdir().expect("tmp");
+    // A fixed folder name: the top bar shows the store's path (the snapshot below).
+    let fixed = std::env::temp_dir().join("fabco-app-results");
+    let _ = std::fs::remove_dir_all(&fixed);
+    std::fs::create_dir_all(&fixed).expect("folder");
+    let dir = FixedFolder(fixed);
     let store_path = dir.path().join("study.sqlite3");
     {
         let mut s = Store::open(&store_path).expect("store");
@@ -244,12 +263,24 @@ fn the_results_screen_shows_the_workload_table_and_exports_it() {
     let state = AppState::new(options).expect("state");
     let result = Arc::new(Mutex::new(None));
     let mut h = Harness::builder()
-        .with_size([1200.0, 1200.0])
+        .with_size([1150.0, 900.0])
+        .with_theme(egui::Theme::Light)
         .with_step_dt(0.05)
         .with_max_steps(20)
+        .wgpu()
         .build_eframe(move |cc| FabcoApp::new(cc, state, result));
     h.state_mut().show_screen(ScreenId::Results);
     h.run_steps(3);
+    let img = h.render().expect("render");
+    let (width, height) = (img.width(), img.height());
+    assert_snapshot(
+        "app_results",
+        &fabco_render::Image {
+            width,
+            height,
+            rgba: img.into_raw(),
+        },
+    );
     // With feedback 20 and 30 (mean 25), without 40 and 45 (mean 42.5), on the 0-100 scale.
     // Every subscale and raw TLX alike: 7 cells each (no weighted TLX without the pairs).
     assert_eq!(h.query_all_by_label_contains("25.00 ± 7.07 (n 2)").count(), 7);

@@ -12,7 +12,7 @@ use crate::tlx::score::{TlxScore, score};
 use crate::tlx::{Rating, Ratings, Subscale, TlxScale};
 
 /// How a questionnaire is given (a study setting, stored with every questionnaire).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct QuestionnaireSettings {
     /// The rating scale.
     pub scale: TlxScale,
@@ -102,7 +102,41 @@ fn invalid(what: &str, reason: impl Into<String>) -> StoreError {
     }
 }
 
+const SETTINGS_KEY: &str = "questionnaire";
+
 impl Store {
+    /// The study's setting for new questionnaires (the default until one is saved).
+    pub fn questionnaire_settings(&self) -> StoreResult<QuestionnaireSettings> {
+        let json: Option<String> = self
+            .conn
+            .query_row(
+                "SELECT value_json FROM study_settings WHERE key = ?1",
+                params![SETTINGS_KEY],
+                |r| r.get(0),
+            )
+            .optional()
+            .map_err(|e| self.err(e))?;
+        match json {
+            None => Ok(QuestionnaireSettings::default()),
+            Some(j) => serde_json::from_str(&j).map_err(|e| invalid("questionnaire settings", e.to_string())),
+        }
+    }
+
+    /// Save the study's setting for new questionnaires (questionnaires already started keep
+    /// the setting they were started with).
+    pub fn set_questionnaire_settings(&mut self, settings: QuestionnaireSettings) -> StoreResult<()> {
+        let json =
+            serde_json::to_string(&settings).map_err(|e| invalid("questionnaire settings", e.to_string()))?;
+        self.conn
+            .execute(
+                "INSERT INTO study_settings (key, value_json) VALUES (?1, ?2)
+                 ON CONFLICT (key) DO UPDATE SET value_json = excluded.value_json",
+                params![SETTINGS_KEY, json],
+            )
+            .map_err(|e| self.err(e))?;
+        Ok(())
+    }
+
     /// The newest version of the questionnaire of `participant_id` about `condition`, if any.
     pub fn latest_questionnaire(
         &self,

@@ -143,6 +143,12 @@ CREATE TABLE tlx_ratings (
     answered_at_unix_s REAL NOT NULL,
     PRIMARY KEY (questionnaire_id, subscale)
 ) WITHOUT ROWID;
+-- Study-wide settings as key and JSON value (e.g. `questionnaire`: the scale and whether the
+-- pairs are given for new questionnaires).
+CREATE TABLE study_settings (
+    key TEXT PRIMARY KEY,
+    value_json TEXT NOT NULL
+);
 CREATE TABLE tlx_pair_choices (
     questionnaire_id INTEGER NOT NULL REFERENCES questionnaires(id),
     pair_index INTEGER NOT NULL CHECK (pair_index BETWEEN 0 AND 14),

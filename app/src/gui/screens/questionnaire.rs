@@ -63,19 +63,28 @@ impl QuestionnaireScreen {
                 }
             }
         });
+        // The study's setting for new questionnaires lives in the store.
+        let saved = state.store.questionnaire_settings().unwrap_or_default();
+        let mut settings = saved;
         ui.horizontal(|ui| {
-            ui.label("Scale of a new questionnaire");
-            ui.radio_value(&mut self.settings.scale, TlxScale::Standard, "0-100 (steps of 5)");
+            ui.label("Study setting for new questionnaires:");
+            ui.radio_value(&mut settings.scale, TlxScale::Standard, "0-100 (steps of 5)");
             ui.radio_value(
-                &mut self.settings.scale,
+                &mut settings.scale,
                 TlxScale::Paper,
                 "0-9.5 (the paper, steps of 0.5)",
             );
             ui.checkbox(
-                &mut self.settings.pairs_offered,
+                &mut settings.pairs_offered,
                 "15 pairwise comparisons (weighted TLX)",
             );
         });
+        if settings != saved
+            && let Err(e) = state.store.set_questionnaire_settings(settings)
+        {
+            self.message = Some((true, e.to_string()));
+        }
+        self.settings = settings;
     }
 
     fn form_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState, q: &QuestionnaireRow) {
