@@ -86,6 +86,11 @@ fn the_whole_questionnaire_is_filled_from_the_keyboard_and_lands_in_the_store() 
     let (mut h, pid) = app(dir.path());
     tab_to(&mut h, "Open questionnaire");
     press(&mut h, Key::Enter);
+    // The 15 pairs are listed once each (numbered 1 to 15, no more).
+    for k in 1..=15 {
+        assert_eq!(h.query_all_by_label(&format!("{k}.")).count(), 1, "pair {k}");
+    }
+    assert!(h.query_by_label("16.").is_none());
     // Ratings: the top end, the bottom end, then one step right of the middle for the rest;
     // Frustration is left for later.
     for (k, s) in Subscale::ALL.iter().take(5).enumerate() {
