@@ -11,6 +11,7 @@ pub mod dynamics;
 pub mod error;
 pub mod evaluate;
 pub mod feasibility;
+pub mod fused_adam;
 pub mod idm_input;
 pub mod label_quality;
 pub mod mlp;

@@ -233,7 +233,7 @@ pub fn fit_weighted(
     device.seed(settings.seed);
     let ad = device.clone().autodiff();
     let mut model = config.init(&ad);
-    let mut optim = adam.init();
+    let mut optim = crate::fused_adam::adam_optimizer(adam, device);
     let mut rng = rand::rngs::StdRng::seed_from_u64(settings.seed ^ 0x5EED);
     let mut order: Vec<usize> = (0..train.len()).collect();
     let mut history = TrainHistory {

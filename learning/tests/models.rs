@@ -207,3 +207,57 @@ fn the_reparametrised_idm_beats_the_literal_one_on_the_same_data() {
         "fd-residual {residual} vs literal {literal}"
     );
 }
+
+#[test]
+fn the_fused_adam_follows_burns_adam_step_for_step() {
+    use burn::optim::{AdamConfig, decay::WeightDecayConfig};
+    use fabco_learning::fused_adam::FusedAdam;
+    use fabco_learning::train::{WeightedFit, fit_weighted};
+    let data = small_data(6);
+    let (tr, va) = data.split(0.34, 0).expect("split");
+    let mut norm = fabco_learning::dynamics::Normalization::fit(&tr).expect("norm");
+    norm.fd_residual = None;
+    let s_tr =
+        fabco_learning::dynamics::idm_samples(&tr, &norm, fabco_learning::IdmInput::Literal).expect("rows");
+    let s_va =
+        fabco_learning::dynamics::idm_samples(&va, &norm, fabco_learning::IdmInput::Literal).expect("rows");
+    let config = MlpConfig {
+        input_dim: 18,
+        hidden: vec![32, 16],
+        output_dim: 6,
+        sigmoid_output: true,
+    };
+    let mut settings = tiny_settings(3).train;
+    settings.batch_size = 32;
+    let b = cpu();
+    assert!(
+        b.device == Device::flex(),
+        "the CPU backend, where training fuses Adam"
+    );
+    let fused = AdamConfig::new();
+    assert!(
+        FusedAdam::from_config(&fused).is_some(),
+        "defaults take the fused path"
+    );
+    // A zero weight decay is the same update but sends training through burn's Adam.
+    let reference = AdamConfig::new().with_weight_decay(Some(WeightDecayConfig::new(0.0)));
+    assert!(FusedAdam::from_config(&reference).is_none());
+    let run = |adam: AdamConfig| {
+        let job = WeightedFit {
+            adam,
+            ..WeightedFit::new(&config, &s_tr, &s_va, &settings)
+        };
+        let (_, h) = fit_weighted(&job, &b.device, &mut |_| {}).expect("fit");
+        h.epochs.iter().map(|e| e.val_loss).collect::<Vec<_>>()
+    };
+    let a = run(fused);
+    let r = run(reference);
+    for (x, y) in a.iter().zip(&r) {
+        assert!(
+            (x - y).abs() < 1e-4 * y.abs().max(1e-3),
+            "fused {a:?} vs burn {r:?}"
+        );
+    }
+    // And it learns: the validation loss falls.
+    assert!(a[a.len() - 1] < a[0], "{a:?}");
+}
