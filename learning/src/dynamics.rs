@@ -449,7 +449,8 @@ impl DynamicsModel {
     }
 }
 
-fn to6(v: &[f64]) -> [f64; 6] {
+/// The first six values (NaN for missing ones).
+pub(crate) fn to6(v: &[f64]) -> [f64; 6] {
     std::array::from_fn(|k| v.get(k).copied().unwrap_or(f64::NAN))
 }
 

@@ -13,11 +13,12 @@
 //!   in speed), so a motion faster than the robot can follow still yields an action the robot
 //!   can send, and the FDM then says it does not get there.
 
+use fabco_hw::twist::clamp_norm;
 use fabco_hw::{POSE_DIM, Pose, Pose6, RobotTrajectory, Twist};
 use serde::{Deserialize, Serialize};
 
 use crate::data::{MinMax, Samples, pose_delta};
-use crate::dynamics::{NORMALIZATION_PADDING, Normalization};
+use crate::dynamics::{NORMALIZATION_PADDING, Normalization, to6};
 use crate::error::{LearningError, LearningResult};
 
 /// The IDM's representation (see the module documentation).
@@ -111,8 +112,9 @@ impl FdResidualStats {
                 let fd = finite_difference_twist(&t.poses[i], &t.poses[i + 1], control_period_secs)?;
                 let a = t.actions[i];
                 corrections.push(std::array::from_fn::<f64, 6, _>(|k| a[k] - fd[k]));
-                lin = lin.max(norm3(&a[..3]));
-                ang = ang.max(norm3(&a[3..]));
+                let t = Twist::from_array(a);
+                lin = lin.max(t.linear_mps.length());
+                ang = ang.max(t.angular_radps.length());
             }
         }
         let correction = MinMax::fit(corrections.iter().map(|c| c.as_slice()), 6, NORMALIZATION_PADDING)?;
@@ -122,18 +124,6 @@ impl FdResidualStats {
             max_linear_speed_mps: lin,
             max_angular_speed_radps: ang,
         })
-    }
-}
-
-fn norm3(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
-/// Scale `v` (3 values) down to length `max` when it is longer.
-fn clamp_norm(v: &mut [f64], max: f64) {
-    let n = norm3(v);
-    if n > max && n > 0.0 {
-        v.iter_mut().for_each(|x| *x *= max / n);
     }
 }
 
@@ -197,23 +187,16 @@ impl Normalization {
             IdmInput::FdResidual => {
                 let s = self.residual_stats()?;
                 let fd = finite_difference_twist(cur, next, s.control_period_secs)?;
-                let c = self.fd_residual_correction(y)?;
-                let mut a: [f64; 6] =
+                let c = to6(&s.correction.denormalize(y));
+                let a: [f64; 6] =
                     std::array::from_fn(|k| (fd[k] + c[k]).clamp(self.action.min[k], self.action.max[k]));
-                clamp_norm(&mut a[..3], s.max_linear_speed_mps);
-                clamp_norm(&mut a[3..], s.max_angular_speed_radps);
-                Ok(a)
+                let mut t = Twist::from_array(a);
+                t.linear_mps = clamp_norm(t.linear_mps, s.max_linear_speed_mps);
+                t.angular_radps = clamp_norm(t.angular_radps, s.max_angular_speed_radps);
+                Ok(t.to_array())
             }
         }
     }
-
-    fn fd_residual_correction(&self, y: &[f32]) -> LearningResult<[f64; 6]> {
-        Ok(to6(&self.residual_stats()?.correction.denormalize(y)))
-    }
-}
-
-fn to6(v: &[f64]) -> [f64; 6] {
-    std::array::from_fn(|k| v.get(k).copied().unwrap_or(f64::NAN))
 }
 
 /// IDM rows of trajectories in representation `input`: every step with a predecessor and a

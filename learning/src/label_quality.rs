@@ -7,12 +7,13 @@
 //! error, in mm/s and deg/s.
 
 use fabco_hw::sim::invert_plant;
-use fabco_hw::{BenchConfig, Demonstration, Pose, RobotTrajectory, TaskScene, Twist};
+use fabco_hw::{BenchConfig, Demonstration, RobotTrajectory, TaskScene};
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::DynamicsModel;
 use crate::error::LearningResult;
 use crate::feasibility::FeasibilityReport;
+use crate::idm_input::finite_difference_twist;
 
 /// A demonstration row is "near the vial" within this distance of the opening's centre, m.
 pub const NEAR_VIAL_M: f64 = 0.03;
@@ -116,9 +117,7 @@ pub fn demonstration_label_quality<'a>(
             if !r.valid.get(t).copied().unwrap_or(false) {
                 continue;
             }
-            let a = Pose::from_pose6(&d.interface[t])?;
-            let b = Pose::from_pose6(&d.interface[t + 1])?;
-            let fd = Twist::between(&a, &b, d.control_period_secs).to_array();
+            let fd = finite_difference_twist(&d.interface[t], &d.interface[t + 1], d.control_period_secs)?;
             let k = phases
                 .iter()
                 .position(|p| *p == phase(&scene, &d.pipette[t + 1]))

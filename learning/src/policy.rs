@@ -184,11 +184,11 @@ impl PolicyData {
                 out.states.push(d.state(t));
                 out.actions.push(match labels {
                     LabelSource::Idm => r.idm_actions[t],
-                    LabelSource::FiniteDifference => {
-                        let a = fabco_hw::Pose::from_pose6(&d.interface[t])?;
-                        let b = fabco_hw::Pose::from_pose6(&d.interface[t + 1])?;
-                        fabco_hw::Twist::between(&a, &b, d.control_period_secs).to_array()
-                    }
+                    LabelSource::FiniteDifference => crate::idm_input::finite_difference_twist(
+                        &d.interface[t],
+                        &d.interface[t + 1],
+                        d.control_period_secs,
+                    )?,
                 });
                 out.weights.push(if weighted { r.transition_w[t] } else { 1.0 });
                 out.demonstration.push(i);

@@ -4,49 +4,31 @@
 //! feasibility; a take tracking rejects offers only Redo. Snapshots (lavapipe) of the setup,
 //! demonstrate and feedback screens go through the project's one snapshot function.
 
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::OnceLock;
 
+mod app_common;
+
+use app_common::{FixedDir, snapshot};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use fabco::bench_session::Phase;
-use fabco::gui::{AppOptions, AppState, FabcoApp};
+use fabco::gui::{AppState, FabcoApp};
 use fabco::store::{AttemptStatus, Condition};
 use fabco_hw::BenchConfig;
-use fabco_learning::backend::BackendChoice;
 use fabco_tests::dynamics::small_dynamics;
-use fabco_tests::snapshot::assert_snapshot;
-
-/// A folder with a fixed name (the screens show paths, and the snapshots must not depend on
-/// a random temporary name), emptied when made and removed when dropped.
-struct FixedDir(std::path::PathBuf);
-
-impl FixedDir {
-    fn new(name: &str) -> Self {
-        let p = std::env::temp_dir().join(name);
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).expect("create test folder");
-        Self(p)
-    }
-}
-
-impl Drop for FixedDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// A small IDM/FDM saved once for every test of this file.
 fn models_dir() -> &'static std::path::Path {
     static DIR: OnceLock<FixedDir> = OnceLock::new();
-    &DIR.get_or_init(|| {
+    DIR.get_or_init(|| {
         let d = small_dynamics(150, 11);
         let dir = FixedDir::new("fabco-app-bench-models");
-        let models = dir.0.join("small");
+        let models = dir.path().join("small");
         d.idm.save(&models).expect("save idm");
         d.fdm.save(&models).expect("save fdm");
         dir
     })
-    .0
+    .path()
 }
 
 struct Bench {
@@ -57,44 +39,15 @@ struct Bench {
 /// The app on a fresh store in a folder named after the test (`name`).
 fn bench_app(name: &str, bench: BenchConfig) -> Bench {
     let dir = FixedDir::new(&format!("fabco-app-bench-{name}"));
-    let options = AppOptions {
-        store_path: dir.0.join("study.sqlite3"),
-        bench,
-        model_roots: vec![models_dir().to_path_buf()],
-        models_dir: dir.0.join("app-models"),
-        backend: BackendChoice::Cpu,
-        msaa: 1,
-        script: None,
-        frame_stats: false,
-    };
+    let options = app_common::options(dir.path(), bench, vec![models_dir().to_path_buf()]);
     let state = AppState::new(options).expect("app state");
-    let result = Arc::new(Mutex::new(None));
-    let harness = Harness::builder()
-        .with_size([960.0, 600.0])
-        .with_theme(egui::Theme::Light)
-        .with_step_dt(0.05)
-        .with_max_steps(20)
-        .wgpu()
-        .build_eframe(move |cc| FabcoApp::new(cc, state, result));
+    let harness = app_common::harness(state, [960.0, 600.0], true);
     Bench { harness, _dir: dir }
 }
 
 fn click(h: &mut Harness<'static, FabcoApp>, label: &str) {
     h.get_by_label(label).click();
     h.run_steps(3);
-}
-
-fn snapshot(h: &mut Harness<'static, FabcoApp>, name: &str) {
-    let img = h.render().expect("render");
-    let (width, height) = (img.width(), img.height());
-    assert_snapshot(
-        name,
-        &fabco_render::Image {
-            width,
-            height,
-            rgba: img.into_raw(),
-        },
-    );
 }
 
 /// Create the participant the form suggests (P1, played by the synthetic P1) and open

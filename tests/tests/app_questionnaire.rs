@@ -2,33 +2,17 @@
 //! arrows (and Home / End) to rate, Enter to pick a side of each pair and to submit. A submit
 //! with an item unanswered is refused with a message naming it; the answers are in the store.
 
-use std::sync::{Arc, Mutex};
+mod app_common;
 
+use app_common::{FixedDir, snapshot};
 use egui::Key;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use fabco::gui::screens::ScreenId;
-use fabco::gui::{AppOptions, AppState, FabcoApp};
+use fabco::gui::{AppState, FabcoApp};
 use fabco::store::{Condition, NewParticipant, QuestionnaireSettings, Store};
 use fabco::tlx::Subscale;
 use fabco_hw::BenchConfig;
-use fabco_learning::backend::BackendChoice;
-use fabco_tests::snapshot::assert_snapshot;
-
-/// A folder removed when dropped.
-struct FixedFolder(std::path::PathBuf);
-
-impl FixedFolder {
-    fn path(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl Drop for FixedFolder {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 fn app(dir: &std::path::Path) -> (Harness<'static, FabcoApp>, i64) {
     let store_path = dir.join("study.sqlite3");
@@ -40,24 +24,10 @@ fn app(dir: &std::path::Path) -> (Harness<'static, FabcoApp>, i64) {
         })
         .expect("participant")
         .id;
-    let options = AppOptions {
-        store_path,
-        bench: BenchConfig::default_sim(),
-        model_roots: vec![],
-        models_dir: dir.join("models"),
-        backend: BackendChoice::Cpu,
-        msaa: 1,
-        script: None,
-        frame_stats: false,
-    };
-    let mut state = AppState::new(options).expect("state");
+    let mut state =
+        AppState::new(app_common::options(dir, BenchConfig::default_sim(), vec![])).expect("state");
     state.tlx_request = Some((pid, Condition::WithFeedback));
-    let result = Arc::new(Mutex::new(None));
-    let mut h = Harness::builder()
-        .with_size([1000.0, 2400.0])
-        .with_step_dt(0.05)
-        .with_max_steps(20)
-        .build_eframe(move |cc| FabcoApp::new(cc, state, result));
+    let mut h = app_common::harness(state, [1000.0, 2400.0], false);
     h.state_mut().show_screen(ScreenId::Questionnaire);
     h.run_steps(3);
     (h, pid)
@@ -151,12 +121,8 @@ fn the_whole_questionnaire_is_filled_from_the_keyboard_and_lands_in_the_store() 
 
 #[test]
 fn the_form_shows_answered_and_unanswered_items() {
-    // A fixed folder name: the top bar shows the store's path, and the golden must not depend
-    // on a random one.
-    let dir = std::env::temp_dir().join("fabco-app-questionnaire-form");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("folder");
-    let store_path = dir.join("study.sqlite3");
+    let dir = FixedDir::new("fabco-app-questionnaire-form");
+    let store_path = dir.path().join("study.sqlite3");
     let (pid, qid) = {
         let mut s = Store::open(&store_path).expect("store");
         let pid = s
@@ -179,26 +145,14 @@ fn the_form_shows_answered_and_unanswered_items() {
             .expect("rating");
         (pid, q.id)
     };
-    let options = AppOptions {
-        store_path,
-        bench: BenchConfig::default_sim(),
-        model_roots: vec![],
-        models_dir: dir.join("models"),
-        backend: BackendChoice::Cpu,
-        msaa: 1,
-        script: None,
-        frame_stats: false,
-    };
-    let mut state = AppState::new(options).expect("state");
+    let mut state = AppState::new(app_common::options(
+        dir.path(),
+        BenchConfig::default_sim(),
+        vec![],
+    ))
+    .expect("state");
     state.tlx_request = Some((pid, Condition::WithoutFeedback));
-    let result = Arc::new(Mutex::new(None));
-    let mut h = Harness::builder()
-        .with_size([900.0, 820.0])
-        .with_theme(egui::Theme::Light)
-        .with_step_dt(0.05)
-        .with_max_steps(20)
-        .wgpu()
-        .build_eframe(move |cc| FabcoApp::new(cc, state, result));
+    let mut h = app_common::harness(state, [900.0, 820.0], true);
     h.state_mut().show_screen(ScreenId::Questionnaire);
     h.run_steps(3);
     h.get_by_label("Open questionnaire").click();
@@ -207,27 +161,12 @@ fn the_form_shows_answered_and_unanswered_items() {
         h.query_by_label_contains("next: Temporal demand").is_some(),
         "resumes at item 3 of {qid}"
     );
-    let img = h.render().expect("render");
-    let (width, height) = (img.width(), img.height());
-    assert_snapshot(
-        "app_questionnaire",
-        &fabco_render::Image {
-            width,
-            height,
-            rgba: img.into_raw(),
-        },
-    );
-    drop(h);
-    let _ = std::fs::remove_dir_all(&dir);
+    snapshot(&mut h, "app_questionnaire");
 }
 
 #[test]
 fn the_results_screen_shows_the_workload_table_and_exports_it() {
-    // A fixed folder name: the top bar shows the store's path (the snapshot below).
-    let fixed = std::env::temp_dir().join("fabco-app-results");
-    let _ = std::fs::remove_dir_all(&fixed);
-    std::fs::create_dir_all(&fixed).expect("folder");
-    let dir = FixedFolder(fixed);
+    let dir = FixedDir::new("fabco-app-results");
     let store_path = dir.path().join("study.sqlite3");
     {
         let mut s = Store::open(&store_path).expect("store");
@@ -255,37 +194,17 @@ fn the_results_screen_shows_the_workload_table_and_exports_it() {
             }
         }
     }
-    let options = AppOptions {
-        store_path,
-        bench: BenchConfig::default_sim(),
-        model_roots: vec![],
-        models_dir: dir.path().join("models"),
-        backend: BackendChoice::Cpu,
-        msaa: 1,
-        script: None,
-        frame_stats: false,
-    };
-    let state = AppState::new(options).expect("state");
-    let result = Arc::new(Mutex::new(None));
-    let mut h = Harness::builder()
-        .with_size([1150.0, 900.0])
-        .with_theme(egui::Theme::Light)
-        .with_step_dt(0.05)
-        .with_max_steps(20)
-        .wgpu()
-        .build_eframe(move |cc| FabcoApp::new(cc, state, result));
+    let state = AppState::new(app_common::options(
+        dir.path(),
+        BenchConfig::default_sim(),
+        vec![],
+    ))
+    .expect("state");
+    let mut h = app_common::harness(state, [1150.0, 900.0], true);
     h.state_mut().show_screen(ScreenId::Results);
     h.run_steps(3);
-    let img = h.render().expect("render");
-    let (width, height) = (img.width(), img.height());
-    assert_snapshot(
-        "app_results",
-        &fabco_render::Image {
-            width,
-            height,
-            rgba: img.into_raw(),
-        },
-    );
+    snapshot(&mut h, "app_results");
+
     // With feedback 20 and 30 (mean 25), without 40 and 45 (mean 42.5), on the 0-100 scale.
     // Every subscale and raw TLX alike: 7 cells each (no weighted TLX without the pairs).
     assert_eq!(h.query_all_by_label_contains("25.00 ± 7.07 (n 2)").count(), 7);

@@ -181,30 +181,10 @@ impl eframe::App for FabcoApp {
         let next = match self.screen {
             // Form screens sit on a central panel (the root ui has no background); the bench
             // screens lay out their own panels.
-            ScreenId::Setup => {
-                egui::CentralPanel::default()
-                    .show(ui, |ui| self.setup.ui(ui, frame, &mut self.state))
-                    .inner
-            }
-            ScreenId::Sessions => {
-                egui::CentralPanel::default()
-                    .show(ui, |ui| self.sessions.ui(ui, frame, &mut self.state))
-                    .inner
-            }
-            ScreenId::Questionnaire => {
-                egui::CentralPanel::default()
-                    .show(ui, |ui| self.questionnaire.ui(ui, frame, &mut self.state))
-                    .inner
-            }
-            ScreenId::Results => {
-                egui::CentralPanel::default()
-                    .show(ui, |ui| {
-                        egui::ScrollArea::vertical()
-                            .show(ui, |ui| self.results.ui(ui, frame, &mut self.state))
-                            .inner
-                    })
-                    .inner
-            }
+            ScreenId::Setup => form_screen(ui, frame, &mut self.setup, &mut self.state),
+            ScreenId::Sessions => form_screen(ui, frame, &mut self.sessions, &mut self.state),
+            ScreenId::Questionnaire => form_screen(ui, frame, &mut self.questionnaire, &mut self.state),
+            ScreenId::Results => form_screen(ui, frame, &mut self.results, &mut self.state),
             ScreenId::Bench if in_review => self.feedback.ui(ui, frame, &mut self.state),
             ScreenId::Bench => self.demonstrate.ui(ui, frame, &mut self.state),
         };
@@ -235,4 +215,16 @@ impl eframe::App for FabcoApp {
             println!("{}", s.summary());
         }
     }
+}
+
+/// A form screen on a central panel (the root ui has no background of its own).
+fn form_screen(
+    ui: &mut egui::Ui,
+    frame: &eframe::Frame,
+    screen: &mut dyn Screen,
+    state: &mut AppState,
+) -> Option<ScreenId> {
+    egui::CentralPanel::default()
+        .show(ui, |ui| screen.ui(ui, frame, state))
+        .inner
 }

@@ -217,6 +217,17 @@ impl Store {
         }
     }
 
+    /// Changes whenever the store's contents may have: a write through this connection or a
+    /// commit by another process. Screens that summarise the store recompute when it changes,
+    /// not every frame.
+    pub fn revision(&self) -> StoreResult<(u64, i64)> {
+        let other: i64 = self
+            .conn
+            .query_row("PRAGMA data_version", [], |r| r.get(0))
+            .map_err(|e| self.err(e))?;
+        Ok((self.conn.total_changes(), other))
+    }
+
     fn err(&self, e: rusqlite::Error) -> StoreError {
         classify(&self.path.display().to_string(), e)
     }

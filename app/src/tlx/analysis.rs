@@ -31,6 +31,17 @@ pub struct WorkloadRow {
     pub wilcoxon: Option<WilcoxonTest>,
 }
 
+impl WorkloadRow {
+    /// ((mean, SD), participants) with feedback (`true`) or without.
+    pub fn side(&self, with_feedback: bool) -> ((f64, f64), usize) {
+        if with_feedback {
+            (self.with_feedback, self.n_with)
+        } else {
+            (self.without_feedback, self.n_without)
+        }
+    }
+}
+
 /// The finished, newest questionnaire per (participant, condition) of `all`.
 pub fn newest_finished(all: &[QuestionnaireRow]) -> Vec<&QuestionnaireRow> {
     let mut out: Vec<&QuestionnaireRow> = Vec::new();
@@ -49,17 +60,23 @@ pub fn newest_finished(all: &[QuestionnaireRow]) -> Vec<&QuestionnaireRow> {
 
 /// The workload table from finished questionnaires, reported on `scale`.
 pub fn workload_table(all: &[QuestionnaireRow], scale: TlxScale) -> Vec<WorkloadRow> {
-    let finished = newest_finished(all);
-    // Per measure: participant -> value, for each condition.
-    let measure_of = |q: &QuestionnaireRow, m: usize| -> Option<f64> {
-        let ratings = q.ratings.complete().ok()?;
-        let on = |v: f64| v / q.settings.scale.max_value() * scale.max_value();
-        match m {
-            0..=5 => Some(ratings[m].value_on(scale)),
-            6 => q.score().ok().map(|s| on(s.raw)),
-            _ => q.score().ok().and_then(|s| s.weighted).map(on),
-        }
-    };
+    // Each finished questionnaire's eight measures on `scale`, scored once: the six ratings,
+    // raw TLX, weighted TLX (None without the pairs).
+    let measures: Vec<(&QuestionnaireRow, [Option<f64>; 8])> = newest_finished(all)
+        .into_iter()
+        .filter_map(|q| {
+            let ratings = q.ratings.complete().ok()?;
+            let score = q.score().ok();
+            let on = |v: f64| v / q.settings.scale.max_value() * scale.max_value();
+            let mut m = [None; 8];
+            for (k, r) in ratings.iter().enumerate() {
+                m[k] = Some(r.value_on(scale));
+            }
+            m[6] = score.map(|s| on(s.raw));
+            m[7] = score.and_then(|s| s.weighted).map(on);
+            Some((q, m))
+        })
+        .collect();
     let names: Vec<String> = Subscale::ALL
         .iter()
         .map(|s| s.label().to_owned())
@@ -70,10 +87,10 @@ pub fn workload_table(all: &[QuestionnaireRow], scale: TlxScale) -> Vec<Workload
         .enumerate()
         .map(|(m, measure)| {
             let values = |c: Condition| -> Vec<(i64, f64)> {
-                finished
+                measures
                     .iter()
-                    .filter(|q| q.condition == c)
-                    .filter_map(|q| measure_of(q, m).map(|v| (q.participant_id, v)))
+                    .filter(|(q, _)| q.condition == c)
+                    .filter_map(|(q, values)| values[m].map(|v| (q.participant_id, v)))
                     .collect()
             };
             let with = values(Condition::WithFeedback);
@@ -106,7 +123,7 @@ pub fn workload_markdown(rows: &[WorkloadRow], scale: TlxScale) -> String {
         scale.max_value()
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-    let ms = |(m, sd): (f64, f64), n: usize| {
+    let ms = |((m, sd), n): ((f64, f64), usize)| {
         if n == 0 {
             "-".to_owned()
         } else {
@@ -127,8 +144,8 @@ pub fn workload_markdown(rows: &[WorkloadRow], scale: TlxScale) -> String {
             s,
             "| {} | {} | {} | {t} | {pt} | {w} | {pw} |",
             r.measure,
-            ms(r.with_feedback, r.n_with),
-            ms(r.without_feedback, r.n_without)
+            ms(r.side(true)),
+            ms(r.side(false))
         );
     }
     s

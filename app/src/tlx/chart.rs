@@ -61,16 +61,12 @@ pub fn workload_chart(
             .axis_desc_style((FONT, 14))
             .draw()
             .map_err(|e| e.to_string())?;
-        for (offset, colour, name, pick) in [
+        for (offset, colour, name, with_feedback) in [
             (0.12, WITH_FEEDBACK, "with feedback", true),
             (0.52, WITHOUT_FEEDBACK, "without feedback", false),
         ] {
             let bars = rows.iter().enumerate().filter_map(|(k, r)| {
-                let ((mean, _), count) = if pick {
-                    (r.with_feedback, r.n_with)
-                } else {
-                    (r.without_feedback, r.n_without)
-                };
+                let ((mean, _), count) = r.side(with_feedback);
                 (count > 0 && mean.is_finite()).then(|| {
                     let x0 = k as f64 + offset;
                     Rectangle::new([(x0, 0.0), (x0 + 0.36, mean)], colour.filled())
@@ -82,11 +78,7 @@ pub fn workload_chart(
                 .label(name)
                 .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled()));
             let errors = rows.iter().enumerate().filter_map(|(k, r)| {
-                let ((mean, sd), count) = if pick {
-                    (r.with_feedback, r.n_with)
-                } else {
-                    (r.without_feedback, r.n_without)
-                };
+                let ((mean, sd), count) = r.side(with_feedback);
                 (count > 1 && sd.is_finite()).then(|| {
                     let x = k as f64 + offset + 0.18;
                     ErrorBar::new_vertical(

@@ -11,14 +11,17 @@ use crate::gui::state::AppState;
 use crate::store::{Condition, NextItem, QuestionnaireRow, QuestionnaireSettings};
 use crate::tlx::{Subscale, TlxScale};
 
-/// The questionnaire screen.
+/// The questionnaire screen. Messages go to the app's notice line ([`AppState::notify`]).
 #[derive(Debug, Default)]
 pub struct QuestionnaireScreen {
     participant_id: Option<i64>,
     condition: Option<Condition>,
-    settings: QuestionnaireSettings,
-    open: Option<i64>,
-    message: Option<(bool, String)>,
+    /// The study's setting for new questionnaires, read from the store once and written
+    /// through when changed.
+    settings: Option<QuestionnaireSettings>,
+    /// The open questionnaire as the store last returned it (every store operation returns the
+    /// updated row, so nothing is read back per frame).
+    open: Option<QuestionnaireRow>,
 }
 
 impl QuestionnaireScreen {
@@ -28,7 +31,6 @@ impl QuestionnaireScreen {
         self.participant_id = Some(participant_id);
         self.condition = Some(condition);
         self.open = None;
-        self.message = None;
     }
 
     fn chooser_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
@@ -64,7 +66,9 @@ impl QuestionnaireScreen {
             }
         });
         // The study's setting for new questionnaires lives in the store.
-        let saved = state.store.questionnaire_settings().unwrap_or_default();
+        let saved = *self
+            .settings
+            .get_or_insert_with(|| state.store.questionnaire_settings().unwrap_or_default());
         let mut settings = saved;
         ui.horizontal(|ui| {
             ui.label("Study setting for new questionnaires:");
@@ -79,12 +83,31 @@ impl QuestionnaireScreen {
                 "15 pairwise comparisons (weighted TLX)",
             );
         });
-        if settings != saved
-            && let Err(e) = state.store.set_questionnaire_settings(settings)
-        {
-            self.message = Some((true, e.to_string()));
+        if settings != saved {
+            match state.store.set_questionnaire_settings(settings) {
+                Ok(()) => self.settings = Some(settings),
+                Err(e) => state.notify(true, e.to_string()),
+            }
         }
-        self.settings = settings;
+    }
+
+    /// Keep the row a store operation returned, or show its error.
+    fn apply(
+        &mut self,
+        state: &mut AppState,
+        result: crate::store::StoreResult<QuestionnaireRow>,
+        done: Option<String>,
+    ) {
+        match result {
+            Ok(q) => {
+                self.open = Some(q);
+                match done {
+                    Some(text) => state.notify(false, text),
+                    None => state.notice = None,
+                }
+            }
+            Err(e) => state.notify(true, e.to_string()),
+        }
     }
 
     fn form_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState, q: &QuestionnaireRow) {
@@ -146,16 +169,12 @@ impl QuestionnaireScreen {
             });
         }
         if let Some((s, p)) = changed {
-            match state.store.answer_rating(q.id, s, p) {
-                Ok(_) => self.message = None,
-                Err(e) => self.message = Some((true, e.to_string())),
-            }
+            let r = state.store.answer_rating(q.id, s, p);
+            self.apply(state, r, None);
         }
         if let Some((k, side)) = chosen {
-            match state.store.answer_pair(q.id, k, side) {
-                Ok(_) => self.message = None,
-                Err(e) => self.message = Some((true, e.to_string())),
-            }
+            let r = state.store.answer_pair(q.id, k, side);
+            self.apply(state, r, None);
         }
         ui.add_space(8.0);
         if finished {
@@ -174,21 +193,18 @@ impl QuestionnaireScreen {
                 }
             }
             if ui.button("Revise (keeps this version)").clicked() {
-                match state.store.revise_questionnaire(q.id) {
-                    Ok(v) => {
-                        self.open = Some(v.id);
-                        self.message = Some((false, format!("version {} opened for editing", v.version)));
-                    }
-                    Err(e) => self.message = Some((true, e.to_string())),
-                }
+                let r = state.store.revise_questionnaire(q.id);
+                let text = r
+                    .as_ref()
+                    .ok()
+                    .map(|v| format!("version {} opened for editing", v.version));
+                self.apply(state, r, text);
             }
         } else {
             ui.horizontal(|ui| {
                 if ui.button("Submit").clicked() {
-                    match state.store.finish_questionnaire(q.id) {
-                        Ok(_) => self.message = Some((false, "questionnaire saved".into())),
-                        Err(e) => self.message = Some((true, e.to_string())),
-                    }
+                    let r = state.store.finish_questionnaire(q.id);
+                    self.apply(state, r, Some("questionnaire saved".into()));
                 }
                 match q.next_item() {
                     NextItem::Rating(s) => ui.label(format!("next: {}", s.label())),
@@ -213,34 +229,21 @@ impl Screen for QuestionnaireScreen {
             ui.label("Choose a participant and a condition.");
             return None;
         };
-        if self.open.is_none() {
-            if ui.button("Open questionnaire").clicked() {
-                let seed = rand::random::<u64>();
-                match state
-                    .store
-                    .open_questionnaire(pid, condition, self.settings, seed)
-                {
-                    Ok(q) => self.open = Some(q.id),
-                    Err(e) => self.message = Some((true, e.to_string())),
+        match self.open.clone() {
+            None => {
+                if ui.button("Open questionnaire").clicked() {
+                    let settings = self.settings.unwrap_or_default();
+                    let r = state
+                        .store
+                        .open_questionnaire(pid, condition, settings, rand::random::<u64>());
+                    self.apply(state, r, None);
                 }
             }
-        } else if let Some(id) = self.open {
-            match state.store.questionnaire(id) {
-                Ok(q) => {
-                    egui::ScrollArea::vertical()
-                        .auto_shrink([false, false])
-                        .show(ui, |ui| self.form_ui(ui, state, &q));
-                }
-                Err(e) => self.message = Some((true, e.to_string())),
+            Some(q) => {
+                egui::ScrollArea::vertical()
+                    .auto_shrink([false, false])
+                    .show(ui, |ui| self.form_ui(ui, state, &q));
             }
-        }
-        if let Some((is_error, text)) = &self.message {
-            let color = if *is_error {
-                ui.visuals().error_fg_color
-            } else {
-                ui.visuals().text_color()
-            };
-            ui.colored_label(color, text);
         }
         None
     }
