@@ -19,6 +19,7 @@ use fabco_hw::{BenchConfig, PoseTracker, RandomMotion, TaskScene, sim_bench};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::collect::collect_random_motion;
 use fabco_learning::dynamics::{DynamicsSettings, FdmTarget};
+use fabco_learning::keep_training;
 use fabco_learning::presets::PAPER_DYNAMICS_HIDDEN;
 use fabco_learning::{DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, TrainSettings};
 use fabco_render::{OffscreenTarget, OrbitCamera, RenderContext, Renderer, offscreen};
@@ -55,10 +56,10 @@ fn main() {
             idm_input: fabco_learning::IdmInput::FdResidual,
             control_period_secs: fabco_learning::dynamics::default_control_period_secs(),
         };
-        let idm =
-            DynamicsModel::train(DynamicsKind::Idm, &train, &val, &s(1), &cpu, &mut |_| {}).expect("idm");
-        let fdm =
-            DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &s(2), &cpu, &mut |_| {}).expect("fdm");
+        let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &s(1), &cpu, &mut keep_training)
+            .expect("idm");
+        let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &s(2), &cpu, &mut keep_training)
+            .expect("fdm");
         FeasibilityModel::new(idm, fdm, FeasibilitySettings::default()).expect("scorer")
     };
     // One synthetic take, its frames kept.

@@ -199,15 +199,17 @@ pub enum LabelsArg {
 /// `fabco app`.
 #[derive(Args, Debug, Default)]
 pub struct AppArgs {
-    /// Run a scripted session (accept-one, accept-one-without-feedback) and exit: 0 when
-    /// every step succeeded.
+    /// Run a scripted session and exit: 0 when every step succeeded. accept-one and
+    /// accept-one-without-feedback record and accept one synthetic demonstration;
+    /// train-<preset> (train-smoke, train-quick, ...) trains dynamics models from the Training
+    /// screen and holds it while the job trains.
     #[arg(long)]
     pub script: Option<String>,
-    /// How long the scripted session holds the feedback view, seconds.
+    /// How long the scripted session holds the feedback view (or the Training screen), seconds.
     #[arg(long, default_value_t = 2.0)]
     pub hold_feedback_secs: f64,
-    /// Print frame-time statistics (while the scripted session holds the feedback view, and
-    /// for the whole run) and the latency from a stop to the coloured path.
+    /// Print frame-time statistics (while the scripted session holds the feedback view or the
+    /// training screen, and for the whole run) and the latency from a stop to the coloured path.
     #[arg(long)]
     pub frame_stats: bool,
     /// Extra folders to search for IDM/FDM pairs (runs/ and the app's own models always).

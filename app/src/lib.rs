@@ -14,3 +14,4 @@ pub mod path_file;
 pub mod starter_models;
 pub mod store;
 pub mod tlx;
+pub mod training;

@@ -10,6 +10,7 @@ use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::collect::collect_random_motion;
 use fabco_learning::dynamics::{DynamicsSettings, FdmTarget};
+use fabco_learning::keep_training;
 use fabco_learning::presets::PAPER_DYNAMICS_HIDDEN;
 use fabco_learning::{DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, TrainSettings};
 
@@ -47,10 +48,24 @@ fn bench_feasibility(c: &mut Criterion) {
             idm_input: fabco_learning::IdmInput::FdResidual,
             control_period_secs: fabco_learning::dynamics::default_control_period_secs(),
         };
-        let idm = DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &cpu, &mut |_| {})
-            .expect("idm");
-        let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &settings(2), &cpu, &mut |_| {})
-            .expect("fdm");
+        let idm = DynamicsModel::train(
+            DynamicsKind::Idm,
+            &train,
+            &val,
+            &settings(1),
+            &cpu,
+            &mut keep_training,
+        )
+        .expect("idm");
+        let fdm = DynamicsModel::train(
+            DynamicsKind::Fdm,
+            &train,
+            &val,
+            &settings(2),
+            &cpu,
+            &mut keep_training,
+        )
+        .expect("fdm");
         let scorer = FeasibilityModel::new(idm, fdm, FeasibilitySettings::default()).expect("scorer");
         for (steps, seq) in [(50, &short), (500, &long)] {
             group.bench_with_input(BenchmarkId::new(name, steps), seq, |b, seq| {

@@ -11,6 +11,7 @@
 //! Compare with `scripts/bench_idm_torch.py` (the same steps and pass in PyTorch).
 
 use fabco_learning::backend::{self, BackendChoice, BackendKind};
+use fabco_learning::keep_training;
 use fabco_learning::policy::PAPER_POLICY_HIDDEN;
 use fabco_learning::presets::PAPER_DYNAMICS_HIDDEN;
 use fabco_learning::train::{TrainSettings, fit};
@@ -44,7 +45,7 @@ fn steps_per_sec(config: &MlpConfig, choice: BackendChoice, steps: usize, warmup
         &val,
         &settings,
         &selected.device,
-        &mut |_| {},
+        &mut keep_training,
     )
     .expect("warm-up");
     let data = random_samples(batch * steps, config.input_dim, config.output_dim, 2);
@@ -55,7 +56,7 @@ fn steps_per_sec(config: &MlpConfig, choice: BackendChoice, steps: usize, warmup
         &val,
         &settings,
         &selected.device,
-        &mut |_| {},
+        &mut keep_training,
     )
     .expect("train");
     (history.steps as f64 / history.wall_secs, selected.description)

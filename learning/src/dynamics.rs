@@ -21,7 +21,7 @@ use crate::error::{LearningError, LearningResult, io_err};
 pub use crate::idm_input::idm_samples;
 use crate::idm_input::{FdResidualStats, IdmInput};
 use crate::mlp::{Mlp, MlpConfig};
-use crate::train::{EpochReport, TrainHistory, TrainSettings, fit, mean_l1, predict};
+use crate::train::{EpochControl, EpochReport, TrainHistory, TrainSettings, fit, mean_l1, predict};
 
 /// Version of the metadata written beside a model record.
 pub const MODEL_FORMAT_VERSION: u32 = 1;
@@ -203,7 +203,7 @@ impl DynamicsModel {
         val: &[RobotTrajectory],
         settings: &DynamicsSettings,
         backend: &SelectedBackend,
-        on_epoch: &mut dyn FnMut(&EpochReport),
+        on_epoch: &mut dyn FnMut(&EpochReport) -> EpochControl,
     ) -> LearningResult<Self> {
         let mut normalization = Normalization::fit(train)?;
         if kind == DynamicsKind::Idm && settings.idm_input == IdmInput::FdResidual {

@@ -55,6 +55,14 @@ pub enum LearningError {
         /// Why.
         reason: String,
     },
+    /// The caller stopped a training (or a collection) before it finished.
+    #[error("cancelled after epoch {after_epoch} of {epochs}")]
+    Cancelled {
+        /// The last epoch that finished (0: before the first).
+        after_epoch: usize,
+        /// Of how many.
+        epochs: usize,
+    },
     /// The bench failed while collecting data.
     #[error(transparent)]
     Hw(#[from] fabco_hw::HwError),

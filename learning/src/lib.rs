@@ -34,4 +34,4 @@ pub use mlp::{Mlp, MlpConfig};
 pub use policy::{LabelSource, Method, Policy, PolicyData, PolicySettings};
 pub use presets::DynamicsPreset;
 pub use study::{StudyConfig, StudyPreset, StudyResults, run_study};
-pub use train::{EpochReport, LrSchedule, TrainHistory, TrainSettings};
+pub use train::{EpochControl, EpochReport, LrSchedule, TrainHistory, TrainSettings, keep_training};

@@ -10,6 +10,9 @@
 //! commands (the paper writes ReLU for its output layer; with [0, 1] targets the sigmoid is the
 //! bounded equivalent). Whatever it outputs still passes the safety layer on the arm.
 
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
 use burn::tensor::Device;
 use fabco_hw::Demonstration;
 use rand::SeedableRng;
@@ -19,10 +22,12 @@ use serde::{Deserialize, Serialize};
 use crate::backend::SelectedBackend;
 use crate::data::{MinMax, Samples};
 use crate::dynamics::NORMALIZATION_PADDING;
-use crate::error::{LearningError, LearningResult};
+use crate::error::{LearningError, LearningResult, io_err};
 use crate::feasibility::FeasibilityReport;
 use crate::mlp::{Mlp, MlpConfig};
-use crate::train::{EpochReport, TrainHistory, TrainSettings, WeightedFit, fit_weighted, predict};
+use crate::train::{
+    EpochControl, EpochReport, TrainHistory, TrainSettings, WeightedFit, fit_weighted, predict,
+};
 
 /// Width of the policy state: interface pose + pipette pose.
 pub const STATE_DIM: usize = 12;
@@ -227,6 +232,11 @@ pub struct PolicyMeta {
     pub demonstrations: [usize; 2],
 }
 
+/// The record and metadata files of a policy saved in `dir`.
+pub fn policy_paths(dir: &Path) -> (PathBuf, PathBuf) {
+    (dir.join("policy.bpk"), dir.join("policy.json"))
+}
+
 /// A trained policy.
 #[derive(Debug, Clone)]
 pub struct Policy {
@@ -244,7 +254,7 @@ impl Policy {
         settings: &PolicySettings,
         action_norm: &MinMax,
         backend: &SelectedBackend,
-        on_epoch: &mut dyn FnMut(&EpochReport),
+        on_epoch: &mut dyn FnMut(&EpochReport) -> EpochControl,
     ) -> LearningResult<Self> {
         let mut ids = data.demonstration.clone();
         ids.sort_unstable();
@@ -311,6 +321,56 @@ impl Policy {
             },
             net,
             device: backend.device.clone(),
+        })
+    }
+
+    /// Save as `<dir>/policy.bpk` (burnpack record) and `<dir>/policy.json` (metadata).
+    pub fn save(&self, dir: &Path) -> LearningResult<()> {
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let (record, meta) = policy_paths(dir);
+        self.net
+            .clone()
+            .save_file(&record)
+            .map_err(|e| LearningError::Model {
+                path: record.display().to_string(),
+                reason: e.to_string(),
+            })?;
+        let json = serde_json::to_string_pretty(&self.meta).map_err(|e| LearningError::Model {
+            path: meta.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        std::fs::write(&meta, json).map_err(io_err(&meta))
+    }
+
+    /// Load a policy saved by [`Policy::save`]; a missing, corrupt or mismatched file is an
+    /// error naming it.
+    pub fn load(dir: &Path, device: &Device) -> LearningResult<Self> {
+        let (record, meta_path) = policy_paths(dir);
+        let model_err = |path: &Path, reason: String| LearningError::Model {
+            path: path.display().to_string(),
+            reason,
+        };
+        let text = std::fs::read_to_string(&meta_path).map_err(io_err(&meta_path))?;
+        let meta: PolicyMeta =
+            serde_json::from_str(&text).map_err(|e| model_err(&meta_path, e.to_string()))?;
+        if meta.mlp.input_dim != STATE_DIM || meta.mlp.output_dim != 6 {
+            return Err(model_err(
+                &meta_path,
+                format!(
+                    "network {}->{} is not a policy (12->6)",
+                    meta.mlp.input_dim, meta.mlp.output_dim
+                ),
+            ));
+        }
+        let net = meta
+            .mlp
+            .init(device)
+            .try_load_file(&record)
+            .map_err(|e| model_err(&record, e.to_string()))?;
+        Ok(Self {
+            meta,
+            net,
+            device: device.clone(),
         })
     }
 

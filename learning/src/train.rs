@@ -88,6 +88,9 @@ impl TrainSettings {
     }
 }
 
+/// Held while a fit seeds the device and draws its initial weights.
+static INIT_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// One epoch's numbers.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpochReport {
@@ -101,6 +104,15 @@ pub struct EpochReport {
     pub val_loss: f64,
     /// True when this epoch is the best so far (and so the kept checkpoint).
     pub is_best: bool,
+}
+
+/// What an epoch callback tells the training loop: go on, or stop after this epoch (the fit
+/// then returns [`LearningError::Cancelled`] and no model).
+pub type EpochControl = std::ops::ControlFlow<()>;
+
+/// An epoch callback that watches nothing and never stops the training.
+pub fn keep_training(_: &EpochReport) -> EpochControl {
+    EpochControl::Continue(())
 }
 
 /// What training did.
@@ -127,7 +139,7 @@ pub fn fit(
     val: &Samples,
     settings: &TrainSettings,
     device: &Device,
-    on_epoch: &mut dyn FnMut(&EpochReport),
+    on_epoch: &mut dyn FnMut(&EpochReport) -> EpochControl,
 ) -> LearningResult<(Mlp, TrainHistory)> {
     let job = WeightedFit {
         train_weights,
@@ -202,11 +214,12 @@ impl<'a> WeightedFit<'a> {
 
 /// [`fit`] with validation weights as well: the kept checkpoint has the lowest weighted
 /// validation L1, `sum(w * mean_dims |pred - y|) / sum(w)` (the weighted methods of the paper
-/// select their checkpoint on the loss they optimise).
+/// select their checkpoint on the loss they optimise). `on_epoch` sees every epoch and may stop
+/// the training (a cancel): then the result is [`LearningError::Cancelled`].
 pub fn fit_weighted(
     job: &WeightedFit<'_>,
     device: &Device,
-    on_epoch: &mut dyn FnMut(&EpochReport),
+    on_epoch: &mut dyn FnMut(&EpochReport) -> EpochControl,
 ) -> LearningResult<(Mlp, TrainHistory)> {
     let WeightedFit {
         config,
@@ -230,9 +243,21 @@ pub fn fit_weighted(
     }
     check_weights(train_weights, train.len(), "training")?;
     let start = std::time::Instant::now();
-    device.seed(settings.seed);
     let ad = device.clone().autodiff();
-    let mut model = config.init(&ad);
+    let mut model = {
+        // The device's random generator is shared by every thread of the process: seed and
+        // draw the initial weights under one lock so that fits running side by side (the app's
+        // training thread, parallel tests) each get the initialisation of their own seed.
+        // burn draws a parameter's values when it is first used, so one forward pass here
+        // makes every layer draw its values inside the lock.
+        let _init = INIT_LOCK
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        device.seed(settings.seed);
+        let model = config.init(&ad);
+        let _ = model.forward(Tensor::<2>::zeros([1, config.input_dim], &ad));
+        model
+    };
     let mut optim = crate::fused_adam::adam_optimizer(adam, device);
     let mut rng = rand::rngs::StdRng::seed_from_u64(settings.seed ^ 0x5EED);
     let mut order: Vec<usize> = (0..train.len()).collect();
@@ -291,8 +316,14 @@ pub fn fit_weighted(
             val_loss,
             is_best,
         };
-        on_epoch(&report);
+        let control = on_epoch(&report);
         history.epochs.push(report);
+        if control.is_break() {
+            return Err(LearningError::Cancelled {
+                after_epoch: epoch,
+                epochs: settings.epochs,
+            });
+        }
     }
     history.wall_secs = start.elapsed().as_secs_f64();
     Ok((best, history))

@@ -4,6 +4,7 @@ use burn::tensor::Device;
 use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
 use fabco_learning::backend::{self, BackendChoice, BackendKind};
 use fabco_learning::dynamics::{DynamicsSettings, FdmTarget, model_paths};
+use fabco_learning::keep_training;
 use fabco_learning::train::{TrainSettings, fit};
 use fabco_learning::{DynamicsKind, DynamicsModel, MlpConfig, RobotDataset, Samples};
 
@@ -41,7 +42,8 @@ fn save_and_load_give_the_same_predictions() {
     let b = cpu();
     let dir = tempfile::tempdir().expect("tmp");
     for kind in [DynamicsKind::Idm, DynamicsKind::Fdm] {
-        let m = DynamicsModel::train(kind, &tr, &va, &tiny_settings(2), &b, &mut |_| {}).expect("train");
+        let m =
+            DynamicsModel::train(kind, &tr, &va, &tiny_settings(2), &b, &mut keep_training).expect("train");
         m.save(dir.path()).expect("save");
         let back = DynamicsModel::load(dir.path(), kind, &b.device).expect("load");
         assert_eq!(back.meta, m.meta);
@@ -57,8 +59,15 @@ fn loading_bad_models_is_a_clear_error() {
     let (tr, va) = data.split(0.25, 0).expect("split");
     let b = cpu();
     let dir = tempfile::tempdir().expect("tmp");
-    let m =
-        DynamicsModel::train(DynamicsKind::Idm, &tr, &va, &tiny_settings(1), &b, &mut |_| {}).expect("train");
+    let m = DynamicsModel::train(
+        DynamicsKind::Idm,
+        &tr,
+        &va,
+        &tiny_settings(1),
+        &b,
+        &mut keep_training,
+    )
+    .expect("train");
     m.save(dir.path()).expect("save");
     let (record, meta) = model_paths(dir.path(), DynamicsKind::Idm);
 
@@ -101,9 +110,17 @@ fn wrong_dimensions_are_rejected() {
     s.inputs = vec![0.0; 6];
     s.targets = vec![0.0; 4];
     let settings = tiny_settings(1).train;
-    let e = fit(&config, &s, None, &s, &settings, &Device::flex(), &mut |_| {})
-        .unwrap_err()
-        .to_string();
+    let e = fit(
+        &config,
+        &s,
+        None,
+        &s,
+        &settings,
+        &Device::flex(),
+        &mut keep_training,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("expected 4, got 3"), "{e}");
 }
 
@@ -123,7 +140,16 @@ fn all_ones_weights_train_exactly_like_no_weights() {
     }
     let settings = tiny_settings(3).train;
     let ones = vec![1.0_f32; s.len()];
-    let (_, a) = fit(&config, &s, None, &s, &settings, &Device::flex(), &mut |_| {}).expect("fit");
+    let (_, a) = fit(
+        &config,
+        &s,
+        None,
+        &s,
+        &settings,
+        &Device::flex(),
+        &mut keep_training,
+    )
+    .expect("fit");
     let (_, b) = fit(
         &config,
         &s,
@@ -131,7 +157,7 @@ fn all_ones_weights_train_exactly_like_no_weights() {
         &s,
         &settings,
         &Device::flex(),
-        &mut |_| {},
+        &mut keep_training,
     )
     .expect("fit");
     for (x, y) in a.epochs.iter().zip(&b.epochs) {
@@ -158,7 +184,7 @@ fn wgpu_backend_trains_and_matches_cpu() {
     let mut settings = tiny_settings(1);
     settings.hidden = vec![8];
     settings.train.batch_size = 128;
-    let m = DynamicsModel::train(DynamicsKind::Fdm, &tr, &va, &settings, &gpu, &mut |_| {})
+    let m = DynamicsModel::train(DynamicsKind::Fdm, &tr, &va, &settings, &gpu, &mut keep_training)
         .expect("train on wgpu");
     assert!(m.meta.history.best_val_loss.is_finite());
     let dir = tempfile::tempdir().expect("tmp");
@@ -181,7 +207,8 @@ fn idm_linear_mae_mmps(input: fabco_learning::IdmInput, data: &RobotDataset) -> 
     let mut settings = tiny_settings(8);
     settings.hidden = vec![64, 64];
     settings.idm_input = input;
-    let m = DynamicsModel::train(DynamicsKind::Idm, &tr, &va, &settings, &cpu(), &mut |_| {}).expect("train");
+    let m = DynamicsModel::train(DynamicsKind::Idm, &tr, &va, &settings, &cpu(), &mut keep_training)
+        .expect("train");
     let mae = m.evaluate(&va).expect("eval").mae_mm_deg();
     (mae[0] + mae[1] + mae[2]) / 3.0
 }
@@ -247,7 +274,7 @@ fn the_fused_adam_follows_burns_adam_step_for_step() {
             adam,
             ..WeightedFit::new(&config, &s_tr, &s_va, &settings)
         };
-        let (_, h) = fit_weighted(&job, &b.device, &mut |_| {}).expect("fit");
+        let (_, h) = fit_weighted(&job, &b.device, &mut keep_training).expect("fit");
         h.epochs.iter().map(|e| e.val_loss).collect::<Vec<_>>()
     };
     let a = run(fused);
@@ -260,4 +287,42 @@ fn the_fused_adam_follows_burns_adam_step_for_step() {
     }
     // And it learns: the validation loss falls.
     assert!(a[a.len() - 1] < a[0], "{a:?}");
+}
+
+#[test]
+fn an_epoch_callback_that_stops_ends_the_fit_after_that_epoch_with_no_model() {
+    let config = MlpConfig {
+        input_dim: 3,
+        hidden: vec![8],
+        output_dim: 2,
+        sigmoid_output: true,
+    };
+    let mut s = Samples::new(3, 2);
+    for i in 0..64 {
+        let x = i as f32 / 64.0;
+        s.inputs.extend([x, 1.0 - x, x * x]);
+        s.targets.extend([0.5 * x + 0.2, 0.8 - 0.3 * x]);
+    }
+    let settings = tiny_settings(10).train;
+    let mut seen = Vec::new();
+    let e = fit(&config, &s, None, &s, &settings, &Device::flex(), &mut |r| {
+        seen.push(r.epoch);
+        if r.epoch == 3 {
+            fabco_learning::EpochControl::Break(())
+        } else {
+            fabco_learning::EpochControl::Continue(())
+        }
+    })
+    .unwrap_err();
+    assert_eq!(seen, vec![1, 2, 3]);
+    assert!(
+        matches!(
+            e,
+            fabco_learning::LearningError::Cancelled {
+                after_epoch: 3,
+                epochs: 10
+            }
+        ),
+        "{e}"
+    );
 }

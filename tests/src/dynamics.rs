@@ -5,6 +5,7 @@ use fabco_hw::{BenchConfig, RandomMotion, RobotTrajectory, sim_bench};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::collect::collect_random_motion;
 use fabco_learning::dynamics::{DynamicsSettings, FdmTarget};
+use fabco_learning::keep_training;
 use fabco_learning::{DynamicsKind, DynamicsModel, TrainSettings};
 
 /// Models trained on the default simulated bench, with the held-out trajectories.
@@ -46,9 +47,23 @@ pub fn small_dynamics(trajectories: usize, seed: u64) -> SmallDynamics {
         idm_input: fabco_learning::IdmInput::FdResidual,
         control_period_secs: fabco_learning::dynamics::default_control_period_secs(),
     };
-    let idm =
-        DynamicsModel::train(DynamicsKind::Idm, &train, &val, &settings(1), &b, &mut |_| {}).expect("idm");
-    let fdm =
-        DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &settings(2), &b, &mut |_| {}).expect("fdm");
+    let idm = DynamicsModel::train(
+        DynamicsKind::Idm,
+        &train,
+        &val,
+        &settings(1),
+        &b,
+        &mut keep_training,
+    )
+    .expect("idm");
+    let fdm = DynamicsModel::train(
+        DynamicsKind::Fdm,
+        &train,
+        &val,
+        &settings(2),
+        &b,
+        &mut keep_training,
+    )
+    .expect("fdm");
     SmallDynamics { idm, fdm, val }
 }

@@ -8,6 +8,7 @@ use fabco_hw::sim::{MotionSource, Participant, ParticipantConfig, SimTracker, ca
 use fabco_hw::{BenchConfig, HwError, Outcome, Pose, PoseLimits, RobotTrajectory, TaskScene};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::feasibility::FeasibilityReport;
+use fabco_learning::keep_training;
 use fabco_learning::label_quality;
 use fabco_learning::train::{WeightedFit, fit, fit_weighted, weighted_l1_of};
 use fabco_learning::{
@@ -232,13 +233,13 @@ fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
     };
     let dev = burn::tensor::Device::flex();
     let ones = vec![1.0_f32; s.len()];
-    let (_, a) = fit(&config, &s, None, &s, &settings, &dev, &mut |_| {}).expect("fit");
+    let (_, a) = fit(&config, &s, None, &s, &settings, &dev, &mut keep_training).expect("fit");
     let unit = WeightedFit {
         train_weights: Some(&ones),
         val_weights: Some(&ones),
         ..WeightedFit::new(&config, &s, &s, &settings)
     };
-    let (_, b) = fit_weighted(&unit, &dev, &mut |_| {}).expect("fit");
+    let (_, b) = fit_weighted(&unit, &dev, &mut keep_training).expect("fit");
     for (x, y) in a.epochs.iter().zip(&b.epochs) {
         assert!((x.train_loss - y.train_loss).abs() < 1e-6, "{x:?} vs {y:?}");
         assert!((x.val_loss - y.val_loss).abs() < 1e-6, "{x:?} vs {y:?}");
@@ -256,7 +257,7 @@ fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
                 ..WeightedFit::new(&config, &s, &s, &settings)
             },
             &dev,
-            &mut |_| {}
+            &mut keep_training
         )
         .is_err()
     );
@@ -320,7 +321,8 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
     };
     let b = backend::select(BackendChoice::Cpu).expect("cpu");
     let norm = t.scorer.idm().meta.normalization.action.clone();
-    let mut policy = Policy::train(&data, Method::Fabco, &settings, &norm, &b, &mut |_| {}).expect("train");
+    let mut policy =
+        Policy::train(&data, Method::Fabco, &settings, &norm, &b, &mut keep_training).expect("train");
     let h = &policy.meta.history;
     assert!(
         h.epochs.last().expect("epochs").train_loss < h.epochs[0].train_loss,

@@ -54,6 +54,7 @@ pub fn run(bench: &BenchConfig, a: &TrainArgs, choice: BackendChoice) -> Result<
                 r.val_loss,
                 if r.is_best { " *" } else { "" }
             ));
+            fabco_learning::EpochControl::Continue(())
         };
         let model = DynamicsModel::train(kind, &train, &val, &settings, &selected, &mut on_epoch)?;
         bar.finish();

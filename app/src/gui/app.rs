@@ -6,7 +6,7 @@ use std::sync::{Arc, Mutex};
 use super::frame_stats::FrameStats;
 use super::screens::{
     DemonstrateScreen, FeedbackScreen, QuestionnaireScreen, ResultsScreen, Screen, ScreenId, SessionsScreen,
-    SetupScreen,
+    SetupScreen, TrainingScreen,
 };
 use super::script::{ScriptOutcome, ScriptRunner};
 use super::state::AppState;
@@ -24,6 +24,7 @@ pub struct FabcoApp {
     demonstrate: DemonstrateScreen,
     feedback: FeedbackScreen,
     sessions: SessionsScreen,
+    training: TrainingScreen,
     questionnaire: QuestionnaireScreen,
     results: ResultsScreen,
     script: Option<ScriptRunner>,
@@ -54,6 +55,7 @@ impl FabcoApp {
             demonstrate: DemonstrateScreen::default(),
             feedback: FeedbackScreen::default(),
             sessions: SessionsScreen,
+            training: TrainingScreen::default(),
             questionnaire: QuestionnaireScreen::default(),
             results: ResultsScreen::default(),
             script,
@@ -82,6 +84,7 @@ impl FabcoApp {
                     (ScreenId::Setup, self.setup.title()),
                     (ScreenId::Bench, "Bench"),
                     (ScreenId::Sessions, self.sessions.title()),
+                    (ScreenId::Training, self.training.title()),
                     (ScreenId::Questionnaire, self.questionnaire.title()),
                     (ScreenId::Results, self.results.title()),
                 ] {
@@ -163,8 +166,12 @@ impl FabcoApp {
 impl eframe::App for FabcoApp {
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
         self.run_script(ctx);
-        if self.script.is_some() && self.state.session.is_some() {
-            self.screen = ScreenId::Bench;
+        if let Some(runner) = &self.script {
+            if runner.is_training() {
+                self.screen = ScreenId::Training;
+            } else if self.state.session.is_some() {
+                self.screen = ScreenId::Bench;
+            }
         }
     }
 
@@ -183,6 +190,7 @@ impl eframe::App for FabcoApp {
             // screens lay out their own panels.
             ScreenId::Setup => form_screen(ui, frame, &mut self.setup, &mut self.state),
             ScreenId::Sessions => form_screen(ui, frame, &mut self.sessions, &mut self.state),
+            ScreenId::Training => form_screen(ui, frame, &mut self.training, &mut self.state),
             ScreenId::Questionnaire => form_screen(ui, frame, &mut self.questionnaire, &mut self.state),
             ScreenId::Results => form_screen(ui, frame, &mut self.results, &mut self.state),
             ScreenId::Bench if in_review => self.feedback.ui(ui, frame, &mut self.state),

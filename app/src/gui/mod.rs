@@ -5,6 +5,7 @@
 pub mod app;
 pub mod colour_bar;
 pub mod frame_stats;
+pub mod loss_plot;
 pub mod rating_scale;
 pub mod scene_view;
 pub mod screens;

@@ -1,7 +1,9 @@
 //! A scripted session: the app drives itself through the bench workflow with the same
 //! operations the buttons call (setup → one synthetic demonstration → accept → quit), for
 //! the real-window smoke test, screenshots and frame-time measurements. `fabco app --script
-//! accept-one` runs it; the app exits 0 when every step succeeded.
+//! accept-one` runs it; the app exits 0 when every step succeeded. `--script train-<preset>`
+//! starts a dynamics training from the Training screen and holds that screen while it trains
+//! (the frame-time measurement beside a training, and the kill-mid-training test).
 
 use std::time::{Duration, Instant};
 
@@ -11,6 +13,8 @@ use super::frame_stats::FrameStats;
 use super::state::{AppState, SourceChoice};
 use crate::bench_session::Phase;
 use crate::store::{Condition, NewParticipant};
+use crate::training::JobEnd;
+use crate::training::dynamics::DynamicsJobSettings;
 
 /// One step of a script.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,6 +35,12 @@ pub enum ScriptStep {
     Accept,
     /// Check the store holds it, then close the window.
     Quit,
+    /// Start a dynamics training job with the script's preset (the Training screen's button).
+    StartTraining,
+    /// Hold the Training screen while the job trains, for the hold time or until it ends.
+    HoldTraining,
+    /// Check the store records the job with its epochs, then close the window.
+    QuitTraining,
 }
 
 /// A script and its settings.
@@ -42,17 +52,29 @@ pub struct Script {
     pub condition: Condition,
     /// Which shipped synthetic participant plays (0-based).
     pub profile: usize,
-    /// How long to hold the feedback view, seconds.
+    /// How long to hold the feedback view (or the Training screen), seconds.
     pub hold_feedback_secs: f64,
+    /// The dynamics preset a training script trains.
+    pub training_preset: Option<String>,
 }
 
-/// Names accepted by [`Script::by_name`].
-pub const SCRIPT_NAMES: [&str; 2] = ["accept-one", "accept-one-without-feedback"];
+/// Names accepted by [`Script::by_name`] (and `train-<preset>` for every dynamics preset).
+pub const SCRIPT_NAMES: [&str; 3] = ["accept-one", "accept-one-without-feedback", "train-<preset>"];
 
 impl Script {
     /// A named script.
     pub fn by_name(name: &str, hold_feedback_secs: f64) -> Option<Self> {
         use ScriptStep as S;
+        if let Some(preset) = name.strip_prefix("train-") {
+            fabco_learning::DynamicsPreset::by_name(preset).ok()?;
+            return Some(Self {
+                steps: vec![S::StartTraining, S::HoldTraining, S::QuitTraining],
+                condition: Condition::WithFeedback,
+                profile: 1,
+                hold_feedback_secs,
+                training_preset: Some(preset.to_owned()),
+            });
+        }
         let condition = match name {
             "accept-one" => Condition::WithFeedback,
             "accept-one-without-feedback" => Condition::WithoutFeedback,
@@ -72,7 +94,13 @@ impl Script {
             condition,
             profile: 1,
             hold_feedback_secs,
+            training_preset: None,
         })
+    }
+
+    /// True for a training script (the app shows the Training screen).
+    pub fn is_training(&self) -> bool {
+        self.training_preset.is_some()
     }
 }
 
@@ -95,7 +123,8 @@ pub struct ScriptRunner {
     step_began: Instant,
     participant_id: Option<i64>,
     saved_id: Option<i64>,
-    /// Frame times while holding the feedback view (printed with `--frame-stats`).
+    /// Frame times while holding the feedback view or the Training screen (printed with
+    /// `--frame-stats`).
     pub hold_stats: FrameStats,
 }
 
@@ -103,6 +132,7 @@ fn timeout(step: ScriptStep) -> Duration {
     Duration::from_secs(match step {
         ScriptStep::EnsureModels => 900,
         ScriptStep::AwaitFeedback => 120,
+        ScriptStep::HoldTraining => 3600,
         _ => 30,
     })
 }
@@ -110,14 +140,24 @@ fn timeout(step: ScriptStep) -> Duration {
 impl ScriptRunner {
     /// Run `script`.
     pub fn new(script: Script) -> Self {
+        let hold = if script.is_training() {
+            "Training screen while the job trains"
+        } else {
+            "feedback view auto-rotating"
+        };
         Self {
             script,
             index: 0,
             step_began: Instant::now(),
             participant_id: None,
             saved_id: None,
-            hold_stats: FrameStats::start("feedback view auto-rotating"),
+            hold_stats: FrameStats::start(hold),
         }
+    }
+
+    /// True when the script trains (the app shows the Training screen).
+    pub fn is_training(&self) -> bool {
+        self.script.is_training()
     }
 
     /// The step running now.
@@ -162,16 +202,19 @@ impl ScriptRunner {
         use ScriptStep as S;
         match step {
             S::EnsureModels => {
-                state.poll_starter();
+                state.poll_training();
                 if state.selected_model.is_some() {
                     return Ok(true);
                 }
-                if state.starter.is_none() {
-                    let c = ctx.clone();
-                    state.start_starter_training(move || c.request_repaint())?;
-                }
-                if let Some(Err(why)) = state.starter.as_ref().and_then(|s| s.finished.clone()) {
-                    anyhow::bail!("{why}");
+                match state.training.as_ref().map(|j| j.ended.clone()) {
+                    None => {
+                        let c = ctx.clone();
+                        state.start_starter_training(move || c.request_repaint())?;
+                    }
+                    Some(Some(JobEnd::Failed(why) | JobEnd::Cancelled(why))) => {
+                        anyhow::bail!("{why}")
+                    }
+                    Some(_) => {}
                 }
                 Ok(false)
             }
@@ -241,6 +284,47 @@ impl ScriptRunner {
                     stored.steps.len(),
                     stored.row.mean_w.unwrap_or(f64::NAN),
                     state.store.path().display()
+                );
+                Ok(true)
+            }
+            S::StartTraining => {
+                let preset = self.script.training_preset.as_deref().unwrap_or("smoke");
+                let settings = DynamicsJobSettings::from_preset(preset, &state.bench, 0)?;
+                let c = ctx.clone();
+                state.start_dynamics_training(settings, move || c.request_repaint())?;
+                Ok(true)
+            }
+            S::HoldTraining => {
+                self.hold_stats.frame();
+                ctx.request_repaint();
+                state.poll_training();
+                let job = state
+                    .training
+                    .as_ref()
+                    .ok_or_else(|| anyhow::anyhow!("no training job"))?;
+                if let Some(JobEnd::Failed(why)) = &job.ended {
+                    anyhow::bail!("the training failed: {why}");
+                }
+                Ok(!job.is_running()
+                    || self.step_began.elapsed().as_secs_f64() >= self.script.hold_feedback_secs)
+            }
+            S::QuitTraining => {
+                let job = state
+                    .training
+                    .as_ref()
+                    .ok_or_else(|| anyhow::anyhow!("no training job"))?;
+                let id = job
+                    .job_id
+                    .ok_or_else(|| anyhow::anyhow!("the job never reached the store"))?;
+                let epochs = state.store.training_epochs(id)?;
+                if epochs.is_empty() {
+                    anyhow::bail!("training job {id} has no epoch in the store");
+                }
+                println!(
+                    "script: training job {id} recorded {} epoch(s) in {} ({})",
+                    epochs.len(),
+                    state.store.path().display(),
+                    job.stage
                 );
                 Ok(true)
             }

@@ -13,8 +13,12 @@ use super::scene_view::SceneView;
 use crate::bench_session::BenchSession;
 use crate::demonstrate::{DemonstrationSource, SyntheticSource, TeleopInput, TeleopSource};
 use crate::dynamics_models::{self, LoadedModels, ModelSet};
-use crate::starter_models::StarterTraining;
+use crate::starter_models::STARTER_PRESET;
+use crate::store::JobKind;
 use crate::store::{Condition, NewParticipant, ParticipantRow, Store};
+use crate::training::dynamics::{self as dynamics_job, DynamicsJobSettings};
+use crate::training::policies::{self as policies_job, PoliciesJobSettings};
+use crate::training::{JobEnd, TrainingJob};
 
 /// How the app is started.
 #[derive(Debug, Clone)]
@@ -73,8 +77,8 @@ pub struct AppState {
     pub model_sets: Vec<ModelSet>,
     /// The pair chosen in the setup.
     pub selected_model: Option<usize>,
-    /// A starter training in progress.
-    pub starter: Option<StarterTraining>,
+    /// The training job running (or the last one, ended); one at a time.
+    pub training: Option<TrainingJob>,
     /// The open session.
     pub session: Option<BenchSession>,
     /// The 3-D view.
@@ -106,8 +110,13 @@ impl std::fmt::Debug for AppState {
 impl AppState {
     /// Open the store, pick the backend and find the models.
     pub fn new(o: AppOptions) -> Result<Self> {
-        let store = Store::open(&o.store_path)
+        let mut store = Store::open(&o.store_path)
             .with_context(|| format!("opening the study store {}", o.store_path.display()))?;
+        let cut_off = store.mark_interrupted_jobs()?;
+        if cut_off > 0 {
+            log::warn!("{cut_off} training job(s) were cut off when the app last closed; marked interrupted");
+        }
+        crate::training::remove_partial_folders(&o.models_dir);
         let backend = backend::select(o.backend)?;
         let mut s = Self {
             bench: o.bench,
@@ -118,7 +127,7 @@ impl AppState {
             models_dir: o.models_dir,
             model_sets: Vec::new(),
             selected_model: None,
-            starter: None,
+            training: None,
             session: None,
             scene_view: SceneView::new(o.msaa),
             notice: None,
@@ -158,34 +167,80 @@ impl AppState {
         self.notice = Some(Notice { is_error, text });
     }
 
-    /// Start training starter models in the background.
-    pub fn start_starter_training(&mut self, repaint: impl Fn() + Send + 'static) -> Result<()> {
-        if self.starter.as_ref().is_some_and(|s| s.finished.is_none()) {
-            bail!("a training is already running");
-        }
-        self.starter = Some(StarterTraining::spawn(
+    /// Start training starter models in the background (the Setup screen's first-start button).
+    pub fn start_starter_training(&mut self, repaint: impl Fn() + Send + Sync + 'static) -> Result<()> {
+        let settings = DynamicsJobSettings::from_preset(STARTER_PRESET, &self.bench, 0)?;
+        self.start_dynamics_training(settings, repaint)
+    }
+
+    /// Start a dynamics training job (robot data, IDM, FDM) in the background.
+    pub fn start_dynamics_training(
+        &mut self,
+        settings: DynamicsJobSettings,
+        repaint: impl Fn() + Send + Sync + 'static,
+    ) -> Result<()> {
+        self.no_job_running()?;
+        self.training = Some(dynamics_job::spawn(
+            settings,
             self.bench.clone(),
+            self.store.path().to_path_buf(),
             self.models_dir.clone(),
             self.backend_choice,
-            0,
             repaint,
         )?);
         Ok(())
     }
 
-    /// Take the starter training's news; select its models when it finishes.
-    pub fn poll_starter(&mut self) {
-        let Some(st) = &mut self.starter else { return };
-        if !st.poll() {
+    /// Start training the four policies of the settings' participants in the background.
+    pub fn start_policy_training(
+        &mut self,
+        settings: PoliciesJobSettings,
+        repaint: impl Fn() + Send + Sync + 'static,
+    ) -> Result<()> {
+        self.no_job_running()?;
+        self.training = Some(policies_job::spawn(
+            settings,
+            self.store.path().to_path_buf(),
+            self.models_dir.clone(),
+            self.bench.arm.control_period_secs,
+            self.backend_choice,
+            repaint,
+        )?);
+        Ok(())
+    }
+
+    fn no_job_running(&self) -> Result<()> {
+        if self.training.as_ref().is_some_and(TrainingJob::is_running) {
+            bail!("a training is already running: wait for it or cancel it");
+        }
+        Ok(())
+    }
+
+    /// Take the training job's news; select its models when it finishes (a cancelled or failed
+    /// job leaves the selection as it was).
+    pub fn poll_training(&mut self) {
+        let Some(job) = &mut self.training else { return };
+        let was_running = job.is_running();
+        if !job.poll() || !was_running {
             return;
         }
-        match st.finished.clone() {
-            Some(Ok(dir)) => {
+        match job.ended.clone() {
+            Some(JobEnd::Finished(dir)) if job.kind == JobKind::Policies => {
+                self.notify(false, format!("the four policies are trained: {}", dir.display()));
+            }
+            Some(JobEnd::Finished(dir)) => {
                 self.refresh_models();
                 self.selected_model = self.model_sets.iter().position(|s| s.dir == dir);
-                self.notify(false, format!("dynamics models ready: {}", dir.display()));
+                self.notify(
+                    false,
+                    format!("dynamics models ready and selected: {}", dir.display()),
+                );
             }
-            Some(Err(why)) => self.notify(true, format!("training the starter models failed: {why}")),
+            Some(JobEnd::Cancelled(why)) => self.notify(
+                false,
+                format!("training cancelled ({why}); the models from before stay selected"),
+            ),
+            Some(JobEnd::Failed(why)) => self.notify(true, format!("training failed: {why}")),
             None => {}
         }
     }

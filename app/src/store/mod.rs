@@ -1,6 +1,6 @@
 //! The study store: one SQLite file holding participants, sessions, every demonstration
-//! attempt (raw tracker frames, resampled steps, feasibility per step, the decision) and the
-//! models that scored them.
+//! attempt (raw tracker frames, resampled steps, feasibility per step, the decision), the
+//! models that scored them, NASA-TLX questionnaires and the app's training jobs.
 //!
 //! Durability rules (see ARCHITECTURE.md): WAL with `synchronous=FULL` (a committed
 //! transaction survives a kill and a power cut), foreign keys on, one transaction per
@@ -15,6 +15,7 @@ mod questionnaires;
 mod schema;
 mod sessions;
 mod study_import;
+mod training_jobs;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
@@ -31,6 +32,7 @@ pub use questionnaires::{NextItem, QuestionnaireRow, QuestionnaireSettings};
 pub use schema::SCHEMA_VERSION;
 pub use sessions::{Condition, SessionProgress, SessionRow};
 pub use study_import::ImportSummary;
+pub use training_jobs::{EpochRow, JobKind, JobState, TrainingJobRow};
 
 /// Errors of the store.
 #[derive(Debug, thiserror::Error)]

@@ -162,11 +162,45 @@ CREATE TABLE tlx_pair_choices (
     .to_owned()
 }
 
+/// Migration 3: training jobs the app ran (dynamics models, policies), their settings, every
+/// epoch's losses as it finished, and where the models went.
+fn migration_3() -> String {
+    "
+CREATE TABLE training_jobs (
+    id INTEGER PRIMARY KEY,
+    kind TEXT NOT NULL CHECK (kind IN ('dynamics', 'policies')),
+    settings_json TEXT NOT NULL,
+    backend TEXT NOT NULL,
+    state TEXT NOT NULL
+        CHECK (state IN ('running', 'finished', 'cancelled', 'failed', 'interrupted')),
+    started_at_unix_s REAL NOT NULL,
+    ended_at_unix_s REAL,
+    message TEXT,
+    -- The folder of the job's models, set only once they are complete (renamed into place).
+    model_dir TEXT
+);
+CREATE TABLE training_epochs (
+    job_id INTEGER NOT NULL REFERENCES training_jobs(id),
+    -- Which network of the job: 'IDM', 'FDM', or a policy's name.
+    model TEXT NOT NULL,
+    epoch INTEGER NOT NULL CHECK (epoch > 0),
+    epochs INTEGER NOT NULL CHECK (epochs >= epoch),
+    train_loss REAL NOT NULL,
+    val_loss REAL NOT NULL,
+    is_best INTEGER NOT NULL CHECK (is_best IN (0, 1)),
+    -- Seconds since the job started when the epoch finished.
+    elapsed_s REAL NOT NULL,
+    PRIMARY KEY (job_id, model, epoch)
+) WITHOUT ROWID;
+"
+    .to_owned()
+}
+
 /// The newest schema this build knows.
-pub const SCHEMA_VERSION: i64 = 2;
+pub const SCHEMA_VERSION: i64 = 3;
 
 fn migrations() -> Vec<String> {
-    vec![migration_1(), migration_2()]
+    vec![migration_1(), migration_2(), migration_3()]
 }
 
 /// Bring the store at `conn` to [`SCHEMA_VERSION`], one transaction per migration.

@@ -7,6 +7,7 @@ mod questionnaire;
 mod results;
 mod sessions;
 mod setup;
+mod training;
 
 pub use demonstrate::DemonstrateScreen;
 pub use feedback::FeedbackScreen;
@@ -14,6 +15,7 @@ pub use questionnaire::QuestionnaireScreen;
 pub use results::ResultsScreen;
 pub use sessions::SessionsScreen;
 pub use setup::SetupScreen;
+pub use training::TrainingScreen;
 
 use super::state::AppState;
 
@@ -26,6 +28,8 @@ pub enum ScreenId {
     Bench,
     /// Every session and its progress.
     Sessions,
+    /// Robot data, dynamics models and their curves.
+    Training,
     /// NASA-TLX questionnaires.
     Questionnaire,
     /// Results of the whole store.

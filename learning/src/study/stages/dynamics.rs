@@ -70,6 +70,7 @@ pub fn dynamics_models(
                         epoch: r.epoch,
                         epochs: r.epochs,
                     });
+                    crate::train::EpochControl::Continue(())
                 })
             };
             let idm = train_model(DynamicsKind::Idm, &p.dynamics.idm)?;

@@ -50,6 +50,7 @@ pub fn policies(
                     epoch: r.epoch,
                     epochs: r.epochs,
                 });
+                crate::train::EpochControl::Continue(())
             })?;
             let rollouts = evaluate_policy(&policy, bench, &starts, cfg.seed ^ 0xE7A1)?;
             policies.push(PolicyRollouts {

@@ -1,0 +1,150 @@
+//! Training curves with egui_plot: per network the training loss (dashed) and the validation
+//! loss (solid) per epoch on a log scale, the kept checkpoint (best validation) marked.
+
+use egui::Color32;
+use egui_plot::{GridInput, GridMark, HoverPosition, Legend, Line, LineStyle, MarkerShape, Plot, Points};
+
+use crate::training::Curve;
+
+/// Colours of the networks, in the order they appear (IDM, FDM, then policies).
+const COLOURS: [Color32; 6] = [
+    Color32::from_rgb(31, 119, 180),
+    Color32::from_rgb(214, 39, 40),
+    Color32::from_rgb(44, 160, 44),
+    Color32::from_rgb(148, 103, 189),
+    Color32::from_rgb(255, 127, 14),
+    Color32::from_rgb(23, 190, 207),
+];
+
+/// log10 of a loss for the plot (losses are positive; a zero is drawn at 1e-9).
+fn log10(loss: f64) -> f64 {
+    loss.max(1e-9).log10()
+}
+
+/// A loss written for the axis: 0.01, 0.003, 2e-4.
+fn format_loss(loss: f64) -> String {
+    if (1e-3..1e3).contains(&loss) {
+        let digits = (-loss.log10().floor()).max(0.0) as usize;
+        format!("{loss:.digits$}")
+    } else {
+        format!("{loss:.0e}")
+    }
+}
+
+/// Grid lines of a log axis (the plot's y is log10 of the loss): thick at the decades, thin at
+/// 2..9 times a decade.
+fn log_axis_marks(input: &GridInput) -> Vec<GridMark> {
+    let (low, high) = input.bounds;
+    if !(low.is_finite() && high.is_finite()) || high <= low {
+        return Vec::new();
+    }
+    let mut marks = Vec::new();
+    for decade in (low.floor() as i32)..=(high.ceil() as i32) {
+        for m in 1..=9 {
+            let value = f64::from(decade) + f64::from(m).log10();
+            if (low..=high).contains(&value) {
+                marks.push(GridMark {
+                    value,
+                    step_size: if m == 1 { 1.0 } else { 0.1 },
+                });
+            }
+        }
+    }
+    marks
+}
+
+/// The axis label of a mark: at 1, 2 and 5 times a decade (others stay unlabelled).
+fn log_axis_label(mark: GridMark) -> String {
+    let loss = 10f64.powf(mark.value);
+    let mantissa = loss / 10f64.powf(mark.value.floor());
+    if [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-6) {
+        format_loss(loss)
+    } else {
+        String::new()
+    }
+}
+
+/// Draw `curves` into `ui`, `height` points high.
+pub fn loss_plot(ui: &mut egui::Ui, id: &str, curves: &[Curve], height: f32) {
+    Plot::new(id)
+        .height(height)
+        .legend(Legend::default())
+        .x_axis_label("epoch")
+        .y_axis_label("L1 loss (normalised units, log scale)")
+        .y_grid_spacer(|input| log_axis_marks(&input))
+        .y_axis_formatter(|mark, _| log_axis_label(mark))
+        .label_formatter(|hover| {
+            let (name, p) = match hover {
+                HoverPosition::NearDataPoint {
+                    plot_name, position, ..
+                } => (format!("{plot_name}\n"), position),
+                HoverPosition::Elsewhere { position } => (String::new(), position),
+            };
+            Some(format!(
+                "{name}epoch {:.0}: {}",
+                p.x,
+                format_loss(10f64.powf(p.y))
+            ))
+        })
+        .allow_scroll(false)
+        .show(ui, |plot| {
+            for (i, c) in curves.iter().enumerate() {
+                let colour = COLOURS[i % COLOURS.len()];
+                let series = |f: fn(&fabco_learning::EpochReport) -> f64| -> Vec<[f64; 2]> {
+                    c.epochs.iter().map(|e| [e.epoch as f64, log10(f(e))]).collect()
+                };
+                plot.line(
+                    Line::new(format!("{} training", c.model), series(|e| e.train_loss))
+                        .color(colour)
+                        .style(LineStyle::dashed_loose())
+                        .width(1.5),
+                );
+                plot.line(
+                    Line::new(format!("{} validation", c.model), series(|e| e.val_loss))
+                        .color(colour)
+                        .width(2.0),
+                );
+                if let Some(best) = c.best() {
+                    plot.points(
+                        Points::new(
+                            format!("{} kept checkpoint (epoch {})", c.model, best.epoch),
+                            vec![[best.epoch as f64, log10(best.val_loss)]],
+                        )
+                        .shape(MarkerShape::Diamond)
+                        .radius(6.0)
+                        .filled(true)
+                        .color(colour),
+                    );
+                }
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{GridInput, format_loss, log_axis_label, log_axis_marks};
+
+    #[test]
+    fn losses_are_written_with_the_digits_they_need() {
+        assert_eq!(format_loss(0.01), "0.01");
+        assert_eq!(format_loss(0.035), "0.04");
+        assert_eq!(format_loss(2.0), "2");
+        assert_eq!(format_loss(2e-4), "2e-4");
+    }
+
+    #[test]
+    fn the_log_axis_marks_decades_and_labels_one_two_five() {
+        let marks = log_axis_marks(&GridInput {
+            bounds: (-2.0, 0.0),
+            base_step_size: 0.01,
+        });
+        // 0.01 .. 0.09 and 0.1 .. 0.9 and 1.
+        assert_eq!(marks.len(), 19);
+        let labels: Vec<String> = marks
+            .iter()
+            .map(|m| log_axis_label(*m))
+            .filter(|l| !l.is_empty())
+            .collect();
+        assert_eq!(labels, ["0.01", "0.02", "0.05", "0.1", "0.2", "0.5", "1"]);
+    }
+}

@@ -1,0 +1,231 @@
+//! The dynamics job: collect random robot motion through the bench's `RobotArm` path (the
+//! simulated bench today, always behind the safety layer), train the IDM and then the FDM with
+//! live epochs, and put the pair into `<models_dir>/job<id>-<preset>-seed<seed>`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::collect::collect_random_motion;
+use fabco_learning::{
+    DynamicsKind, DynamicsModel, DynamicsPreset, EpochControl, LearningError, SelectedBackend,
+};
+use serde::{Deserialize, Serialize};
+
+use super::{JobContext, JobEnd, JobEvent, TrainingJob};
+use crate::dynamics_models::write_provenance;
+use crate::store::{EpochRow, JobKind, Store};
+
+/// What a dynamics job trains: a preset's sizes, as edited on the Training screen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DynamicsJobSettings {
+    /// Trajectories, split, and the IDM's and FDM's networks and training.
+    pub preset: DynamicsPreset,
+    /// Seed of the robot-motion collection and of the split by trajectory.
+    pub seed: u64,
+}
+
+impl DynamicsJobSettings {
+    /// A preset's sizes unchanged, for robot data at the bench's control period.
+    pub fn from_preset(name: &str, bench: &BenchConfig, seed: u64) -> Result<Self> {
+        Ok(Self {
+            preset: DynamicsPreset::by_name(name)?.with_control_period(bench.arm.control_period_secs),
+            seed,
+        })
+    }
+
+    /// Epochs of both networks.
+    pub fn total_epochs(&self) -> usize {
+        self.preset.idm.train.epochs + self.preset.fdm.train.epochs
+    }
+
+    /// True when the sizes are the named preset's (so the CLI makes the same models).
+    pub fn is_unchanged_preset(&self, bench: &BenchConfig) -> bool {
+        Self::from_preset(&self.preset.name, bench, self.seed).is_ok_and(|p| &p == self)
+    }
+
+    /// Check what the form allows to be typed.
+    pub fn validate(&self) -> Result<()> {
+        let p = &self.preset;
+        if p.trajectories < 2 {
+            bail!("at least 2 trajectories are needed (one to validate on)");
+        }
+        for (what, s) in [("IDM", &p.idm), ("FDM", &p.fdm)] {
+            if s.hidden.is_empty() || s.hidden.contains(&0) {
+                bail!("the {what} needs at least one hidden layer, each wider than 0");
+            }
+            s.train
+                .validate()
+                .with_context(|| format!("the {what}'s training"))?;
+        }
+        Ok(())
+    }
+
+    fn made_by(&self, job_id: i64, bench: &BenchConfig) -> String {
+        let p = &self.preset;
+        let sizes = if self.is_unchanged_preset(bench) {
+            format!(
+                "preset `{}` (the same as `fabco collect --preset {0} --seed {1} && fabco train-dynamics --preset {0} --split-seed {1}`)",
+                p.name, self.seed
+            )
+        } else {
+            format!(
+                "preset `{}` with sizes changed: IDM {:?} x {} epochs, FDM {:?} x {} epochs",
+                p.name, p.idm.hidden, p.idm.train.epochs, p.fdm.hidden, p.fdm.train.epochs
+            )
+        };
+        format!(
+            "the app's Training screen, job {job_id}: {} random-motion trajectories on the simulated bench, seed {}, {sizes}",
+            p.trajectories, self.seed
+        )
+    }
+}
+
+/// Where a job's models go and where they are written until complete.
+fn folders(models_dir: &Path, job_id: i64, s: &DynamicsJobSettings) -> (PathBuf, PathBuf) {
+    let name = format!("job{job_id}-{}-seed{}", s.preset.name, s.seed);
+    (models_dir.join(&name), models_dir.join(format!("{name}.partial")))
+}
+
+/// Start a dynamics job. It records itself in the store at `store_path`.
+pub fn spawn(
+    settings: DynamicsJobSettings,
+    bench: BenchConfig,
+    store_path: PathBuf,
+    models_dir: PathBuf,
+    choice: BackendChoice,
+    repaint: impl Fn() + Send + Sync + 'static,
+) -> Result<TrainingJob> {
+    settings.validate()?;
+    let title = format!(
+        "dynamics models: preset {}, {} trajectories, seed {}",
+        settings.preset.name, settings.preset.trajectories, settings.seed
+    );
+    TrainingJob::spawn(
+        "fabco-training-dynamics",
+        JobKind::Dynamics,
+        title,
+        settings.total_epochs(),
+        repaint,
+        move |ctx| run(ctx, &settings, &bench, &store_path, &models_dir, choice),
+    )
+}
+
+fn run(
+    ctx: &JobContext,
+    settings: &DynamicsJobSettings,
+    bench: &BenchConfig,
+    store_path: &Path,
+    models_dir: &Path,
+    choice: BackendChoice,
+) -> JobEnd {
+    let setup = || -> Result<(Store, SelectedBackend, i64)> {
+        let mut store = Store::open(store_path)?;
+        let selected = backend::select(choice)?;
+        let json = serde_json::to_string(settings)?;
+        let id = store.create_training_job(JobKind::Dynamics, &json, &selected.description)?;
+        Ok((store, selected, id))
+    };
+    let (mut store, selected, job_id) = match setup() {
+        Ok(v) => v,
+        Err(e) => return JobEnd::Failed(format!("{e:#}")),
+    };
+    ctx.send(JobEvent::Started {
+        job_id,
+        backend: selected.description.clone(),
+    });
+    let (final_dir, partial) = folders(models_dir, job_id, settings);
+    let result = train(ctx, settings, bench, &mut store, job_id, &selected, &partial).and_then(|()| {
+        write_provenance(&partial, &settings.made_by(job_id, bench))?;
+        std::fs::rename(&partial, &final_dir)
+            .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
+    });
+    super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
+}
+
+fn train(
+    ctx: &JobContext,
+    settings: &DynamicsJobSettings,
+    bench: &BenchConfig,
+    store: &mut Store,
+    job_id: i64,
+    selected: &SelectedBackend,
+    partial: &Path,
+) -> Result<()> {
+    let p = &settings.preset;
+    let total = p.trajectories;
+    // Collection is ~15 % of a job's time on two cores; the rest is split by epochs.
+    let collect_share = 0.15_f32;
+    let mut arm = sim_bench(bench)?;
+    let data = collect_random_motion(
+        &mut arm,
+        &RandomMotion::new(bench),
+        total,
+        settings.seed,
+        &mut |done| {
+            if done % 10 == 0 || done == total {
+                ctx.send(JobEvent::Stage {
+                    text: format!("collecting robot motion: {done} of {total} trajectories"),
+                    progress: collect_share * done as f32 / total.max(1) as f32,
+                });
+            }
+        },
+    )?;
+    if ctx.cancelled() {
+        return Err(LearningError::Cancelled {
+            after_epoch: 0,
+            epochs: p.idm.train.epochs,
+        }
+        .into());
+    }
+    let (train_set, val_set) = data.split(p.validation_fraction, settings.seed)?;
+    if partial.exists() {
+        std::fs::remove_dir_all(partial).with_context(|| format!("removing {}", partial.display()))?;
+    }
+    std::fs::create_dir_all(partial).with_context(|| format!("creating {}", partial.display()))?;
+    let all_epochs = settings.total_epochs().max(1) as f32;
+    let mut epochs_before = 0usize;
+    for (kind, what, model_settings) in [
+        (DynamicsKind::Idm, "IDM", &p.idm),
+        (DynamicsKind::Fdm, "FDM", &p.fdm),
+    ] {
+        let mut store_error = None;
+        let trained = DynamicsModel::train(kind, &train_set, &val_set, model_settings, selected, &mut |r| {
+            let row = EpochRow {
+                model: what.to_owned(),
+                epoch: r.epoch,
+                epochs: r.epochs,
+                train_loss: r.train_loss,
+                val_loss: r.val_loss,
+                is_best: r.is_best,
+                elapsed_s: ctx.elapsed_s(),
+            };
+            if let Err(e) = store.record_epoch(job_id, &row) {
+                store_error = Some(e);
+                return EpochControl::Break(());
+            }
+            ctx.send(JobEvent::Stage {
+                text: format!("training the {what}: epoch {} of {}", r.epoch, r.epochs),
+                progress: collect_share
+                    + (1.0 - collect_share) * (epochs_before + r.epoch) as f32 / all_epochs,
+            });
+            ctx.send(JobEvent::Epoch {
+                model: what.to_owned(),
+                report: r.clone(),
+            });
+            if ctx.cancelled() {
+                EpochControl::Break(())
+            } else {
+                EpochControl::Continue(())
+            }
+        });
+        if let Some(e) = store_error {
+            return Err(e).context("recording an epoch");
+        }
+        trained?.save(partial)?;
+        epochs_before += model_settings.train.epochs;
+    }
+    data.save_csv(&partial.join("robot_motion.csv"))?;
+    Ok(())
+}

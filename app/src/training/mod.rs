@@ -1,0 +1,384 @@
+//! Training jobs of the app: each runs on a named background thread, creates its own burn
+//! device there (wgpu when a hardware GPU is found, flex otherwise — never eframe's device),
+//! and talks to the UI only through a bounded channel of [`JobEvent`]s. The job itself records
+//! its settings, every epoch and its end in the store (its own connection), and writes its
+//! models into a `.partial` folder renamed into place when complete, so a cancelled, failed
+//! or killed job leaves nothing that looks usable and the models from before stay selected.
+//!
+//! One file per kind of job: [`dynamics`] (robot data, IDM and FDM) and [`policies`] (the four
+//! methods per participant from the store's demonstrations).
+
+pub mod dynamics;
+pub mod policies;
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError, sync_channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use fabco_learning::{EpochReport, LearningError};
+
+use crate::store::{JobKind, JobState, Store};
+
+/// Events a job sends; at most [`CHANNEL_CAPACITY`] wait in the channel.
+#[derive(Debug, Clone, PartialEq)]
+pub enum JobEvent {
+    /// The job is recorded in the store and trains on this backend.
+    Started {
+        /// Its store id.
+        job_id: i64,
+        /// e.g. "flex (CPU)" or "wgpu on NVIDIA H100 (DiscreteGpu, Vulkan)".
+        backend: String,
+    },
+    /// What it is doing, with the fraction of the whole job done (0..1).
+    Stage {
+        /// Words for the experimenter.
+        text: String,
+        /// Fraction done.
+        progress: f32,
+    },
+    /// An epoch of one network finished.
+    Epoch {
+        /// Which network ("IDM", "FDM", a policy's name).
+        model: String,
+        /// Its numbers.
+        report: EpochReport,
+    },
+    /// How the job ended.
+    Ended(JobEnd),
+}
+
+/// How a job ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum JobEnd {
+    /// Its models are complete in this folder.
+    Finished(PathBuf),
+    /// Stopped by the experimenter (after this many epochs of the network in training).
+    Cancelled(String),
+    /// An error, with the reason.
+    Failed(String),
+}
+
+/// Events waiting for the UI at most; a job that gets ahead waits (epochs are far apart).
+pub const CHANNEL_CAPACITY: usize = 256;
+
+/// The job's side: send events, see a cancel.
+#[derive(Clone)]
+pub struct JobContext {
+    tx: SyncSender<JobEvent>,
+    cancel: Arc<AtomicBool>,
+    repaint: Arc<dyn Fn() + Send + Sync>,
+    started: Instant,
+}
+
+impl std::fmt::Debug for JobContext {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("JobContext")
+            .field("cancelled", &self.cancelled())
+            .finish_non_exhaustive()
+    }
+}
+
+impl JobContext {
+    /// Tell the UI (and wake it). A UI that went away is no one to tell.
+    pub fn send(&self, e: JobEvent) {
+        let mut e = e;
+        // Block while the UI is behind, but notice a closed UI.
+        loop {
+            match self.tx.try_send(e) {
+                Ok(()) | Err(TrySendError::Disconnected(_)) => break,
+                Err(TrySendError::Full(back)) => {
+                    e = back;
+                    (self.repaint)();
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+            }
+        }
+        (self.repaint)();
+    }
+
+    /// True once the experimenter asked to stop (or the UI went away).
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// Seconds since the job started.
+    pub fn elapsed_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+}
+
+/// Close a job whose work gave `result` (the folder of its complete models): on an error its
+/// `.partial` folder is removed, a cancel (asked for, or the learning layer's) is told apart
+/// from a failure, and the end is recorded in the store.
+pub(crate) fn end_job(
+    ctx: &JobContext,
+    store: &mut Store,
+    job_id: i64,
+    partial: &std::path::Path,
+    result: Result<PathBuf>,
+) -> JobEnd {
+    let end = match result {
+        Ok(dir) => JobEnd::Finished(dir),
+        Err(e) => {
+            if partial.exists()
+                && let Err(rm) = std::fs::remove_dir_all(partial)
+            {
+                log::warn!("could not remove {}: {rm}", partial.display());
+            }
+            let cancelled = ctx.cancelled()
+                || e.chain().any(|c| {
+                    matches!(
+                        c.downcast_ref::<LearningError>(),
+                        Some(LearningError::Cancelled { .. })
+                    )
+                });
+            if cancelled {
+                JobEnd::Cancelled(format!("{e:#}"))
+            } else {
+                JobEnd::Failed(format!("{e:#}"))
+            }
+        }
+    };
+    let (state, message, dir) = match &end {
+        JobEnd::Finished(d) => (JobState::Finished, None, Some(d.display().to_string())),
+        JobEnd::Cancelled(m) => (JobState::Cancelled, Some(m.as_str()), None),
+        JobEnd::Failed(m) => (JobState::Failed, Some(m.as_str()), None),
+    };
+    if let Err(e) = store.end_training_job(job_id, state, message, dir.as_deref()) {
+        return JobEnd::Failed(format!(
+            "the job ended ({}) but the store refused it: {e}",
+            state.as_str()
+        ));
+    }
+    end
+}
+
+/// Remove the `.partial` folders a cut-off job left in `models_dir` (call when no job of this
+/// app runs, i.e. when it starts). They never hold a model that was in use.
+pub fn remove_partial_folders(models_dir: &std::path::Path) {
+    let Ok(entries) = std::fs::read_dir(models_dir) else {
+        return;
+    };
+    for p in entries.flatten().map(|e| e.path()) {
+        if p.is_dir() && p.extension().is_some_and(|e| e == "partial") {
+            match std::fs::remove_dir_all(&p) {
+                Ok(()) => log::warn!("removed {}, left by a training that was cut off", p.display()),
+                Err(e) => log::warn!("could not remove {}: {e}", p.display()),
+            }
+        }
+    }
+}
+
+/// One network's curve as the UI draws it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// Which network.
+    pub model: String,
+    /// Its epochs so far.
+    pub epochs: Vec<EpochReport>,
+}
+
+impl Curve {
+    /// The epoch of the kept checkpoint (lowest validation loss so far).
+    pub fn best(&self) -> Option<&EpochReport> {
+        self.epochs.iter().rev().find(|e| e.is_best)
+    }
+}
+
+/// Add `report` of `model` to `curves` (a new curve when the model is new).
+pub fn push_epoch(curves: &mut Vec<Curve>, model: &str, report: EpochReport) {
+    match curves.iter_mut().find(|c| c.model == model) {
+        Some(c) => c.epochs.push(report),
+        None => curves.push(Curve {
+            model: model.to_owned(),
+            epochs: vec![report],
+        }),
+    }
+}
+
+/// The UI's handle of a running (or ended) job.
+#[derive(Debug)]
+pub struct TrainingJob {
+    rx: Receiver<JobEvent>,
+    handle: Option<JoinHandle<()>>,
+    cancel: Arc<AtomicBool>,
+    started: Instant,
+    /// What it trains.
+    pub kind: JobKind,
+    /// What the job is (for the screen: "dynamics models, preset smoke").
+    pub title: String,
+    /// Its store id, once recorded.
+    pub job_id: Option<i64>,
+    /// The backend that trains.
+    pub backend: String,
+    /// What it is doing now.
+    pub stage: String,
+    /// Fraction done, 0..1.
+    pub progress: f32,
+    /// The curves so far.
+    pub curves: Vec<Curve>,
+    /// Epochs of every network, to finish (for the time left).
+    pub total_epochs: usize,
+    /// Set when the job ended.
+    pub ended: Option<JobEnd>,
+    /// When each epoch arrived (for the rate).
+    epoch_times: Vec<Instant>,
+}
+
+impl TrainingJob {
+    /// Start `run` on a thread named `name`. `repaint` wakes the UI after each event.
+    pub fn spawn(
+        name: &str,
+        kind: JobKind,
+        title: String,
+        total_epochs: usize,
+        repaint: impl Fn() + Send + Sync + 'static,
+        run: impl FnOnce(&JobContext) -> JobEnd + Send + 'static,
+    ) -> Result<Self> {
+        let (tx, rx) = sync_channel(CHANNEL_CAPACITY);
+        let cancel = Arc::new(AtomicBool::new(false));
+        let started = Instant::now();
+        let ctx = JobContext {
+            tx,
+            cancel: cancel.clone(),
+            repaint: Arc::new(repaint),
+            started,
+        };
+        let handle = std::thread::Builder::new()
+            .name(name.to_owned())
+            .spawn(move || {
+                let end = run(&ctx);
+                ctx.send(JobEvent::Ended(end));
+            })
+            .context("starting the training thread")?;
+        Ok(Self {
+            rx,
+            handle: Some(handle),
+            cancel,
+            started,
+            kind,
+            title,
+            job_id: None,
+            backend: String::new(),
+            stage: "starting".into(),
+            progress: 0.0,
+            curves: Vec::new(),
+            total_epochs,
+            ended: None,
+            epoch_times: Vec::new(),
+        })
+    }
+
+    /// Ask the job to stop after the epoch in progress.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// True while the thread has not reported its end.
+    pub fn is_running(&self) -> bool {
+        self.ended.is_none()
+    }
+
+    /// True once a cancel was asked for.
+    pub fn cancel_requested(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// Take the events that arrived; returns true when something changed.
+    pub fn poll(&mut self) -> bool {
+        let mut changed = false;
+        loop {
+            match self.rx.try_recv() {
+                Ok(e) => {
+                    changed = true;
+                    self.apply(e);
+                }
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    if self.ended.is_none() {
+                        changed = true;
+                        self.ended = Some(JobEnd::Failed(
+                            "the training thread ended without a result".into(),
+                        ));
+                    }
+                    break;
+                }
+            }
+        }
+        if self.ended.is_some()
+            && let Some(h) = self.handle.take()
+        {
+            let _ = h.join();
+        }
+        changed
+    }
+
+    fn apply(&mut self, e: JobEvent) {
+        match e {
+            JobEvent::Started { job_id, backend } => {
+                self.job_id = Some(job_id);
+                self.backend = backend;
+            }
+            JobEvent::Stage { text, progress } => {
+                self.stage = text;
+                self.progress = progress;
+            }
+            JobEvent::Epoch { model, report } => {
+                self.epoch_times.push(Instant::now());
+                self.stage = format!(
+                    "training the {model}: epoch {} of {} (validation L1 {:.4})",
+                    report.epoch, report.epochs, report.val_loss
+                );
+                push_epoch(&mut self.curves, &model, report);
+            }
+            JobEvent::Ended(end) => {
+                self.stage = match &end {
+                    JobEnd::Finished(dir) => format!("done: {}", dir.display()),
+                    JobEnd::Cancelled(why) => format!("cancelled: {why}"),
+                    JobEnd::Failed(why) => format!("failed: {why}"),
+                };
+                if matches!(end, JobEnd::Finished(_)) {
+                    self.progress = 1.0;
+                }
+                self.ended = Some(end);
+            }
+        }
+    }
+
+    /// Epochs finished per second over the last few epochs (None before two epochs).
+    pub fn epochs_per_s(&self) -> Option<f64> {
+        let n = self.epoch_times.len();
+        if n < 2 {
+            return None;
+        }
+        let first = n.saturating_sub(10);
+        let span = self.epoch_times[n - 1]
+            .duration_since(self.epoch_times[first])
+            .as_secs_f64();
+        (span > 0.0).then(|| (n - 1 - first) as f64 / span)
+    }
+
+    /// Seconds left at the current rate (an estimate: the networks differ in size).
+    pub fn eta_s(&self) -> Option<f64> {
+        let done: usize = self.curves.iter().map(|c| c.epochs.len()).sum();
+        let rate = self.epochs_per_s()?;
+        Some(self.total_epochs.saturating_sub(done) as f64 / rate)
+    }
+
+    /// Seconds since the job started.
+    pub fn elapsed_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+}
+
+impl Drop for TrainingJob {
+    fn drop(&mut self) {
+        // The app is closing: stop the job at its next epoch; its thread ends on its own
+        // and removes its `.partial` folder.
+        self.cancel();
+    }
+}

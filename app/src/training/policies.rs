@@ -1,0 +1,264 @@
+//! The policies job: for each participant, the four methods of the paper (FABCO, FABCO w/o
+//! weighting, FABCO w/o FB, BCO) from that participant's accepted demonstrations in the store.
+//! Every demonstration is scored again with the selected IDM / FDM (the same labels and w for
+//! all four methods, whatever models scored it at the bench); the policies go into
+//! `<models_dir>/job<id>-policies/<participant>/<method>/`, complete or not at all.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use fabco_hw::Demonstration;
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::policy::LabelSource;
+use fabco_learning::{
+    DynamicsKind, DynamicsModel, EpochControl, FeasibilityModel, FeasibilityReport, FeasibilitySettings,
+    Method, Policy, PolicyData, PolicySettings, SelectedBackend, StudyPreset,
+};
+use serde::{Deserialize, Serialize};
+
+use super::{JobContext, JobEnd, JobEvent, TrainingJob};
+use crate::store::{AttemptStatus, Condition, EpochRow, JobKind, StepRow, Store};
+
+/// What a policies job trains.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoliciesJobSettings {
+    /// The study preset the policy sizes come from (`smoke`, `quick`, `paper`).
+    pub preset: String,
+    /// Network and training of every policy.
+    pub policy: PolicySettings,
+    /// Participants (store ids) to train for.
+    pub participants: Vec<i64>,
+    /// The IDM / FDM folder that labels and weights the demonstrations.
+    pub dynamics_dir: PathBuf,
+    /// Feasibility settings (σ, residual norm).
+    pub feasibility: FeasibilitySettings,
+}
+
+impl PoliciesJobSettings {
+    /// A study preset's policy sizes for `participants`, labelled by the models in `dynamics_dir`.
+    pub fn from_preset(
+        name: &str,
+        participants: Vec<i64>,
+        dynamics_dir: PathBuf,
+        feasibility: FeasibilitySettings,
+    ) -> Result<Self> {
+        Ok(Self {
+            preset: name.to_owned(),
+            policy: StudyPreset::by_name(name)?.policy,
+            participants,
+            dynamics_dir,
+            feasibility,
+        })
+    }
+
+    /// Epochs of every policy together.
+    pub fn total_epochs(&self) -> usize {
+        self.participants.len() * Method::ALL.len() * self.policy.train.epochs
+    }
+}
+
+/// Where a trained policy lies inside a job's folder.
+pub fn policy_dir(job_dir: &Path, participant_code: &str, method: Method) -> PathBuf {
+    job_dir.join(participant_code).join(method.slug())
+}
+
+/// A stored demonstration as the learning layer sees it.
+pub fn demonstration_of(steps: &[StepRow], control_period_secs: f64) -> Demonstration {
+    Demonstration {
+        control_period_secs,
+        time_secs: steps.iter().map(|s| s.time_s).collect(),
+        interface: steps.iter().map(|s| s.interface).collect(),
+        pipette: steps.iter().map(|s| s.pipette).collect(),
+        gripper_opening_m: steps.iter().map(|s| s.gripper_opening_m).collect(),
+        tracked: steps.iter().map(|s| s.tracked).collect(),
+        stats: Default::default(),
+    }
+}
+
+/// A participant's accepted demonstrations per condition, scored by `scorer`.
+struct Scored {
+    code: String,
+    with_feedback: Vec<(Demonstration, FeasibilityReport)>,
+    without_feedback: Vec<(Demonstration, FeasibilityReport)>,
+}
+
+fn load_scored(store: &Store, participant: i64, scorer: &FeasibilityModel, period_s: f64) -> Result<Scored> {
+    let p = store.participant(participant)?;
+    let mut out = Scored {
+        code: p.code.clone(),
+        with_feedback: Vec::new(),
+        without_feedback: Vec::new(),
+    };
+    for session in store
+        .sessions()?
+        .iter()
+        .filter(|s| s.participant_id == participant)
+    {
+        for row in store.demonstrations(session.id)? {
+            if row.status != AttemptStatus::Accepted {
+                continue;
+            }
+            let stored = store.load_demonstration(row.id)?;
+            let demo = demonstration_of(&stored.steps, period_s);
+            let report = scorer
+                .score(&demo.interface, Some(&demo.tracked))
+                .with_context(|| format!("scoring demonstration {} of {}", row.id, p.code))?;
+            match session.condition {
+                Condition::WithFeedback => out.with_feedback.push((demo, report)),
+                Condition::WithoutFeedback => out.without_feedback.push((demo, report)),
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Start a policies job. It records itself in the store at `store_path`.
+pub fn spawn(
+    settings: PoliciesJobSettings,
+    store_path: PathBuf,
+    models_dir: PathBuf,
+    control_period_s: f64,
+    choice: BackendChoice,
+    repaint: impl Fn() + Send + Sync + 'static,
+) -> Result<TrainingJob> {
+    if settings.participants.is_empty() {
+        bail!("choose at least one participant");
+    }
+    settings.policy.train.validate()?;
+    let title = format!(
+        "the four policies of {} participant(s), preset {}",
+        settings.participants.len(),
+        settings.preset
+    );
+    TrainingJob::spawn(
+        "fabco-training-policies",
+        JobKind::Policies,
+        title,
+        settings.total_epochs(),
+        repaint,
+        move |ctx| run(ctx, &settings, &store_path, &models_dir, control_period_s, choice),
+    )
+}
+
+fn run(
+    ctx: &JobContext,
+    settings: &PoliciesJobSettings,
+    store_path: &Path,
+    models_dir: &Path,
+    period_s: f64,
+    choice: BackendChoice,
+) -> JobEnd {
+    let setup = || -> Result<(Store, SelectedBackend, i64)> {
+        let mut store = Store::open(store_path)?;
+        let selected = backend::select(choice)?;
+        let json = serde_json::to_string(settings)?;
+        let id = store.create_training_job(JobKind::Policies, &json, &selected.description)?;
+        Ok((store, selected, id))
+    };
+    let (mut store, selected, job_id) = match setup() {
+        Ok(v) => v,
+        Err(e) => return JobEnd::Failed(format!("{e:#}")),
+    };
+    ctx.send(JobEvent::Started {
+        job_id,
+        backend: selected.description.clone(),
+    });
+    let final_dir = models_dir.join(format!("job{job_id}-policies"));
+    let partial = models_dir.join(format!("job{job_id}-policies.partial"));
+    let result = train(ctx, settings, &mut store, job_id, &selected, period_s, &partial).and_then(|()| {
+        std::fs::rename(&partial, &final_dir)
+            .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
+    });
+    super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
+}
+
+fn train(
+    ctx: &JobContext,
+    settings: &PoliciesJobSettings,
+    store: &mut Store,
+    job_id: i64,
+    selected: &SelectedBackend,
+    period_s: f64,
+    partial: &Path,
+) -> Result<()> {
+    let dir = &settings.dynamics_dir;
+    let idm = DynamicsModel::load(dir, DynamicsKind::Idm, &selected.device)?;
+    let fdm = DynamicsModel::load(dir, DynamicsKind::Fdm, &selected.device)?;
+    let scorer = FeasibilityModel::new(idm, fdm, settings.feasibility)?;
+    let action_norm = scorer.idm().meta.normalization.action.clone();
+    if partial.exists() {
+        std::fs::remove_dir_all(partial).with_context(|| format!("removing {}", partial.display()))?;
+    }
+    let all_epochs = settings.total_epochs().max(1) as f32;
+    let mut epochs_before = 0usize;
+    for &participant in &settings.participants {
+        ctx.send(JobEvent::Stage {
+            text: format!("scoring the demonstrations of participant {participant}"),
+            progress: epochs_before as f32 / all_epochs,
+        });
+        let scored = load_scored(store, participant, &scorer, period_s)?;
+        for method in Method::ALL {
+            let demos = if method.uses_feedback_demonstrations() {
+                &scored.with_feedback
+            } else {
+                &scored.without_feedback
+            };
+            let data = PolicyData::from_pairs(
+                demos.iter().map(|(d, r)| (d, r)),
+                method.weighted(),
+                LabelSource::Idm,
+            )?;
+            let model = format!("{} {}", scored.code, method.label());
+            if demos.len() < 2 {
+                bail!(
+                    "{model}: {} accepted demonstration(s) in that condition; a policy needs at least 2",
+                    demos.len()
+                );
+            }
+            let mut store_error = None;
+            let trained = Policy::train(
+                &data,
+                method,
+                &settings.policy,
+                &action_norm,
+                selected,
+                &mut |r| {
+                    let row = EpochRow {
+                        model: model.clone(),
+                        epoch: r.epoch,
+                        epochs: r.epochs,
+                        train_loss: r.train_loss,
+                        val_loss: r.val_loss,
+                        is_best: r.is_best,
+                        elapsed_s: ctx.elapsed_s(),
+                    };
+                    if let Err(e) = store.record_epoch(job_id, &row) {
+                        store_error = Some(e);
+                        return EpochControl::Break(());
+                    }
+                    ctx.send(JobEvent::Stage {
+                        text: format!("training {model}: epoch {} of {}", r.epoch, r.epochs),
+                        progress: (epochs_before + r.epoch) as f32 / all_epochs,
+                    });
+                    ctx.send(JobEvent::Epoch {
+                        model: model.clone(),
+                        report: r.clone(),
+                    });
+                    if ctx.cancelled() {
+                        EpochControl::Break(())
+                    } else {
+                        EpochControl::Continue(())
+                    }
+                },
+            );
+            if let Some(e) = store_error {
+                return Err(e).context("recording an epoch");
+            }
+            trained
+                .with_context(|| format!("training {model} on {} rows", data.len()))?
+                .save(&policy_dir(partial, &scored.code, method))?;
+            epochs_before += settings.policy.train.epochs;
+        }
+    }
+    Ok(())
+}

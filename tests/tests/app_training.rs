@@ -1,0 +1,390 @@
+//! The Training screen driven by egui_kittest: a smoke-sized dynamics training started from
+//! the screen's form trains for real on the CPU backend on its own thread (the harness steps
+//! simulated time; the test waits on the job). Its curve gains points as epochs finish, Cancel
+//! stops it within an epoch and the models from before stay selected; a finished job is
+//! selected, recorded in the store and trains exactly what the library trains for that seed.
+
+mod app_common;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use app_common::{FixedDir, snapshot};
+use egui::Key;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use fabco::gui::screens::ScreenId;
+use fabco::gui::{AppState, FabcoApp};
+use fabco::store::{EpochRow, JobKind, JobState, Store};
+use fabco::training::JobEnd;
+use fabco::training::dynamics::DynamicsJobSettings;
+use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::collect::collect_random_motion;
+use fabco_learning::{DynamicsKind, DynamicsModel};
+use fabco_tests::dynamics::small_dynamics;
+
+/// A folder with a small IDM/FDM pair (the "previous" models) and the app on a fresh store.
+fn app_with_previous_models(name: &str) -> (Harness<'static, FabcoApp>, FixedDir, PathBuf) {
+    let dir = FixedDir::new(&format!("fabco-app-training-{name}"));
+    let previous = dir.path().join("previous").join("small");
+    let d = small_dynamics(40, 5);
+    d.idm.save(&previous).expect("save idm");
+    d.fdm.save(&previous).expect("save fdm");
+    let options = app_common::options(
+        dir.path(),
+        BenchConfig::default_sim(),
+        vec![dir.path().join("previous")],
+    );
+    let state = AppState::new(options).expect("state");
+    let mut h = app_common::harness(state, [1100.0, 1400.0], false);
+    h.state_mut().show_screen(ScreenId::Training);
+    h.run_steps(3);
+    assert_eq!(selected_dir(&h).as_deref(), Some(previous.as_path()));
+    (h, dir, previous)
+}
+
+fn selected_dir(h: &Harness<'static, FabcoApp>) -> Option<PathBuf> {
+    let s = &h.state().state;
+    s.selected_model
+        .and_then(|i| s.model_sets.get(i))
+        .map(|m| m.dir.clone())
+}
+
+/// Replace the text of the field labelled `label`.
+fn set_field(h: &mut Harness<'static, FabcoApp>, label: &str, text: &str) {
+    h.get_by_label(label).focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::A);
+    h.get_by_label(label).type_text(text);
+    h.run_steps(2);
+}
+
+fn choose_preset(h: &mut Harness<'static, FabcoApp>, preset: &str) {
+    h.get_by_label("Preset").click();
+    h.run_steps(2);
+    h.get_by_label(preset).click();
+    h.run_steps(2);
+}
+
+/// IDM epochs the screen's live job has received so far.
+fn idm_epochs(h: &Harness<'static, FabcoApp>) -> usize {
+    h.state()
+        .state
+        .training
+        .as_ref()
+        .and_then(|j| j.curves.iter().find(|c| c.model == "IDM"))
+        .map_or(0, |c| c.epochs.len())
+}
+
+/// Step the app (real time passes for the training thread) until `done` or `limit`.
+fn step_until(
+    h: &mut Harness<'static, FabcoApp>,
+    limit: Duration,
+    mut done: impl FnMut(&Harness<'static, FabcoApp>) -> bool,
+) {
+    let start = Instant::now();
+    while !done(h) {
+        assert!(start.elapsed() < limit, "waited {limit:?}");
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn partial_folders(models_dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(models_dir)
+        .map(|r| {
+            r.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|e| e == "partial"))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn the_curve_gains_points_as_epochs_finish_and_cancel_keeps_the_previous_models() {
+    let (mut h, dir, previous) = app_with_previous_models("cancel");
+    choose_preset(&mut h, "smoke");
+    set_field(&mut h, "IDM epochs", "400");
+    h.get_by_label("Start training").click();
+    h.run_steps(2);
+    step_until(&mut h, Duration::from_secs(120), |h| idm_epochs(h) >= 2);
+    let first = idm_epochs(&h);
+    assert!(
+        h.query_by_label_contains("training the IDM: epoch").is_some(),
+        "the stage is shown"
+    );
+    step_until(&mut h, Duration::from_secs(60), |h| idm_epochs(h) >= first + 2);
+    h.get_by_label("Cancel").click();
+    h.run_steps(1);
+    let at_cancel = {
+        let job = h.state().state.training.as_ref().expect("job");
+        assert!(job.cancel_requested());
+        job.job_id.expect("recorded")
+    };
+    step_until(&mut h, Duration::from_secs(60), |h| {
+        h.state().state.training.as_ref().is_some_and(|j| !j.is_running())
+    });
+    h.run_steps(2);
+    let job = h.state().state.training.as_ref().expect("job");
+    assert!(matches!(job.ended, Some(JobEnd::Cancelled(_))), "{:?}", job.ended);
+    let trained = idm_epochs(&h);
+    assert!(trained < 400, "stopped early: {trained} epochs");
+    assert_eq!(
+        selected_dir(&h).as_deref(),
+        Some(previous.as_path()),
+        "the previous models stay selected"
+    );
+    let models_dir = dir.path().join("app-models");
+    assert!(
+        partial_folders(&models_dir).is_empty(),
+        "no half-written models left"
+    );
+    let store = Store::open(&dir.path().join("study.sqlite3")).expect("store");
+    let row = store.training_job(at_cancel).expect("job row");
+    assert_eq!((row.kind, row.state), (JobKind::Dynamics, JobState::Cancelled));
+    assert!(row.model_dir.is_none());
+    let recorded = store.training_epochs(at_cancel).expect("epochs");
+    assert_eq!(
+        recorded.len(),
+        trained,
+        "every epoch the curve shows is in the store"
+    );
+    assert!(
+        h.query_by_label_contains("the models from before stay selected")
+            .is_some(),
+        "the notice says so"
+    );
+}
+
+#[test]
+fn a_finished_training_is_selected_recorded_and_the_same_as_the_library_for_its_seed() {
+    let (mut h, dir, _) = app_with_previous_models("finish");
+    choose_preset(&mut h, "smoke");
+    set_field(&mut h, "Trajectories", "20");
+    set_field(&mut h, "IDM epochs", "3");
+    set_field(&mut h, "FDM epochs", "2");
+    set_field(&mut h, "Seed", "7");
+    h.get_by_label("Start training").click();
+    h.run_steps(2);
+    step_until(&mut h, Duration::from_secs(120), |h| {
+        h.state().state.training.as_ref().is_some_and(|j| !j.is_running())
+    });
+    h.run_steps(2);
+    let job = h.state().state.training.as_ref().expect("job");
+    let Some(JobEnd::Finished(models)) = job.ended.clone() else {
+        panic!("{:?}", job.ended)
+    };
+    let id = job.job_id.expect("id");
+    assert_eq!(
+        selected_dir(&h).as_deref(),
+        Some(models.as_path()),
+        "the new models are selected"
+    );
+    assert!(models.join("idm.bpk").is_file() && models.join("fdm.json").is_file());
+    assert!(models.join("provenance.json").is_file());
+    let store = Store::open(&dir.path().join("study.sqlite3")).expect("store");
+    let row = store.training_job(id).expect("row");
+    assert_eq!(row.state, JobState::Finished);
+    assert_eq!(row.model_dir.as_deref(), Some(models.to_string_lossy().as_ref()));
+    let settings: DynamicsJobSettings = serde_json::from_str(&row.settings_json).expect("settings");
+    assert_eq!(
+        (
+            settings.preset.trajectories,
+            settings.preset.idm.train.epochs,
+            settings.preset.fdm.train.epochs,
+            settings.seed
+        ),
+        (20, 3, 2, 7)
+    );
+    let recorded: Vec<EpochRow> = store.training_epochs(id).expect("epochs");
+    assert_eq!(recorded.len(), 5);
+
+    // The same settings through the library directly: the same data, the same losses.
+    let bench = BenchConfig::default_sim();
+    let mut arm = sim_bench(&bench).expect("sim");
+    let data =
+        collect_random_motion(&mut arm, &RandomMotion::new(&bench), 20, 7, &mut |_| {}).expect("collect");
+    let (train, val) = data.split(settings.preset.validation_fraction, 7).expect("split");
+    let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
+    let mut library = Vec::new();
+    DynamicsModel::train(
+        DynamicsKind::Idm,
+        &train,
+        &val,
+        &settings.preset.idm,
+        &cpu,
+        &mut |r| {
+            library.push(r.val_loss);
+            fabco_learning::EpochControl::Continue(())
+        },
+    )
+    .expect("idm");
+    let app: Vec<f64> = recorded
+        .iter()
+        .filter(|e| e.model == "IDM")
+        .map(|e| e.val_loss)
+        .collect();
+    assert_eq!(
+        app, library,
+        "the app's job trains what the library trains for this seed"
+    );
+}
+
+#[test]
+fn the_training_screen_shows_a_stored_job_with_its_curves() {
+    let dir = FixedDir::new("fabco-app-training-golden");
+    let store_path = dir.path().join("study.sqlite3");
+    {
+        let mut s = Store::open(&store_path).expect("store");
+        let settings =
+            DynamicsJobSettings::from_preset("smoke", &BenchConfig::default_sim(), 0).expect("preset");
+        let id = s
+            .create_training_job(
+                JobKind::Dynamics,
+                &serde_json::to_string(&settings).expect("json"),
+                "flex (CPU)",
+            )
+            .expect("job");
+        // A made-up but typical curve: falling, validation flattening, the best at epoch 9.
+        let mut t = 0.0;
+        for (model, epochs, scale) in [("IDM", 12, 1.0), ("FDM", 8, 0.5)] {
+            let mut best = f64::INFINITY;
+            for e in 1..=epochs {
+                t += 0.8;
+                let x = e as f64;
+                let train_loss = scale * (0.2 / x + 0.01);
+                let overfit = if x > 9.0 { 0.004 * (x - 9.0).powi(2) } else { 0.0 };
+                let val_loss = scale * (0.25 / x + 0.012 + overfit);
+                let is_best = val_loss < best;
+                best = best.min(val_loss);
+                s.record_epoch(
+                    id,
+                    &EpochRow {
+                        model: model.into(),
+                        epoch: e,
+                        epochs,
+                        train_loss,
+                        val_loss,
+                        is_best,
+                        elapsed_s: t,
+                    },
+                )
+                .expect("epoch");
+            }
+        }
+        s.end_training_job(id, JobState::Finished, None, Some("app-models/job1-smoke-seed0"))
+            .expect("end");
+    }
+    let state = AppState::new(app_common::options(
+        dir.path(),
+        BenchConfig::default_sim(),
+        vec![],
+    ))
+    .expect("state");
+    let mut h = app_common::harness(state, [1100.0, 1000.0], true);
+    h.state_mut().show_screen(ScreenId::Training);
+    h.run_steps(4);
+    assert!(h.query_by_label_contains("IDM 0.0398 (epoch 9)").is_some());
+    snapshot(&mut h, "app_training");
+}
+
+/// A store filled by the scripted synthetic study (`fabco study --preset smoke --write-store`
+/// in-process: one shipped participant, both conditions), with the study's IDM / FDM beside it.
+fn study_store(dir: &Path) -> (PathBuf, PathBuf) {
+    use fabco_hw::sim::ParticipantConfig;
+    use fabco_learning::{FeasibilitySettings, LabelSource, StudyConfig, StudyPreset, run_study};
+    let bench = BenchConfig::default_sim();
+    let mut preset = StudyPreset::by_name("smoke").expect("preset");
+    preset.dynamics = preset.dynamics.with_control_period(bench.arm.control_period_secs);
+    preset.trials = 1;
+    let participant = ParticipantConfig::shipped().remove(0);
+    let profiles = vec![(
+        participant.name.clone(),
+        toml::to_string(&participant).expect("profile"),
+    )];
+    let dynamics = dir.join("study-dynamics");
+    let cfg = StudyConfig {
+        preset,
+        seed: 0,
+        participants: vec![participant],
+        feasibility: FeasibilitySettings::default(),
+        dynamics_cache: Some(dynamics.clone()),
+        labels: LabelSource::Idm,
+    };
+    let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
+    let results = run_study(&bench, &cfg, &cpu, &mut |_| {}).expect("study");
+    let store_path = dir.join("study.sqlite3");
+    let mut store = Store::open(&store_path).expect("store");
+    let (idm, fdm) = fabco::dynamics_models::register(&mut store, &dynamics, "test").expect("register");
+    store
+        .import_study(&results, idm, fdm, "smoke-", &profiles)
+        .expect("import");
+    (store_path, dynamics)
+}
+
+#[test]
+fn the_four_policies_train_from_the_store_of_a_scripted_synthetic_session() {
+    let dir = FixedDir::new("fabco-app-training-policies");
+    let (store_path, dynamics) = study_store(dir.path());
+    let participant = {
+        let s = Store::open(&store_path).expect("store");
+        let p = s.participants().expect("participants");
+        assert_eq!(p.len(), 1);
+        p[0].clone()
+    };
+    let state = AppState::new(app_common::options(
+        dir.path(),
+        BenchConfig::default_sim(),
+        vec![dynamics.clone()],
+    ))
+    .expect("state");
+    let mut h = app_common::harness(state, [1100.0, 1600.0], false);
+    h.state_mut().show_screen(ScreenId::Training);
+    h.run_steps(3);
+    assert_eq!(selected_dir(&h).as_deref(), Some(dynamics.as_path()));
+    h.get_by_label_contains(&format!(
+        "{}: 6 accepted with feedback, 6 without",
+        participant.code
+    ))
+    .click();
+    h.run_steps(2);
+    h.get_by_label("Train the four policies").click();
+    h.run_steps(2);
+    step_until(&mut h, Duration::from_secs(300), |h| {
+        h.state().state.training.as_ref().is_some_and(|j| !j.is_running())
+    });
+    h.run_steps(2);
+    let job = h.state().state.training.as_ref().expect("job");
+    let Some(JobEnd::Finished(folder)) = job.ended.clone() else {
+        panic!("{:?}", job.ended)
+    };
+    assert_eq!(job.curves.len(), 4, "one curve per method");
+    let id = job.job_id.expect("id");
+    let store = Store::open(&store_path).expect("store");
+    let row = store.training_job(id).expect("row");
+    assert_eq!((row.kind, row.state), (JobKind::Policies, JobState::Finished));
+    let epochs = store.training_epochs(id).expect("epochs");
+    assert_eq!(epochs.len(), 4 * 4, "4 methods x 4 epochs of the smoke preset");
+    let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
+    let idm = DynamicsModel::load(&dynamics, DynamicsKind::Idm, &cpu.device).expect("idm");
+    let range = &idm.meta.normalization.action;
+    for method in fabco_learning::Method::ALL {
+        let p = fabco_learning::Policy::load(
+            &fabco::training::policies::policy_dir(&folder, &participant.code, method),
+            &cpu.device,
+        )
+        .expect("policy");
+        assert_eq!(p.meta.method, method);
+        let a = p.act(&[[0.0; 12], [0.3; 12]]).expect("act");
+        for row in a {
+            for (k, v) in row.iter().enumerate() {
+                assert!(
+                    v.is_finite() && *v >= range.min[k] - 1e-9 && *v <= range.max[k] + 1e-9,
+                    "{method:?} axis {k}: {v} outside the IDM's action range"
+                );
+            }
+        }
+    }
+}
