@@ -278,4 +278,44 @@ fn smoke_study_writes_all_four_outputs() {
         .collect();
     let mean = ws.iter().sum::<f64>() / ws.len() as f64;
     assert!((mean - csv_w).abs() < 5e-4, "store {mean} vs report {csv_w}");
+    drop(store);
+
+    // `fabco report` on that store: Table I with the study's own numbers, the feasibility
+    // table, the workload table and figure, and the answers.
+    let report = fabco(
+        &["report", "--store", "study.sqlite3", "--out", "report"],
+        dir.path(),
+    );
+    assert!(report.contains("## Table I"), "{report}");
+    let written = |name: &str| std::fs::read_to_string(dir.path().join("report").join(name)).expect(name);
+    let from_store = written("table1.csv");
+    assert_eq!(from_store.lines().count(), 1 + 16, "{from_store}");
+    for line in table1.lines().skip(1) {
+        // participant, method (slug), successes, trials, ...
+        let f: Vec<&str> = line.split(',').collect();
+        let participant = format!("smoke-seed1-{}", f[0]);
+        let same = from_store.lines().skip(1).any(|l| {
+            let g: Vec<&str> = l.split(',').collect();
+            g[1] == participant && g[2] == f[1] && g[3] == f[2] && g[4] == f[3]
+        });
+        assert!(
+            same,
+            "the study's `{line}` is not in the store's Table I:\n{from_store}"
+        );
+    }
+    for name in [
+        "table1.md",
+        "feasibility.md",
+        "feasibility.csv",
+        "workload.md",
+        "workload.png",
+        "tlx_answers.csv",
+    ] {
+        assert!(dir.path().join("report").join(name).is_file(), "{name}");
+    }
+    assert_eq!(
+        written("feasibility.csv").lines().count(),
+        1 + 48,
+        "one row per accepted demonstration"
+    );
 }

@@ -325,7 +325,7 @@ fn study_store(dir: &Path) -> (PathBuf, PathBuf) {
 }
 
 #[test]
-fn the_four_policies_train_from_the_store_of_a_scripted_synthetic_session() {
+fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table_one() {
     let dir = FixedDir::new("fabco-app-training-policies");
     let (store_path, dynamics) = study_store(dir.path());
     let participant = {
@@ -340,7 +340,7 @@ fn the_four_policies_train_from_the_store_of_a_scripted_synthetic_session() {
         vec![dynamics.clone()],
     ))
     .expect("state");
-    let mut h = app_common::harness(state, [1100.0, 1600.0], false);
+    let mut h = app_common::harness(state, [1100.0, 1000.0], true);
     h.state_mut().show_screen(ScreenId::Training);
     h.run_steps(3);
     assert_eq!(selected_dir(&h).as_deref(), Some(dynamics.as_path()));
@@ -387,4 +387,53 @@ fn the_four_policies_train_from_the_store_of_a_scripted_synthetic_session() {
             }
         }
     }
+
+    // Evaluate them (3 paired trials per policy) and read Table I on the Results screen.
+    h.state_mut().show_screen(ScreenId::Evaluate);
+    h.run_steps(3);
+    set_field(&mut h, "Trials per policy", "3");
+    h.get_by_label("Run the evaluation").click();
+    h.run_steps(2);
+    step_until(&mut h, Duration::from_secs(300), |h| {
+        h.state()
+            .state
+            .training
+            .as_ref()
+            .is_some_and(|j| j.kind == JobKind::Evaluation && !j.is_running())
+    });
+    h.run_steps(3);
+    let eval = h.state().state.training.as_ref().expect("job");
+    assert!(
+        matches!(eval.ended, Some(JobEnd::Finished(_))),
+        "{:?}",
+        eval.ended
+    );
+    let eval_id = eval.job_id.expect("id");
+    let rollouts = store.rollouts(eval_id).expect("rollouts");
+    assert_eq!(
+        rollouts.len(),
+        4 * 3,
+        "3 trials of each of the 4 policies in the store"
+    );
+    assert!(
+        h.query_by_label_contains(&format!("{} FABCO:", participant.code))
+            .is_some(),
+        "the Evaluate screen lists the policies"
+    );
+    snapshot(&mut h, "app_evaluate");
+    h.state_mut().show_screen(ScreenId::Results);
+    h.run_steps(3);
+    for method in fabco_learning::Method::ALL {
+        let of: Vec<_> = rollouts.iter().filter(|(_, m, _)| *m == method).collect();
+        let ok = of.iter().filter(|(_, _, r)| r.outcome.is_success()).count();
+        let text = format!(" % ({ok}/3) [");
+        let shown = h.query_all_by_label_contains(&text).count();
+        assert!(shown >= 1, "{method:?}: Table I shows {ok}/3 as the store holds");
+    }
+    let table = fabco::results::table_one(&store)
+        .expect("table")
+        .expect("an evaluation");
+    assert_eq!(table.job_id, eval_id);
+    assert_eq!(table.cells.len(), 4);
+    snapshot(&mut h, "app_results_table1");
 }

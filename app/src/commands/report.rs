@@ -1,11 +1,13 @@
-//! `fabco report`: the results of a study store, headless. Today the NASA-TLX workload table
-//! (the paper's Table II layout), its figure and every answer as CSV; the store is only read.
+//! `fabco report`: the results of a study store, headless: Table I of the newest evaluation,
+//! feasibility with vs without feedback, the NASA-TLX workload table (the paper's Table II
+//! layout), its figure and every answer as CSV; the store is only read.
 
 use std::path::Path;
 
 use anyhow::Result;
 
 use crate::cli::ReportArgs;
+use crate::results;
 use crate::store::Store;
 use crate::tlx::analysis::{workload_markdown, workload_table};
 use crate::tlx::export::write_workload_files;
@@ -13,10 +15,19 @@ use crate::tlx::export::write_workload_files;
 /// Run it.
 pub fn run(a: &ReportArgs, store_path: &Path) -> Result<()> {
     let store = Store::open(store_path)?;
+    if let Some(t) = results::table_one(&store)? {
+        println!("{}", results::table_one_markdown(&t));
+    }
+    println!(
+        "{}",
+        results::feasibility_markdown(&results::feasibility_rows(&store)?)
+    );
+    let mut written = results::write_study_tables(&store, &a.out)?;
     let all = store.questionnaires()?;
     let scale = a.scale.value();
     println!("{}", workload_markdown(&workload_table(&all, scale), scale));
-    let files = write_workload_files(&all, scale, &a.out)?;
+    written.extend(write_workload_files(&all, scale, &a.out)?);
+    let files = written;
     println!(
         "{} questionnaires -> {}",
         all.len(),

@@ -8,12 +8,12 @@ use fabco_hw::sim::ParticipantConfig;
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::feasibility::{FeasibilitySettings, ResidualNorm};
 use fabco_learning::study::StudyEvent;
-use fabco_learning::{LabelSource, StudyConfig, StudyPreset, run_study};
+use fabco_learning::{LabelSource, StudyConfig, StudyPreset, StudyResults, run_study};
 
 use super::{command_line, progress};
 use crate::cli::{LabelsArg, NormArg, StudyArgs};
 use crate::dynamics_models::{self, write_provenance};
-use crate::store::Store;
+use crate::store::{JobKind, JobState, Store};
 
 /// Run it; `store` is where `--write-store` writes.
 pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Path) -> Result<()> {
@@ -131,6 +131,28 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Pa
             s.rejected,
             store.path().display()
         );
+        let job = record_evaluation(store, &results, &prefix, &out)?;
+        println!(
+            "wrote the study's rollouts as evaluation job {job} (Table I of `fabco report`) into {}",
+            store.path().display()
+        );
     }
     Ok(())
+}
+
+/// The study's rollouts as a finished evaluation job of the store (participants named as the
+/// import named them), so `fabco report` and the Results screen show the study's Table I.
+fn record_evaluation(store: &mut Store, results: &StudyResults, prefix: &str, out: &Path) -> Result<i64> {
+    let settings = serde_json::json!({
+        "source": "fabco study",
+        "preset": results.preset,
+        "seed": results.seed,
+        "command": command_line(),
+    });
+    let job = store.create_training_job(JobKind::Evaluation, &settings.to_string(), "fabco study")?;
+    for p in &results.policies {
+        store.record_rollouts(job, &format!("{prefix}{}", p.participant), p.method, &p.rollouts)?;
+    }
+    store.end_training_job(job, JobState::Finished, None, Some(&out.display().to_string()))?;
+    Ok(job)
 }

@@ -5,8 +5,8 @@ use std::sync::{Arc, Mutex};
 
 use super::frame_stats::FrameStats;
 use super::screens::{
-    DemonstrateScreen, FeedbackScreen, QuestionnaireScreen, ResultsScreen, Screen, ScreenId, SessionsScreen,
-    SetupScreen, TrainingScreen,
+    DemonstrateScreen, EvaluateScreen, FeedbackScreen, QuestionnaireScreen, ResultsScreen, Screen, ScreenId,
+    SessionsScreen, SetupScreen, TrainingScreen,
 };
 use super::script::{ScriptOutcome, ScriptRunner};
 use super::state::AppState;
@@ -25,6 +25,7 @@ pub struct FabcoApp {
     feedback: FeedbackScreen,
     sessions: SessionsScreen,
     training: TrainingScreen,
+    evaluate: EvaluateScreen,
     questionnaire: QuestionnaireScreen,
     results: ResultsScreen,
     script: Option<ScriptRunner>,
@@ -56,6 +57,7 @@ impl FabcoApp {
             feedback: FeedbackScreen::default(),
             sessions: SessionsScreen,
             training: TrainingScreen::default(),
+            evaluate: EvaluateScreen::default(),
             questionnaire: QuestionnaireScreen::default(),
             results: ResultsScreen::default(),
             script,
@@ -85,6 +87,7 @@ impl FabcoApp {
                     (ScreenId::Bench, "Bench"),
                     (ScreenId::Sessions, self.sessions.title()),
                     (ScreenId::Training, self.training.title()),
+                    (ScreenId::Evaluate, self.evaluate.title()),
                     (ScreenId::Questionnaire, self.questionnaire.title()),
                     (ScreenId::Results, self.results.title()),
                 ] {
@@ -193,6 +196,7 @@ impl eframe::App for FabcoApp {
             ScreenId::Training => form_screen(ui, frame, &mut self.training, &mut self.state),
             ScreenId::Questionnaire => form_screen(ui, frame, &mut self.questionnaire, &mut self.state),
             ScreenId::Results => form_screen(ui, frame, &mut self.results, &mut self.state),
+            ScreenId::Evaluate => self.evaluate.ui(ui, frame, &mut self.state),
             ScreenId::Bench if in_review => self.feedback.ui(ui, frame, &mut self.state),
             ScreenId::Bench => self.demonstrate.ui(ui, frame, &mut self.state),
         };

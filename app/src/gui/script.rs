@@ -320,8 +320,24 @@ impl ScriptRunner {
                 if epochs.is_empty() {
                     anyhow::bail!("training job {id} has no epoch in the store");
                 }
+                // The rate of the first network between its first and last epoch (the
+                // collection before it not counted), for the comparison with the CLI.
+                let first = &epochs[0].model;
+                let times: Vec<f64> = epochs
+                    .iter()
+                    .filter(|e| &e.model == first)
+                    .map(|e| e.elapsed_s)
+                    .collect();
+                let rate = match (times.first(), times.last()) {
+                    (Some(a), Some(b)) if times.len() > 1 && b > a => format!(
+                        "{:.3} {first} epochs/s over epochs 1-{}",
+                        (times.len() - 1) as f64 / (b - a),
+                        times.len()
+                    ),
+                    _ => "too few epochs for a rate".to_owned(),
+                };
                 println!(
-                    "script: training job {id} recorded {} epoch(s) in {} ({})",
+                    "script: training job {id} recorded {} epoch(s) in {} ({rate}; {})",
                     epochs.len(),
                     state.store.path().display(),
                     job.stage

@@ -17,6 +17,7 @@ use crate::starter_models::STARTER_PRESET;
 use crate::store::JobKind;
 use crate::store::{Condition, NewParticipant, ParticipantRow, Store};
 use crate::training::dynamics::{self as dynamics_job, DynamicsJobSettings};
+use crate::training::evaluation::{self as evaluation_job, EvaluationSettings};
 use crate::training::policies::{self as policies_job, PoliciesJobSettings};
 use crate::training::{JobEnd, TrainingJob};
 
@@ -209,6 +210,23 @@ impl AppState {
         Ok(())
     }
 
+    /// Start rolling out a policies job's policies in the background.
+    pub fn start_evaluation(
+        &mut self,
+        settings: EvaluationSettings,
+        repaint: impl Fn() + Send + Sync + 'static,
+    ) -> Result<()> {
+        self.no_job_running()?;
+        self.training = Some(evaluation_job::spawn(
+            settings,
+            self.bench.clone(),
+            self.store.path().to_path_buf(),
+            self.backend_choice,
+            repaint,
+        )?);
+        Ok(())
+    }
+
     fn no_job_running(&self) -> Result<()> {
         if self.training.as_ref().is_some_and(TrainingJob::is_running) {
             bail!("a training is already running: wait for it or cancel it");
@@ -227,6 +245,9 @@ impl AppState {
         match job.ended.clone() {
             Some(JobEnd::Finished(dir)) if job.kind == JobKind::Policies => {
                 self.notify(false, format!("the four policies are trained: {}", dir.display()));
+            }
+            Some(JobEnd::Finished(_)) if job.kind == JobKind::Evaluation => {
+                self.notify(false, "evaluation done: Table I is on the Results screen");
             }
             Some(JobEnd::Finished(dir)) => {
                 self.refresh_models();

@@ -162,13 +162,14 @@ CREATE TABLE tlx_pair_choices (
     .to_owned()
 }
 
-/// Migration 3: training jobs the app ran (dynamics models, policies), their settings, every
-/// epoch's losses as it finished, and where the models went.
+/// Migration 3: training jobs the app ran (dynamics models, policies, evaluations), their
+/// settings, every epoch's losses as it finished, where the models went, and every rollout of
+/// an evaluation.
 fn migration_3() -> String {
     "
 CREATE TABLE training_jobs (
     id INTEGER PRIMARY KEY,
-    kind TEXT NOT NULL CHECK (kind IN ('dynamics', 'policies')),
+    kind TEXT NOT NULL CHECK (kind IN ('dynamics', 'policies', 'evaluation')),
     settings_json TEXT NOT NULL,
     backend TEXT NOT NULL,
     state TEXT NOT NULL
@@ -191,6 +192,17 @@ CREATE TABLE training_epochs (
     -- Seconds since the job started when the epoch finished.
     elapsed_s REAL NOT NULL,
     PRIMARY KEY (job_id, model, epoch)
+) WITHOUT ROWID;
+CREATE TABLE rollouts (
+    job_id INTEGER NOT NULL REFERENCES training_jobs(id),
+    participant TEXT NOT NULL,
+    method TEXT NOT NULL,
+    trial INTEGER NOT NULL CHECK (trial >= 0),
+    -- Outcome label (success, missed_opening, touched_wall, too_tilted, timeout, safety_stop).
+    outcome TEXT NOT NULL,
+    -- The whole rollout (poses, requested and sent twists, outcome) as JSON.
+    rollout_json TEXT NOT NULL,
+    PRIMARY KEY (job_id, participant, method, trial)
 ) WITHOUT ROWID;
 "
     .to_owned()

@@ -1,8 +1,10 @@
 //! Training jobs the app ran: what was asked (settings as JSON), on which backend, every
-//! epoch's losses committed as the epoch finished, how the job ended and where its models are.
+//! epoch's losses committed as the epoch finished, how the job ended and where its models are;
+//! the rollouts of an evaluation job, committed per policy.
 //! A job still `running` when the app starts again was cut off (closed or killed): it is
 //! marked `interrupted`, and its models never reached their folder (see `training`).
 
+use fabco_learning::{Method, Rollout};
 use rusqlite::{OptionalExtension, params};
 
 use super::{Store, StoreError, StoreResult, now_unix_s};
@@ -14,6 +16,8 @@ pub enum JobKind {
     Dynamics,
     /// The four policies of one or more participants.
     Policies,
+    /// Rollouts of trained policies on the bench.
+    Evaluation,
 }
 
 impl JobKind {
@@ -22,15 +26,14 @@ impl JobKind {
         match self {
             Self::Dynamics => "dynamics",
             Self::Policies => "policies",
+            Self::Evaluation => "evaluation",
         }
     }
 
     fn parse(s: &str) -> Option<Self> {
-        match s {
-            "dynamics" => Some(Self::Dynamics),
-            "policies" => Some(Self::Policies),
-            _ => None,
-        }
+        [Self::Dynamics, Self::Policies, Self::Evaluation]
+            .into_iter()
+            .find(|k| k.as_str() == s)
     }
 }
 
@@ -313,5 +316,68 @@ impl Store {
             .optional()
             .map_err(|e| self.err(e))?;
         id.map(|id| self.training_job(id)).transpose()
+    }
+
+    /// Commit the rollouts of one policy of an evaluation job (one transaction).
+    pub fn record_rollouts(
+        &mut self,
+        job: i64,
+        participant: &str,
+        method: Method,
+        rollouts: &[Rollout],
+    ) -> StoreResult<()> {
+        let path = self.path.display().to_string();
+        let tx = self.conn.transaction().map_err(|e| super::classify(&path, e))?;
+        for r in rollouts {
+            let json = serde_json::to_string(r).map_err(|e| StoreError::Invalid {
+                what: "rollout".into(),
+                reason: e.to_string(),
+            })?;
+            tx.execute(
+                "INSERT INTO rollouts (job_id, participant, method, trial, outcome, rollout_json)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+                params![
+                    job,
+                    participant,
+                    method.slug(),
+                    r.trial as i64,
+                    r.outcome.label(),
+                    json
+                ],
+            )
+            .map_err(|e| super::classify(&path, e))?;
+        }
+        tx.commit().map_err(|e| super::classify(&path, e))
+    }
+
+    /// Every rollout of evaluation `job`: (participant, method, rollout), by participant,
+    /// method and trial.
+    pub fn rollouts(&self, job: i64) -> StoreResult<Vec<(String, Method, Rollout)>> {
+        let mut stmt = self
+            .conn
+            .prepare_cached(
+                "SELECT participant, method, rollout_json FROM rollouts WHERE job_id = ?1
+                 ORDER BY participant, method, trial",
+            )
+            .map_err(|e| self.err(e))?;
+        let raw: Vec<(String, String, String)> = stmt
+            .query_map(params![job], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))
+            .map_err(|e| self.err(e))?
+            .collect::<Result<_, _>>()
+            .map_err(|e| self.err(e))?;
+        raw.into_iter()
+            .map(|(participant, slug, json)| {
+                let bad = |reason: String| StoreError::Invalid {
+                    what: format!("rollout of {participant} {slug} in job {job}"),
+                    reason,
+                };
+                let method = Method::ALL
+                    .into_iter()
+                    .find(|m| m.slug() == slug)
+                    .ok_or_else(|| bad(format!("unknown method `{slug}`")))?;
+                let rollout = serde_json::from_str(&json).map_err(|e| bad(e.to_string()))?;
+                Ok((participant, method, rollout))
+            })
+            .collect()
     }
 }

@@ -5,10 +5,12 @@
 //! models into a `.partial` folder renamed into place when complete, so a cancelled, failed
 //! or killed job leaves nothing that looks usable and the models from before stay selected.
 //!
-//! One file per kind of job: [`dynamics`] (robot data, IDM and FDM) and [`policies`] (the four
-//! methods per participant from the store's demonstrations).
+//! One file per kind of job: [`dynamics`] (robot data, IDM and FDM), [`policies`] (the four
+//! methods per participant from the store's demonstrations) and [`evaluation`] (their paired
+//! rollouts on the bench).
 
 pub mod dynamics;
+pub mod evaluation;
 pub mod policies;
 
 use std::path::PathBuf;

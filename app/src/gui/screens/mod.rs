@@ -2,6 +2,7 @@
 //! one demo per file behind a trait).
 
 mod demonstrate;
+mod evaluate;
 mod feedback;
 mod questionnaire;
 mod results;
@@ -10,6 +11,7 @@ mod setup;
 mod training;
 
 pub use demonstrate::DemonstrateScreen;
+pub use evaluate::EvaluateScreen;
 pub use feedback::FeedbackScreen;
 pub use questionnaire::QuestionnaireScreen;
 pub use results::ResultsScreen;
@@ -30,6 +32,8 @@ pub enum ScreenId {
     Sessions,
     /// Robot data, dynamics models and their curves.
     Training,
+    /// Roll the policies out; rollouts in 3-D.
+    Evaluate,
     /// NASA-TLX questionnaires.
     Questionnaire,
     /// Results of the whole store.

@@ -1,10 +1,15 @@
-//! Results of the whole store. Today the NASA-TLX workload: the table (mean ± SD per subscale
-//! and condition, raw and weighted TLX, paired t and Wilcoxon), its figure, and Export, which
-//! writes the table, the figure and every answer into a folder (what `fabco report` writes).
-//! The table and the figure are recomputed only when the store or the scale changes.
+//! Results of the whole store: Table I of the newest evaluation (success with 95 % intervals
+//! and failure reasons per participant and method), feasibility with vs without feedback per
+//! participant (mean ± SD, Welch's t-test), the NASA-TLX workload (the table: mean ± SD per
+//! subscale and condition, raw and weighted TLX, paired t and Wilcoxon; its figure), and
+//! Export, which writes every table, figure and answer into a folder (what `fabco report`
+//! writes). Everything is recomputed only when the store or the scale changes.
 
 use super::{Screen, ScreenId};
 use crate::gui::state::AppState;
+use crate::results::{
+    FeasibilityRow, TableOne, failures_text, feasibility_rows, success_text, table_one, write_study_tables,
+};
 use crate::store::QuestionnaireRow;
 use crate::tlx::TlxScale;
 use crate::tlx::analysis::{WorkloadRow, workload_table};
@@ -16,6 +21,8 @@ struct Computed {
     key: ((u64, i64), TlxScale),
     questionnaires: Vec<QuestionnaireRow>,
     rows: Vec<WorkloadRow>,
+    table_one: Option<TableOne>,
+    feasibility: Vec<FeasibilityRow>,
     figure: Option<egui::TextureHandle>,
 }
 
@@ -47,6 +54,8 @@ impl ResultsScreen {
             return Ok(());
         }
         let questionnaires = state.store.questionnaires().map_err(|e| e.to_string())?;
+        let table_one = table_one(&state.store).map_err(|e| format!("{e:#}"))?;
+        let feasibility = feasibility_rows(&state.store).map_err(|e| format!("{e:#}"))?;
         let rows = workload_table(&questionnaires, self.scale);
         let figure = match workload_chart(&rows, self.scale, FIGURE_SIZE_PX.0, FIGURE_SIZE_PX.1) {
             Ok(img) => {
@@ -65,6 +74,8 @@ impl ResultsScreen {
             key,
             questionnaires,
             rows,
+            table_one,
+            feasibility,
             figure,
         });
         Ok(())
@@ -85,17 +96,22 @@ impl Screen for ResultsScreen {
 impl ResultsScreen {
     fn contents_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         ui.heading("Results");
+        if let Err(e) = self.refresh(ui.ctx(), state) {
+            ui.colored_label(ui.visuals().error_fg_color, e);
+            return;
+        }
+        self.export_ui(ui, state);
+        let Some(c) = &self.computed else { return };
+        table_one_ui(ui, c.table_one.as_ref());
+        ui.add_space(8.0);
+        feasibility_ui(ui, &c.feasibility);
+        ui.add_space(8.0);
         ui.strong("NASA-TLX workload (newest finished questionnaire per participant and condition)");
         ui.horizontal(|ui| {
             ui.label("Scale");
             ui.radio_value(&mut self.scale, TlxScale::Standard, "0-100");
             ui.radio_value(&mut self.scale, TlxScale::Paper, "0-9.5 (the paper)");
         });
-        if let Err(e) = self.refresh(ui.ctx(), state) {
-            ui.colored_label(ui.visuals().error_fg_color, e);
-            return;
-        }
-        let Some(c) = &self.computed else { return };
         egui::Grid::new("workload")
             .striped(true)
             .num_columns(7)
@@ -133,6 +149,17 @@ impl ResultsScreen {
             let h = w * FIGURE_SIZE_PX.1 as f32 / FIGURE_SIZE_PX.0 as f32;
             ui.image((texture.id(), egui::vec2(w, h)));
         }
+    }
+}
+
+impl ResultsScreen {
+    /// The export row: every table, figure and answer into a folder (what `fabco report` writes).
+    fn export_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        let questionnaires = self
+            .computed
+            .as_ref()
+            .map(|c| c.questionnaires.clone())
+            .unwrap_or_default();
         let mut export = false;
         ui.horizontal(|ui| {
             if self.export_dir.is_empty() {
@@ -144,7 +171,11 @@ impl ResultsScreen {
         });
         if export {
             let dir = std::path::Path::new(&self.export_dir);
-            match write_workload_files(&c.questionnaires, self.scale, dir) {
+            let written = write_study_tables(&state.store, dir).and_then(|mut files| {
+                files.extend(write_workload_files(&questionnaires, self.scale, dir)?);
+                Ok(files)
+            });
+            match written {
                 Ok(files) => state.notify(
                     false,
                     format!(
@@ -160,4 +191,90 @@ impl ResultsScreen {
             }
         }
     }
+}
+
+fn table_one_ui(ui: &mut egui::Ui, t: Option<&TableOne>) {
+    let Some(t) = t else {
+        ui.label("Table I: no evaluation yet (train the policies, then Evaluate).");
+        return;
+    };
+    ui.strong(format!(
+        "Table I: success rate per participant and method (evaluation job {}, 95 % Wilson intervals)",
+        t.job_id
+    ));
+    egui::Grid::new("table-one")
+        .striped(true)
+        .num_columns(1 + fabco_learning::Method::ALL.len())
+        .show(ui, |ui| {
+            ui.strong("participant");
+            for m in fabco_learning::Method::ALL {
+                ui.strong(m.label());
+            }
+            ui.end_row();
+            let mut participants: Vec<&str> = Vec::new();
+            for c in &t.cells {
+                if !participants.contains(&c.participant.as_str()) {
+                    participants.push(&c.participant);
+                }
+            }
+            for p in participants {
+                ui.label(p);
+                for m in fabco_learning::Method::ALL {
+                    match t.cells.iter().find(|c| c.participant == p && c.method == m) {
+                        Some(c) => {
+                            let f = failures_text(c);
+                            let r = ui.label(success_text(c));
+                            if !f.is_empty() {
+                                r.on_hover_text(format!("failures: {f}"));
+                            }
+                        }
+                        None => {
+                            ui.label("-");
+                        }
+                    }
+                }
+                ui.end_row();
+            }
+        });
+}
+
+fn feasibility_ui(ui: &mut egui::Ui, rows: &[FeasibilityRow]) {
+    ui.strong("Feasibility with vs without feedback (per-demonstration mean w of accepted demonstrations)");
+    if rows.is_empty() {
+        ui.label("No accepted demonstrations yet.");
+        return;
+    }
+    egui::Grid::new("feasibility")
+        .striped(true)
+        .num_columns(5)
+        .show(ui, |ui| {
+            for h in [
+                "participant",
+                "with feedback",
+                "without feedback",
+                "Welch t (df)",
+                "p",
+            ] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            for r in rows {
+                ui.label(&r.participant);
+                for with in [true, false] {
+                    let (m, sd) = r.side(with);
+                    let n = if with {
+                        r.with_feedback.len()
+                    } else {
+                        r.without_feedback.len()
+                    };
+                    ui.label(format!("{m:.3} ± {sd:.3} (n {n})"));
+                }
+                ui.label(
+                    r.welch
+                        .map_or("-".into(), |w| format!("{:.2} ({:.1})", w.t, w.df)),
+                );
+                ui.label(p_text(r.welch.map(|w| w.p_two_sided)));
+                ui.end_row();
+            }
+        });
 }

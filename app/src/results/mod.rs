@@ -1,0 +1,277 @@
+//! The study's tables from the store, without any UI (the Results screen and `fabco report`
+//! both call these): Table I from the newest finished evaluation job (success with 95 %
+//! Wilson intervals and failure reasons per participant and method, by the same function as
+//! `fabco study`), and feasibility with vs without feedback per participant (per-demonstration
+//! mean w of the accepted demonstrations, mean ± SD, Welch's t-test). Each table as Markdown
+//! and as CSV rows.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use fabco_learning::Method;
+use fabco_learning::stats::{WelchTest, mean_sd, welch_t_test};
+use fabco_learning::study::stages::statistics::table1;
+use fabco_learning::study::{PolicyRollouts, SuccessCell};
+use serde::Serialize;
+
+use crate::store::{AttemptStatus, Condition, JobKind, JobState, Store};
+
+/// Table I of one evaluation job.
+#[derive(Debug, Clone)]
+pub struct TableOne {
+    /// The evaluation job.
+    pub job_id: i64,
+    /// One cell per participant and method, in the order of the store.
+    pub cells: Vec<SuccessCell>,
+}
+
+/// Table I of the newest finished evaluation job, if there is one.
+pub fn table_one(store: &Store) -> Result<Option<TableOne>> {
+    let Some(job) = store
+        .training_jobs()?
+        .into_iter()
+        .find(|j| j.kind == JobKind::Evaluation && j.state == JobState::Finished)
+    else {
+        return Ok(None);
+    };
+    let mut groups: Vec<PolicyRollouts> = Vec::new();
+    for (participant, method, rollout) in store.rollouts(job.id)? {
+        match groups
+            .iter_mut()
+            .find(|g| g.participant == participant && g.method == method)
+        {
+            Some(g) => g.rollouts.push(rollout),
+            None => groups.push(PolicyRollouts {
+                participant,
+                method,
+                training_rows: 0,
+                best_val_loss: f64::NAN,
+                rollouts: vec![rollout],
+            }),
+        }
+    }
+    // Methods in the paper's order within each participant.
+    groups.sort_by_key(|g| {
+        (
+            g.participant.clone(),
+            Method::ALL.iter().position(|m| *m == g.method),
+        )
+    });
+    Ok(Some(TableOne {
+        job_id: job.id,
+        cells: table1(&groups),
+    }))
+}
+
+/// "83.3 % (25/30) [66.4, 92.7]".
+pub fn success_text(c: &SuccessCell) -> String {
+    let s = &c.success;
+    format!(
+        "{:.1} % ({}/{}) [{:.1}, {:.1}]",
+        100.0 * s.rate,
+        s.successes,
+        s.trials,
+        100.0 * s.low,
+        100.0 * s.high
+    )
+}
+
+/// "timeout 3, touched_wall 2" (empty when every trial succeeded).
+pub fn failures_text(c: &SuccessCell) -> String {
+    c.failures
+        .iter()
+        .map(|(l, n)| format!("{l} {n}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Table I as Markdown: a row per participant, a column per method.
+pub fn table_one_markdown(t: &TableOne) -> String {
+    let mut out = format!(
+        "## Table I: success rate per participant and method (evaluation job {}; 95 % Wilson intervals; failures)\n\n| participant | {} |\n|---|{}\n",
+        t.job_id,
+        Method::ALL.map(Method::label).join(" | "),
+        "---|".repeat(Method::ALL.len())
+    );
+    let mut participants: Vec<&str> = Vec::new();
+    for c in &t.cells {
+        if !participants.contains(&c.participant.as_str()) {
+            participants.push(&c.participant);
+        }
+    }
+    for p in participants {
+        out.push_str(&format!("| {p} |"));
+        for m in Method::ALL {
+            match t.cells.iter().find(|c| c.participant == p && c.method == m) {
+                Some(c) => {
+                    let f = failures_text(c);
+                    out.push_str(&format!(
+                        " {}{} |",
+                        success_text(c),
+                        if f.is_empty() {
+                            String::new()
+                        } else {
+                            format!("; {f}")
+                        }
+                    ));
+                }
+                None => out.push_str(" - |"),
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[derive(Serialize)]
+struct TableOneCsvRow<'a> {
+    evaluation_job: i64,
+    participant: &'a str,
+    method: &'a str,
+    successes: usize,
+    trials: usize,
+    success_rate: f64,
+    wilson_low: f64,
+    wilson_high: f64,
+    failures: String,
+}
+
+/// Feasibility with vs without feedback of one participant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeasibilityRow {
+    /// Participant code.
+    pub participant: String,
+    /// Per-demonstration mean w of the accepted demonstrations with feedback, in order.
+    pub with_feedback: Vec<f64>,
+    /// The same without feedback.
+    pub without_feedback: Vec<f64>,
+    /// Welch's t-test (with − without).
+    pub welch: Option<WelchTest>,
+}
+
+impl FeasibilityRow {
+    /// Mean and SD of a side.
+    pub fn side(&self, with_feedback: bool) -> (f64, f64) {
+        mean_sd(if with_feedback {
+            &self.with_feedback
+        } else {
+            &self.without_feedback
+        })
+    }
+}
+
+/// Per participant with accepted demonstrations: their mean w per condition.
+pub fn feasibility_rows(store: &Store) -> Result<Vec<FeasibilityRow>> {
+    let sessions = store.sessions()?;
+    let mut out = Vec::new();
+    for p in store.participants()? {
+        let mut sides = [Vec::new(), Vec::new()];
+        for s in sessions.iter().filter(|s| s.participant_id == p.id) {
+            let side = usize::from(s.condition == Condition::WithoutFeedback);
+            for d in store.demonstrations(s.id)? {
+                if d.status == AttemptStatus::Accepted
+                    && let Some(w) = d.mean_w
+                {
+                    sides[side].push(w);
+                }
+            }
+        }
+        if sides.iter().all(Vec::is_empty) {
+            continue;
+        }
+        let [with_feedback, without_feedback] = sides;
+        out.push(FeasibilityRow {
+            participant: p.code,
+            welch: welch_t_test(&with_feedback, &without_feedback),
+            with_feedback,
+            without_feedback,
+        });
+    }
+    Ok(out)
+}
+
+/// The feasibility table as Markdown.
+pub fn feasibility_markdown(rows: &[FeasibilityRow]) -> String {
+    let mut out = String::from(
+        "## Feasibility with vs without feedback (per-demonstration mean w of accepted demonstrations)\n\n| participant | with feedback | without feedback | Welch t | df | p |\n|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let (a, sa) = r.side(true);
+        let (b, sb) = r.side(false);
+        let (t, df, p) = r.welch.map_or(("-".into(), "-".into(), "-".into()), |w| {
+            (
+                format!("{:.2}", w.t),
+                format!("{:.1}", w.df),
+                format!("{:.4}", w.p_two_sided),
+            )
+        });
+        out.push_str(&format!(
+            "| {} | {a:.3} ± {sa:.3} (n {}) | {b:.3} ± {sb:.3} (n {}) | {t} | {df} | {p} |\n",
+            r.participant,
+            r.with_feedback.len(),
+            r.without_feedback.len()
+        ));
+    }
+    out
+}
+
+#[derive(Serialize)]
+struct FeasibilityCsvRow<'a> {
+    participant: &'a str,
+    condition: &'a str,
+    accepted_index: usize,
+    mean_w: f64,
+}
+
+/// Write Table I (`table1.md`, `table1.csv`) and the feasibility table (`feasibility.md`,
+/// `feasibility.csv`, one row per demonstration) into `dir`; returns the files written.
+pub fn write_study_tables(store: &Store, dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut written = Vec::new();
+    if let Some(t) = table_one(store)? {
+        let md = dir.join("table1.md");
+        std::fs::write(&md, table_one_markdown(&t)).with_context(|| format!("writing {}", md.display()))?;
+        let csv_path = dir.join("table1.csv");
+        let mut w =
+            csv::Writer::from_path(&csv_path).with_context(|| format!("writing {}", csv_path.display()))?;
+        for c in &t.cells {
+            w.serialize(TableOneCsvRow {
+                evaluation_job: t.job_id,
+                participant: &c.participant,
+                method: c.method.slug(),
+                successes: c.success.successes,
+                trials: c.success.trials,
+                success_rate: c.success.rate,
+                wilson_low: c.success.low,
+                wilson_high: c.success.high,
+                failures: failures_text(c),
+            })?;
+        }
+        w.flush()?;
+        written.extend([md, csv_path]);
+    }
+    let rows = feasibility_rows(store)?;
+    let md = dir.join("feasibility.md");
+    std::fs::write(&md, feasibility_markdown(&rows)).with_context(|| format!("writing {}", md.display()))?;
+    let csv_path = dir.join("feasibility.csv");
+    let mut w =
+        csv::Writer::from_path(&csv_path).with_context(|| format!("writing {}", csv_path.display()))?;
+    for r in &rows {
+        for (condition, values) in [
+            ("with_feedback", &r.with_feedback),
+            ("without_feedback", &r.without_feedback),
+        ] {
+            for (i, v) in values.iter().enumerate() {
+                w.serialize(FeasibilityCsvRow {
+                    participant: &r.participant,
+                    condition,
+                    accepted_index: i + 1,
+                    mean_w: *v,
+                })?;
+            }
+        }
+    }
+    w.flush()?;
+    written.extend([md, csv_path]);
+    Ok(written)
+}

@@ -1,0 +1,143 @@
+//! The evaluation job: every policy of a finished policies job rolled out on the simulated
+//! bench from the same seeded starts (paired trials, as `fabco study` does: the starts from
+//! `seed ^ 0x7121`, the tracking noise from `seed ^ 0xE7A1`), every command through the
+//! safety layer; each policy's rollouts committed to the store as one transaction.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use fabco_hw::{BenchConfig, TaskScene};
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::{LearningError, Method, Policy, SelectedBackend, evaluate_policy, trial_starts};
+use serde::{Deserialize, Serialize};
+
+use super::policies::policy_dir;
+use super::{JobContext, JobEnd, JobEvent, TrainingJob};
+use crate::store::{JobKind, Store};
+
+/// What an evaluation job rolls out.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvaluationSettings {
+    /// The policies job whose policies are evaluated.
+    pub policies_job: i64,
+    /// Its folder (`<participant>/<method>/policy.*`).
+    pub policies_dir: PathBuf,
+    /// Participant codes, as in that folder.
+    pub participants: Vec<String>,
+    /// Trials per policy (paper: 30).
+    pub trials: usize,
+    /// Seed of the starts and of the tracking noise.
+    pub seed: u64,
+}
+
+/// The participants with a policy folder in `dir` (sorted).
+pub fn participants_in(dir: &Path) -> Vec<String> {
+    let mut out: Vec<String> = std::fs::read_dir(dir)
+        .map(|r| {
+            r.flatten()
+                .filter(|e| e.path().is_dir())
+                .filter_map(|e| e.file_name().to_str().map(str::to_owned))
+                .collect()
+        })
+        .unwrap_or_default();
+    out.sort();
+    out
+}
+
+/// Start an evaluation job. It records itself in the store at `store_path`.
+pub fn spawn(
+    settings: EvaluationSettings,
+    bench: BenchConfig,
+    store_path: PathBuf,
+    choice: BackendChoice,
+    repaint: impl Fn() + Send + Sync + 'static,
+) -> Result<TrainingJob> {
+    if settings.participants.is_empty() {
+        bail!(
+            "the policies job {} has no participant's policies",
+            settings.policies_job
+        );
+    }
+    if settings.trials == 0 {
+        bail!("trials must be at least 1");
+    }
+    let title = format!(
+        "evaluation of policies job {}: {} trial(s) per policy, seed {}",
+        settings.policies_job, settings.trials, settings.seed
+    );
+    TrainingJob::spawn(
+        "fabco-evaluation",
+        JobKind::Evaluation,
+        title,
+        0,
+        repaint,
+        move |ctx| run(ctx, &settings, &bench, &store_path, choice),
+    )
+}
+
+fn run(
+    ctx: &JobContext,
+    settings: &EvaluationSettings,
+    bench: &BenchConfig,
+    store_path: &Path,
+    choice: BackendChoice,
+) -> JobEnd {
+    let setup = || -> Result<(Store, SelectedBackend, i64)> {
+        let mut store = Store::open(store_path)?;
+        let selected = backend::select(choice)?;
+        let json = serde_json::to_string(settings)?;
+        let id = store.create_training_job(JobKind::Evaluation, &json, &selected.description)?;
+        Ok((store, selected, id))
+    };
+    let (mut store, selected, job_id) = match setup() {
+        Ok(v) => v,
+        Err(e) => return JobEnd::Failed(format!("{e:#}")),
+    };
+    ctx.send(JobEvent::Started {
+        job_id,
+        backend: selected.description.clone(),
+    });
+    let result =
+        evaluate(ctx, settings, bench, &mut store, job_id, &selected).map(|()| settings.policies_dir.clone());
+    // No folder is written: the "models" of an evaluation are the policies it evaluated.
+    super::end_job(ctx, &mut store, job_id, Path::new(""), result)
+}
+
+fn evaluate(
+    ctx: &JobContext,
+    settings: &EvaluationSettings,
+    bench: &BenchConfig,
+    store: &mut Store,
+    job_id: i64,
+    selected: &SelectedBackend,
+) -> Result<()> {
+    let starts = trial_starts(&TaskScene::new(bench), settings.trials, settings.seed ^ 0x7121);
+    let total = (settings.participants.len() * Method::ALL.len()).max(1);
+    let mut done = 0usize;
+    for code in &settings.participants {
+        for method in Method::ALL {
+            if ctx.cancelled() {
+                return Err(LearningError::Cancelled {
+                    after_epoch: done,
+                    epochs: total,
+                }
+                .into());
+            }
+            ctx.send(JobEvent::Stage {
+                text: format!("{code} {}: {} trials", method.label(), settings.trials),
+                progress: done as f32 / total as f32,
+            });
+            let dir = policy_dir(&settings.policies_dir, code, method);
+            let policy = Policy::load(&dir, &selected.device)?;
+            let rollouts = evaluate_policy(&policy, bench, &starts, settings.seed ^ 0xE7A1)
+                .with_context(|| format!("rolling out {code} {}", method.label()))?;
+            store.record_rollouts(job_id, code, method, &rollouts)?;
+            done += 1;
+        }
+    }
+    ctx.send(JobEvent::Stage {
+        text: format!("{done} policies evaluated"),
+        progress: 1.0,
+    });
+    Ok(())
+}
