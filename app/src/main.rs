@@ -35,6 +35,6 @@ fn main() -> Result<ExitCode> {
         Some(Command::Demo) => ok(commands::demo::run(&bench)),
         Some(Command::StoreSoak(a)) => ok(commands::store_soak::run(&bench, &a, backend, &store)),
         Some(Command::TlxSoak(a)) => ok(commands::tlx_soak::run(&a, &store)),
-        Some(Command::Report(a)) => ok(commands::report::run(&a, &store)),
+        Some(Command::Report(a)) => ok(commands::report::run(&bench, &a, &store)),
     }
 }

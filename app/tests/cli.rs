@@ -307,6 +307,10 @@ fn smoke_study_writes_all_four_outputs() {
         "table1.md",
         "feasibility.md",
         "feasibility.csv",
+        "transition.csv",
+        "transition.png",
+        "trajectories_smoke-seed1-P1.png",
+        "trajectories_smoke-seed1-P4.png",
         "workload.md",
         "workload.png",
         "tlx_answers.csv",
@@ -317,5 +321,12 @@ fn smoke_study_writes_all_four_outputs() {
         written("feasibility.csv").lines().count(),
         1 + 48,
         "one row per accepted demonstration"
+    );
+    // 6 accepted demonstrations per participant and condition: 6 indices, 4 participants each.
+    let transition = written("transition.csv");
+    assert_eq!(transition.lines().count(), 1 + 6, "{transition}");
+    assert!(
+        transition.lines().skip(1).all(|l| l.ends_with(",4")),
+        "{transition}"
     );
 }

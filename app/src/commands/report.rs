@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use anyhow::Result;
+use fabco_hw::BenchConfig;
 
 use crate::cli::ReportArgs;
 use crate::results;
@@ -13,7 +14,7 @@ use crate::tlx::analysis::{workload_markdown, workload_table};
 use crate::tlx::export::write_workload_files;
 
 /// Run it.
-pub fn run(a: &ReportArgs, store_path: &Path) -> Result<()> {
+pub fn run(bench: &BenchConfig, a: &ReportArgs, store_path: &Path) -> Result<()> {
     let store = Store::open(store_path)?;
     if let Some(t) = results::table_one(&store)? {
         println!("{}", results::table_one_markdown(&t));
@@ -22,7 +23,10 @@ pub fn run(a: &ReportArgs, store_path: &Path) -> Result<()> {
         "{}",
         results::feasibility_markdown(&results::feasibility_rows(&store)?)
     );
-    let mut written = results::write_study_tables(&store, &a.out)?;
+    let (mut written, notes) = results::write_study_tables(&store, bench, &a.out)?;
+    for n in notes {
+        eprintln!("fabco report: {n}");
+    }
     let all = store.questionnaires()?;
     let scale = a.scale.value();
     println!("{}", workload_markdown(&workload_table(&all, scale), scale));

@@ -296,7 +296,12 @@ impl ScriptRunner {
             }
             S::HoldTraining => {
                 self.hold_stats.frame();
-                ctx.request_repaint();
+                if state.frame_stats {
+                    // Measuring frame times: draw as fast as the machine allows (the worst
+                    // case for the training beside it). Otherwise the screen repaints on the
+                    // job's events and twice a second, as it does for a user.
+                    ctx.request_repaint();
+                }
                 state.poll_training();
                 let job = state
                     .training

@@ -3,7 +3,7 @@
 //! Wilson intervals and failure reasons per participant and method, by the same function as
 //! `fabco study`), and feasibility with vs without feedback per participant (per-demonstration
 //! mean w of the accepted demonstrations, mean ± SD, Welch's t-test). Each table as Markdown
-//! and as CSV rows.
+//! and as CSV rows; the figures (transition, trajectories) in [`figures`].
 
 use std::path::{Path, PathBuf};
 
@@ -14,7 +14,11 @@ use fabco_learning::study::stages::statistics::table1;
 use fabco_learning::study::{PolicyRollouts, SuccessCell};
 use serde::Serialize;
 
+use fabco_hw::BenchConfig;
+
 use crate::store::{AttemptStatus, Condition, JobKind, JobState, Store};
+
+pub mod figures;
 
 /// Table I of one evaluation job.
 #[derive(Debug, Clone)]
@@ -223,9 +227,32 @@ struct FeasibilityCsvRow<'a> {
     mean_w: f64,
 }
 
-/// Write Table I (`table1.md`, `table1.csv`) and the feasibility table (`feasibility.md`,
-/// `feasibility.csv`, one row per demonstration) into `dir`; returns the files written.
-pub fn write_study_tables(store: &Store, dir: &Path) -> Result<Vec<PathBuf>> {
+/// Size of the exported transition figure, and of one side of a trajectory figure, pixels.
+pub const TRANSITION_SIZE_PX: (u32, u32) = (1000, 520);
+/// One side of the trajectory figure, pixels.
+pub const TRAJECTORY_PANEL_PX: (u32, u32) = (640, 560);
+
+#[derive(Serialize)]
+struct TransitionCsvRow {
+    index: usize,
+    mean_w_with_feedback: f64,
+    sd_with_feedback: f64,
+    participants_with_feedback: usize,
+    mean_w_without_feedback: f64,
+    sd_without_feedback: f64,
+    participants_without_feedback: usize,
+}
+
+/// Write Table I (`table1.md`, `table1.csv`), the feasibility table (`feasibility.md`,
+/// `feasibility.csv`, one row per demonstration), the transition (`transition.csv`,
+/// `transition.png`) and one trajectory figure per participant (`trajectories_<code>.png`)
+/// into `dir`. Returns the files written and notes on what could not be drawn (the trajectory
+/// figures need a wgpu adapter; the tables never do).
+pub fn write_study_tables(
+    store: &Store,
+    bench: &BenchConfig,
+    dir: &Path,
+) -> Result<(Vec<PathBuf>, Vec<String>)> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut written = Vec::new();
     if let Some(t) = table_one(store)? {
@@ -273,5 +300,45 @@ pub fn write_study_tables(store: &Store, dir: &Path) -> Result<Vec<PathBuf>> {
     }
     w.flush()?;
     written.extend([md, csv_path]);
-    Ok(written)
+    let points = figures::transition(store)?;
+    let csv_path = dir.join("transition.csv");
+    let mut w =
+        csv::Writer::from_path(&csv_path).with_context(|| format!("writing {}", csv_path.display()))?;
+    for p in &points {
+        w.serialize(TransitionCsvRow {
+            index: p.index,
+            mean_w_with_feedback: p.with_feedback.0,
+            sd_with_feedback: p.with_feedback.1,
+            participants_with_feedback: p.with_feedback.2,
+            mean_w_without_feedback: p.without_feedback.0,
+            sd_without_feedback: p.without_feedback.1,
+            participants_without_feedback: p.without_feedback.2,
+        })?;
+    }
+    w.flush()?;
+    let png = dir.join("transition.png");
+    let img = figures::transition_chart(&points, TRANSITION_SIZE_PX.0, TRANSITION_SIZE_PX.1)
+        .map_err(anyhow::Error::msg)?;
+    fabco_render::export::save_png(&img, &png)?;
+    written.extend([csv_path, png]);
+    let mut notes = Vec::new();
+    let with_demos: Vec<_> = rows.iter().map(|r| r.participant.clone()).collect();
+    if !with_demos.is_empty() {
+        match fabco_render::RenderContext::headless() {
+            Ok(ctx) => {
+                for p in store
+                    .participants()?
+                    .into_iter()
+                    .filter(|p| with_demos.contains(&p.code))
+                {
+                    let img = figures::trajectory_figure(store, bench, p.id, TRAJECTORY_PANEL_PX, &ctx)?;
+                    let file = dir.join(format!("trajectories_{}.png", p.code));
+                    fabco_render::export::save_png(&img, &file)?;
+                    written.push(file);
+                }
+            }
+            Err(e) => notes.push(format!("trajectory figures not drawn: {e}")),
+        }
+    }
+    Ok((written, notes))
 }

@@ -7,6 +7,7 @@
 
 use super::{Screen, ScreenId};
 use crate::gui::state::AppState;
+use crate::results::figures::{TransitionPoint, transition};
 use crate::results::{
     FeasibilityRow, TableOne, failures_text, feasibility_rows, success_text, table_one, write_study_tables,
 };
@@ -23,6 +24,7 @@ struct Computed {
     rows: Vec<WorkloadRow>,
     table_one: Option<TableOne>,
     feasibility: Vec<FeasibilityRow>,
+    transition: Vec<TransitionPoint>,
     figure: Option<egui::TextureHandle>,
 }
 
@@ -56,6 +58,7 @@ impl ResultsScreen {
         let questionnaires = state.store.questionnaires().map_err(|e| e.to_string())?;
         let table_one = table_one(&state.store).map_err(|e| format!("{e:#}"))?;
         let feasibility = feasibility_rows(&state.store).map_err(|e| format!("{e:#}"))?;
+        let transition = transition(&state.store).map_err(|e| format!("{e:#}"))?;
         let rows = workload_table(&questionnaires, self.scale);
         let figure = match workload_chart(&rows, self.scale, FIGURE_SIZE_PX.0, FIGURE_SIZE_PX.1) {
             Ok(img) => {
@@ -76,6 +79,7 @@ impl ResultsScreen {
             rows,
             table_one,
             feasibility,
+            transition,
             figure,
         });
         Ok(())
@@ -105,6 +109,7 @@ impl ResultsScreen {
         table_one_ui(ui, c.table_one.as_ref());
         ui.add_space(8.0);
         feasibility_ui(ui, &c.feasibility);
+        transition_ui(ui, &c.transition);
         ui.add_space(8.0);
         ui.strong("NASA-TLX workload (newest finished questionnaire per participant and condition)");
         ui.horizontal(|ui| {
@@ -171,10 +176,14 @@ impl ResultsScreen {
         });
         if export {
             let dir = std::path::Path::new(&self.export_dir);
-            let written = write_study_tables(&state.store, dir).and_then(|mut files| {
-                files.extend(write_workload_files(&questionnaires, self.scale, dir)?);
-                Ok(files)
-            });
+            let written =
+                write_study_tables(&state.store, &state.bench, dir).and_then(|(mut files, notes)| {
+                    for n in notes {
+                        log::warn!("{n}");
+                    }
+                    files.extend(write_workload_files(&questionnaires, self.scale, dir)?);
+                    Ok(files)
+                });
             match written {
                 Ok(files) => state.notify(
                     false,
@@ -275,6 +284,56 @@ fn feasibility_ui(ui: &mut egui::Ui, rows: &[FeasibilityRow]) {
                 );
                 ui.label(p_text(r.welch.map(|w| w.p_two_sided)));
                 ui.end_row();
+            }
+        });
+}
+
+/// The feasibility transition: mean w over participants per accepted demonstration, a ± SD
+/// band, with and without feedback.
+fn transition_ui(ui: &mut egui::Ui, points: &[TransitionPoint]) {
+    if points.is_empty() {
+        return;
+    }
+    ui.strong("Feasibility over the demonstrations (mean over participants, ± SD band)");
+    egui_plot::Plot::new("transition")
+        .height(220.0)
+        .legend(egui_plot::Legend::default())
+        .x_axis_label("accepted demonstration")
+        .y_axis_label("mean w")
+        .include_y(0.0)
+        .include_y(1.0)
+        .allow_scroll(false)
+        .show(ui, |plot| {
+            for (name, colour, with) in [
+                ("with feedback", egui::Color32::from_rgb(0, 114, 178), true),
+                ("without feedback", egui::Color32::from_rgb(230, 159, 0), false),
+            ] {
+                let side: Vec<(f64, f64, f64)> = points
+                    .iter()
+                    .map(|p| {
+                        (
+                            p.index as f64,
+                            if with { p.with_feedback } else { p.without_feedback },
+                        )
+                    })
+                    .filter(|(_, (m, _, n))| *n > 0 && m.is_finite())
+                    .map(|(x, (m, sd, _))| (x, m, if sd.is_finite() { sd } else { 0.0 }))
+                    .collect();
+                if side.is_empty() {
+                    continue;
+                }
+                let xs: Vec<f64> = side.iter().map(|s| s.0).collect();
+                let lo: Vec<f64> = side.iter().map(|s| s.1 - s.2).collect();
+                let hi: Vec<f64> = side.iter().map(|s| s.1 + s.2).collect();
+                plot.add(
+                    egui_plot::FilledArea::new(format!("{name} ± SD"), &xs, &lo, &hi)
+                        .fill_color(colour.gamma_multiply(0.25)),
+                );
+                plot.line(
+                    egui_plot::Line::new(name, side.iter().map(|s| [s.0, s.1]).collect::<Vec<_>>())
+                        .color(colour)
+                        .width(2.0),
+                );
             }
         });
 }

@@ -102,16 +102,14 @@ impl SetupScreen {
         state.poll_training();
         let training = state.training.as_ref().filter(|j| j.is_running());
         if let Some(st) = training {
-            ui.add(
-                egui::ProgressBar::new(st.progress)
-                    .show_percentage()
-                    .animate(true),
-            );
+            ui.add(egui::ProgressBar::new(st.progress).show_percentage());
             ui.label(&st.stage);
             if !st.backend.is_empty() {
                 ui.label(format!("backend: {}", st.backend));
             }
-            ui.ctx().request_repaint();
+            // The job's events wake the UI; the bar needs no frames in between.
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(500));
             return;
         }
         if state.model_sets.is_empty() {

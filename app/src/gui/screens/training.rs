@@ -296,7 +296,10 @@ impl TrainingScreen {
             if job.cancel_requested() {
                 ui.label("cancelling: stops after the epoch in progress");
             }
-            ui.ctx().request_repaint();
+            // Every event of the job wakes the UI; between events only the clock above changes,
+            // so twice a second is enough and leaves the cores to the training.
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(500));
         }
         loss_plot(ui, "live-curves", &job.curves, 300.0);
         if !job.curves.is_empty() {

@@ -1,0 +1,220 @@
+//! The paper's figures from the store: the feasibility transition over the demonstrations
+//! (mean over participants with a ± SD band, per condition; plotters bitmap backend) and the
+//! trajectory figure (a participant's accepted demonstrations with and without feedback in 3-D,
+//! coloured by w; the project's own renderer, headless).
+
+use std::sync::Once;
+
+use anyhow::{Context, Result};
+use fabco_hw::{BenchConfig, Pose6};
+use fabco_render::scene::Path as ScenePath;
+use fabco_render::{Image, OffscreenTarget, OrbitCamera, RenderContext, Renderer};
+use plotters::prelude::*;
+
+use crate::feedback_scene::{bench_scene, interface_points};
+use crate::store::{AttemptStatus, Condition, Store};
+
+const FONT: &str = "fabco-sans-figures";
+static REGISTER_FONT: Once = Once::new();
+const WITH_FEEDBACK: RGBColor = RGBColor(0, 114, 178);
+const WITHOUT_FEEDBACK: RGBColor = RGBColor(230, 159, 0);
+
+/// Mean w at one demonstration index across participants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransitionPoint {
+    /// 1-based accepted-demonstration index.
+    pub index: usize,
+    /// With feedback: mean over participants, SD, participants.
+    pub with_feedback: (f64, f64, usize),
+    /// Without feedback: the same.
+    pub without_feedback: (f64, f64, usize),
+}
+
+fn mean_sd_n(v: &[f64]) -> (f64, f64, usize) {
+    let (m, sd) = fabco_learning::stats::mean_sd(v);
+    (m, sd, v.len())
+}
+
+/// The per-demonstration mean w of every participant's accepted demonstrations, by index.
+pub fn transition(store: &Store) -> Result<Vec<TransitionPoint>> {
+    let sessions = store.sessions()?;
+    // [condition][index] -> one value per participant
+    let mut by_index: [Vec<Vec<f64>>; 2] = [Vec::new(), Vec::new()];
+    for s in &sessions {
+        let side = usize::from(s.condition == Condition::WithoutFeedback);
+        for d in store.demonstrations(s.id)? {
+            if let (AttemptStatus::Accepted, Some(k), Some(w)) = (d.status, d.accepted_index, d.mean_w) {
+                let k = (k as usize).saturating_sub(1);
+                let list = &mut by_index[side];
+                if list.len() <= k {
+                    list.resize(k + 1, Vec::new());
+                }
+                list[k].push(w);
+            }
+        }
+    }
+    let n = by_index[0].len().max(by_index[1].len());
+    Ok((0..n)
+        .map(|k| TransitionPoint {
+            index: k + 1,
+            with_feedback: mean_sd_n(by_index[0].get(k).map_or(&[][..], Vec::as_slice)),
+            without_feedback: mean_sd_n(by_index[1].get(k).map_or(&[][..], Vec::as_slice)),
+        })
+        .collect())
+}
+
+fn register_font() {
+    REGISTER_FONT.call_once(|| {
+        // A valid TrueType font shipped inside egui; a failure would only lose the text.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT);
+    });
+}
+
+/// The transition figure as an RGBA image.
+pub fn transition_chart(points: &[TransitionPoint], width: u32, height: u32) -> Result<Image, String> {
+    register_font();
+    let mut rgb = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let n = points.len().max(1) as f64;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Feasibility over the demonstrations (mean over participants, ± SD band)",
+                (FONT, 20),
+            )
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.5..n + 0.5, 0.0..1.0)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("accepted demonstration")
+            .y_desc("mean feasibility w")
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (colour, name, with) in [
+            (WITH_FEEDBACK, "with feedback", true),
+            (WITHOUT_FEEDBACK, "without feedback", false),
+        ] {
+            let side = |p: &TransitionPoint| if with { p.with_feedback } else { p.without_feedback };
+            let present: Vec<(f64, f64, f64)> = points
+                .iter()
+                .filter(|p| side(p).2 > 0 && side(p).0.is_finite())
+                .map(|p| {
+                    let (m, sd, _) = side(p);
+                    (p.index as f64, m, if sd.is_finite() { sd } else { 0.0 })
+                })
+                .collect();
+            if present.is_empty() {
+                continue;
+            }
+            let band: Vec<(f64, f64)> = present
+                .iter()
+                .map(|(x, m, sd)| (*x, (m + sd).min(1.0)))
+                .chain(present.iter().rev().map(|(x, m, sd)| (*x, (m - sd).max(0.0))))
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(band, colour.mix(0.2).filled())))
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    present.iter().map(|(x, m, _)| (*x, *m)).collect::<Vec<_>>(),
+                    colour.stroke_width(3),
+                )))
+                .map_err(|e| e.to_string())?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3)));
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    let rgba = rgb.chunks(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+    Ok(Image { width, height, rgba })
+}
+
+/// One participant's accepted demonstrations of one condition: the interface path and its
+/// per-step w.
+fn demonstrations_of(
+    store: &Store,
+    participant: i64,
+    condition: Condition,
+) -> Result<Vec<(Vec<Pose6>, Vec<f64>)>> {
+    let mut out = Vec::new();
+    for s in store
+        .sessions()?
+        .iter()
+        .filter(|s| s.participant_id == participant && s.condition == condition)
+    {
+        for d in store.demonstrations(s.id)? {
+            if d.status != AttemptStatus::Accepted {
+                continue;
+            }
+            let stored = store.load_demonstration(d.id)?;
+            let poses: Vec<Pose6> = stored.steps.iter().map(|st| st.interface).collect();
+            let w: Vec<f64> = stored.steps.iter().map(|st| st.w.unwrap_or(f64::NAN)).collect();
+            out.push((poses, w));
+        }
+    }
+    Ok(out)
+}
+
+/// The trajectory figure of `participant`: with feedback (left) and without (right), every
+/// accepted demonstration coloured by w through viridis, from the same camera; `panel` is the
+/// size of one side in pixels.
+pub fn trajectory_figure(
+    store: &Store,
+    bench: &BenchConfig,
+    participant: i64,
+    panel: (u32, u32),
+    ctx: &RenderContext,
+) -> Result<Image> {
+    let renderer = Renderer::new(&ctx.device, fabco_render::offscreen::OFFSCREEN_FORMAT, 4);
+    let mut target = OffscreenTarget::new(&ctx.device, panel.0, panel.1, 4)?;
+    let base = bench_scene(bench);
+    let camera = OrbitCamera::framing(
+        &base.bounds().context("the bench scene is empty")?,
+        panel.0 as f32 / panel.1 as f32,
+    );
+    let mut sides = Vec::new();
+    for condition in [Condition::WithFeedback, Condition::WithoutFeedback] {
+        let mut scene = base.clone();
+        for (poses, w) in demonstrations_of(store, participant, condition)? {
+            let mut path =
+                ScenePath::primary(interface_points(&poses), w.iter().map(|v| *v as f32).collect());
+            path.width_px = 3.0;
+            scene.paths.push(path);
+        }
+        sides.push(target.render(ctx, &renderer, &scene, &camera, 0.0)?);
+    }
+    Ok(side_by_side(&sides[0], &sides[1]))
+}
+
+/// Two images of one height next to each other.
+fn side_by_side(a: &Image, b: &Image) -> Image {
+    let (w, h) = (a.width + b.width, a.height.max(b.height));
+    let mut rgba = vec![255u8; (w * h * 4) as usize];
+    for (img, x0) in [(a, 0), (b, a.width)] {
+        for y in 0..img.height {
+            let src = (y * img.width * 4) as usize;
+            let dst = ((y * w + x0) * 4) as usize;
+            rgba[dst..dst + (img.width * 4) as usize]
+                .copy_from_slice(&img.rgba[src..src + (img.width * 4) as usize]);
+        }
+    }
+    Image {
+        width: w,
+        height: h,
+        rgba,
+    }
+}
