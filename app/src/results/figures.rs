@@ -7,8 +7,8 @@ use std::sync::Once;
 
 use anyhow::{Context, Result};
 use fabco_hw::{BenchConfig, Pose6};
-use fabco_render::scene::Path as ScenePath;
-use fabco_render::{Image, OffscreenTarget, OrbitCamera, RenderContext, Renderer};
+use fabco_render::scene::{Legend, Path as ScenePath};
+use fabco_render::{ColorMap, Image, OffscreenTarget, OrbitCamera, RenderContext, Renderer};
 use plotters::prelude::*;
 
 use crate::feedback_scene::{bench_scene, interface_points};
@@ -189,6 +189,12 @@ pub fn trajectory_figure(
     let mut sides = Vec::new();
     for condition in [Condition::WithFeedback, Condition::WithoutFeedback] {
         let mut scene = base.clone();
+        if condition == Condition::WithoutFeedback {
+            scene.legend = Some(Legend {
+                title: "FEASIBILITY W".into(),
+                map: ColorMap::VIRIDIS,
+            });
+        }
         for (poses, w) in demonstrations_of(store, participant, condition)? {
             let mut path =
                 ScenePath::primary(interface_points(&poses), w.iter().map(|v| *v as f32).collect());
@@ -197,7 +203,40 @@ pub fn trajectory_figure(
         }
         sides.push(target.render(ctx, &renderer, &scene, &camera, 0.0)?);
     }
-    Ok(side_by_side(&sides[0], &sides[1]))
+    let code = store.participant(participant)?.code;
+    let mut figure = side_by_side(&sides[0], &sides[1]);
+    titles(
+        &mut figure,
+        &[
+            (0, format!("{code}: with feedback")),
+            (panel.0, format!("{code}: without feedback")),
+        ],
+    )
+    .map_err(anyhow::Error::msg)?;
+    Ok(figure)
+}
+
+/// Write each (x, text) at the top of `img`, over what is there.
+fn titles(img: &mut Image, texts: &[(u32, String)]) -> Result<(), String> {
+    register_font();
+    let (w, h) = (img.width, img.height);
+    let mut rgb: Vec<u8> = img.rgba.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        for (x, text) in texts {
+            root.draw(&Text::new(
+                text.clone(),
+                (*x as i32 + 16, 12),
+                (FONT, 22).into_font().color(&BLACK),
+            ))
+            .map_err(|e| e.to_string())?;
+        }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    for (dst, src) in img.rgba.chunks_mut(4).zip(rgb.chunks(3)) {
+        dst[..3].copy_from_slice(src);
+    }
+    Ok(())
 }
 
 /// Two images of one height next to each other.
