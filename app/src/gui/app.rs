@@ -122,6 +122,9 @@ impl FabcoApp {
     fn run_script(&mut self, ctx: &egui::Context) {
         let Some(runner) = &mut self.script else { return };
         match runner.tick(&mut self.state, ctx) {
+            // A training script without frame statistics runs on the frames the screen asks for
+            // (the job's events, twice a second), as the app does for a user.
+            ScriptOutcome::Running if runner.is_training() && !self.state.frame_stats => {}
             ScriptOutcome::Running => ctx.request_repaint(),
             ScriptOutcome::Finished => {
                 if self.state.frame_stats {

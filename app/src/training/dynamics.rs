@@ -6,16 +6,14 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
-use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::backend::BackendChoice;
 use fabco_learning::collect::collect_random_motion;
-use fabco_learning::{
-    DynamicsKind, DynamicsModel, DynamicsPreset, EpochControl, LearningError, SelectedBackend,
-};
+use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, LearningError, SelectedBackend};
 use serde::{Deserialize, Serialize};
 
 use super::{JobContext, JobEnd, JobEvent, TrainingJob};
 use crate::dynamics_models::write_provenance;
-use crate::store::{EpochRow, JobKind, Store};
+use crate::store::{JobKind, Store};
 
 /// What a dynamics job trains: a preset's sizes, as edited on the Training screen.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -120,21 +118,11 @@ fn run(
     models_dir: &Path,
     choice: BackendChoice,
 ) -> JobEnd {
-    let setup = || -> Result<(Store, SelectedBackend, i64)> {
-        let mut store = Store::open(store_path)?;
-        let selected = backend::select(choice)?;
-        let json = serde_json::to_string(settings)?;
-        let id = store.create_training_job(JobKind::Dynamics, &json, &selected.description)?;
-        Ok((store, selected, id))
-    };
-    let (mut store, selected, job_id) = match setup() {
-        Ok(v) => v,
-        Err(e) => return JobEnd::Failed(format!("{e:#}")),
-    };
-    ctx.send(JobEvent::Started {
-        job_id,
-        backend: selected.description.clone(),
-    });
+    let (mut store, selected, job_id) =
+        match super::begin_job(ctx, store_path, choice, JobKind::Dynamics, settings) {
+            Ok(v) => v,
+            Err(end) => return end,
+        };
     let (final_dir, partial) = folders(models_dir, job_id, settings);
     let result = train(ctx, settings, bench, &mut store, job_id, &selected, &partial).and_then(|()| {
         write_provenance(&partial, &settings.made_by(job_id, bench))?;
@@ -192,33 +180,9 @@ fn train(
     ] {
         let mut store_error = None;
         let trained = DynamicsModel::train(kind, &train_set, &val_set, model_settings, selected, &mut |r| {
-            let row = EpochRow {
-                model: what.to_owned(),
-                epoch: r.epoch,
-                epochs: r.epochs,
-                train_loss: r.train_loss,
-                val_loss: r.val_loss,
-                is_best: r.is_best,
-                elapsed_s: ctx.elapsed_s(),
-            };
-            if let Err(e) = store.record_epoch(job_id, &row) {
-                store_error = Some(e);
-                return EpochControl::Break(());
-            }
-            ctx.send(JobEvent::Stage {
-                text: format!("training the {what}: epoch {} of {}", r.epoch, r.epochs),
-                progress: collect_share
-                    + (1.0 - collect_share) * (epochs_before + r.epoch) as f32 / all_epochs,
-            });
-            ctx.send(JobEvent::Epoch {
-                model: what.to_owned(),
-                report: r.clone(),
-            });
-            if ctx.cancelled() {
-                EpochControl::Break(())
-            } else {
-                EpochControl::Continue(())
-            }
+            let progress =
+                collect_share + (1.0 - collect_share) * (epochs_before + r.epoch) as f32 / all_epochs;
+            super::epoch_finished(ctx, store, job_id, what, r, progress, &mut store_error)
         });
         if let Some(e) = store_error {
             return Err(e).context("recording an epoch");

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use fabco_hw::{BenchConfig, TaskScene};
-use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::backend::BackendChoice;
 use fabco_learning::{LearningError, Method, Policy, SelectedBackend, evaluate_policy, trial_starts};
 use serde::{Deserialize, Serialize};
 
@@ -82,21 +82,11 @@ fn run(
     store_path: &Path,
     choice: BackendChoice,
 ) -> JobEnd {
-    let setup = || -> Result<(Store, SelectedBackend, i64)> {
-        let mut store = Store::open(store_path)?;
-        let selected = backend::select(choice)?;
-        let json = serde_json::to_string(settings)?;
-        let id = store.create_training_job(JobKind::Evaluation, &json, &selected.description)?;
-        Ok((store, selected, id))
-    };
-    let (mut store, selected, job_id) = match setup() {
-        Ok(v) => v,
-        Err(e) => return JobEnd::Failed(format!("{e:#}")),
-    };
-    ctx.send(JobEvent::Started {
-        job_id,
-        backend: selected.description.clone(),
-    });
+    let (mut store, selected, job_id) =
+        match super::begin_job(ctx, store_path, choice, JobKind::Evaluation, settings) {
+            Ok(v) => v,
+            Err(end) => return end,
+        };
     let result =
         evaluate(ctx, settings, bench, &mut store, job_id, &selected).map(|()| settings.policies_dir.clone());
     // No folder is written: the "models" of an evaluation are the policies it evaluated.

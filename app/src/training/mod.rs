@@ -113,6 +113,70 @@ impl JobContext {
     }
 }
 
+/// Open the job's own store connection and burn device, record the job with its settings and
+/// tell the UI; a failure here is the job's end (nothing was recorded to end).
+pub(crate) fn begin_job(
+    ctx: &JobContext,
+    store_path: &std::path::Path,
+    choice: fabco_learning::BackendChoice,
+    kind: JobKind,
+    settings: &impl serde::Serialize,
+) -> Result<(Store, fabco_learning::SelectedBackend, i64), JobEnd> {
+    let setup = || -> Result<(Store, fabco_learning::SelectedBackend, i64)> {
+        let mut store = Store::open(store_path)?;
+        let selected = fabco_learning::backend::select(choice)?;
+        let json = serde_json::to_string(settings)?;
+        let id = store.create_training_job(kind, &json, &selected.description)?;
+        Ok((store, selected, id))
+    };
+    let (store, selected, job_id) = setup().map_err(|e| JobEnd::Failed(format!("{e:#}")))?;
+    ctx.send(JobEvent::Started {
+        job_id,
+        backend: selected.description.clone(),
+    });
+    Ok((store, selected, job_id))
+}
+
+/// What a training job does with each finished epoch of network `model`: commit it to the
+/// store, tell the UI (with the job's `progress` after it), and say whether to go on (a cancel,
+/// or a store that refused the epoch, whose error lands in `store_error`, stop the fit).
+pub(crate) fn epoch_finished(
+    ctx: &JobContext,
+    store: &mut Store,
+    job_id: i64,
+    model: &str,
+    r: &EpochReport,
+    progress: f32,
+    store_error: &mut Option<crate::store::StoreError>,
+) -> fabco_learning::EpochControl {
+    let row = crate::store::EpochRow {
+        model: model.to_owned(),
+        epoch: r.epoch,
+        epochs: r.epochs,
+        train_loss: r.train_loss,
+        val_loss: r.val_loss,
+        is_best: r.is_best,
+        elapsed_s: ctx.elapsed_s(),
+    };
+    if let Err(e) = store.record_epoch(job_id, &row) {
+        *store_error = Some(e);
+        return fabco_learning::EpochControl::Break(());
+    }
+    ctx.send(JobEvent::Stage {
+        text: format!("training the {model}: epoch {} of {}", r.epoch, r.epochs),
+        progress,
+    });
+    ctx.send(JobEvent::Epoch {
+        model: model.to_owned(),
+        report: r.clone(),
+    });
+    if ctx.cancelled() {
+        fabco_learning::EpochControl::Break(())
+    } else {
+        fabco_learning::EpochControl::Continue(())
+    }
+}
+
 /// Close a job whose work gave `result` (the folder of its complete models): on an error its
 /// `.partial` folder is removed, a cancel (asked for, or the learning layer's) is told apart
 /// from a failure, and the end is recorded in the store.

@@ -8,16 +8,16 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use fabco_hw::Demonstration;
-use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::backend::BackendChoice;
 use fabco_learning::policy::LabelSource;
 use fabco_learning::{
-    DynamicsKind, DynamicsModel, EpochControl, FeasibilityModel, FeasibilityReport, FeasibilitySettings,
-    Method, Policy, PolicyData, PolicySettings, SelectedBackend, StudyPreset,
+    DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilityReport, FeasibilitySettings, Method, Policy,
+    PolicyData, PolicySettings, SelectedBackend, StudyPreset,
 };
 use serde::{Deserialize, Serialize};
 
 use super::{JobContext, JobEnd, JobEvent, TrainingJob};
-use crate::store::{AttemptStatus, Condition, EpochRow, JobKind, StepRow, Store};
+use crate::store::{AttemptStatus, Condition, JobKind, StepRow, Store};
 
 /// What a policies job trains.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -148,21 +148,11 @@ fn run(
     period_s: f64,
     choice: BackendChoice,
 ) -> JobEnd {
-    let setup = || -> Result<(Store, SelectedBackend, i64)> {
-        let mut store = Store::open(store_path)?;
-        let selected = backend::select(choice)?;
-        let json = serde_json::to_string(settings)?;
-        let id = store.create_training_job(JobKind::Policies, &json, &selected.description)?;
-        Ok((store, selected, id))
-    };
-    let (mut store, selected, job_id) = match setup() {
-        Ok(v) => v,
-        Err(e) => return JobEnd::Failed(format!("{e:#}")),
-    };
-    ctx.send(JobEvent::Started {
-        job_id,
-        backend: selected.description.clone(),
-    });
+    let (mut store, selected, job_id) =
+        match super::begin_job(ctx, store_path, choice, JobKind::Policies, settings) {
+            Ok(v) => v,
+            Err(end) => return end,
+        };
     let final_dir = models_dir.join(format!("job{job_id}-policies"));
     let partial = models_dir.join(format!("job{job_id}-policies.partial"));
     let result = train(ctx, settings, &mut store, job_id, &selected, period_s, &partial).and_then(|()| {
@@ -223,32 +213,8 @@ fn train(
                 &action_norm,
                 selected,
                 &mut |r| {
-                    let row = EpochRow {
-                        model: model.clone(),
-                        epoch: r.epoch,
-                        epochs: r.epochs,
-                        train_loss: r.train_loss,
-                        val_loss: r.val_loss,
-                        is_best: r.is_best,
-                        elapsed_s: ctx.elapsed_s(),
-                    };
-                    if let Err(e) = store.record_epoch(job_id, &row) {
-                        store_error = Some(e);
-                        return EpochControl::Break(());
-                    }
-                    ctx.send(JobEvent::Stage {
-                        text: format!("training {model}: epoch {} of {}", r.epoch, r.epochs),
-                        progress: (epochs_before + r.epoch) as f32 / all_epochs,
-                    });
-                    ctx.send(JobEvent::Epoch {
-                        model: model.clone(),
-                        report: r.clone(),
-                    });
-                    if ctx.cancelled() {
-                        EpochControl::Break(())
-                    } else {
-                        EpochControl::Continue(())
-                    }
+                    let progress = (epochs_before + r.epoch) as f32 / all_epochs;
+                    super::epoch_finished(ctx, store, job_id, &model, r, progress, &mut store_error)
                 },
             );
             if let Some(e) = store_error {
