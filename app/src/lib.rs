@@ -9,6 +9,7 @@ pub mod commands;
 pub mod demonstrate;
 pub mod dynamics_models;
 pub mod feedback_scene;
+pub mod figure_font;
 pub mod gui;
 pub mod path_file;
 pub mod results;

@@ -8,17 +8,30 @@ use std::process::Command;
 
 use fabco::store::{AttemptStatus, Store};
 
-#[test]
-fn a_scripted_session_in_a_real_window_stores_one_demonstration() {
+/// `xvfb-run [prefix...] fabco` in `dir` with the CPU backend, a private data folder and quiet
+/// logs (the caller adds fabco's arguments). `prefix` runs the app through another program (the
+/// kill test's shell, which writes the app's pid).
+fn under_xvfb(dir: &std::path::Path, prefix: &[&str]) -> Command {
     assert!(
         Command::new("xvfb-run").arg("--help").output().is_ok(),
         "xvfb-run is missing: run scripts/test (it installs xvfb) or `apt-get install xvfb`"
     );
+    let mut c = Command::new("xvfb-run");
+    c.args(["-a", "-s", "-screen 0 1280x800x24"])
+        .args(prefix)
+        .arg(env!("CARGO_BIN_EXE_fabco"))
+        .current_dir(dir)
+        .env("FABCO_BACKEND", "cpu")
+        .env("XDG_DATA_HOME", dir.join("xdg-data"))
+        .env("RUST_LOG", "warn");
+    c
+}
+
+#[test]
+fn a_scripted_session_in_a_real_window_stores_one_demonstration() {
     let dir = tempfile::tempdir().expect("tmp");
     let models = support::smoke_models(dir.path());
-    let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x800x24"])
-        .arg(env!("CARGO_BIN_EXE_fabco"))
+    let out = under_xvfb(dir.path(), &[])
         .args([
             "--store",
             "window.sqlite3",
@@ -32,10 +45,6 @@ fn a_scripted_session_in_a_real_window_stores_one_demonstration() {
             "--models",
         ])
         .arg(&models)
-        .current_dir(dir.path())
-        .env("FABCO_BACKEND", "cpu")
-        .env("XDG_DATA_HOME", dir.path().join("xdg-data"))
-        .env("RUST_LOG", "warn")
         .output()
         .expect("run xvfb-run");
     let text = format!(
@@ -65,34 +74,26 @@ fn an_app_killed_mid_training_leaves_no_model_and_its_job_is_marked_interrupted(
     use fabco::store::JobState;
     use std::time::{Duration, Instant};
 
-    assert!(
-        Command::new("xvfb-run").arg("--help").output().is_ok(),
-        "xvfb-run is missing: run scripts/test (it installs xvfb) or `apt-get install xvfb`"
-    );
     let dir = tempfile::tempdir().expect("tmp");
     let store_path = dir.path().join("window.sqlite3");
     let models_dir = dir.path().join("xdg-data").join("fabco").join("models");
-    let mut child = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x800x24", "sh", "-c"])
-        .arg("\"$0\" \"$@\" & echo $! > app.pid; wait")
-        .arg(env!("CARGO_BIN_EXE_fabco"))
-        .args([
-            "--store",
-            "window.sqlite3",
-            "app",
-            "--script",
-            "train-starter",
-            "--hold-feedback-secs",
-            "600",
-            "--msaa",
-            "1",
-        ])
-        .current_dir(dir.path())
-        .env("FABCO_BACKEND", "cpu")
-        .env("XDG_DATA_HOME", dir.path().join("xdg-data"))
-        .env("RUST_LOG", "warn")
-        .spawn()
-        .expect("run xvfb-run");
+    let mut child = under_xvfb(
+        dir.path(),
+        &["sh", "-c", "\"$0\" \"$@\" & echo $! > app.pid; wait"],
+    )
+    .args([
+        "--store",
+        "window.sqlite3",
+        "app",
+        "--script",
+        "train-starter",
+        "--hold-feedback-secs",
+        "600",
+        "--msaa",
+        "1",
+    ])
+    .spawn()
+    .expect("run xvfb-run");
     let start = Instant::now();
     let partial = models_dir.join("job1-starter-seed0.partial");
     loop {

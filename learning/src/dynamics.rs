@@ -10,14 +10,13 @@
 
 use std::path::{Path, PathBuf};
 
-use burn::module::Module;
 use burn::tensor::Device;
 use fabco_hw::{POSE_DIM, Pose6, RobotTrajectory};
 use serde::{Deserialize, Serialize};
 
 use crate::backend::SelectedBackend;
 use crate::data::{MinMax, Samples, pose_delta};
-use crate::error::{LearningError, LearningResult, io_err};
+use crate::error::{LearningError, LearningResult};
 pub use crate::idm_input::idm_samples;
 use crate::idm_input::{FdResidualStats, IdmInput};
 use crate::mlp::{Mlp, MlpConfig};
@@ -248,33 +247,19 @@ impl DynamicsModel {
 
     /// Save as `<dir>/<idm|fdm>.bpk` (burnpack record) and `.json` (metadata).
     pub fn save(&self, dir: &Path) -> LearningResult<()> {
-        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let (record, meta) = model_paths(dir, self.kind());
-        self.net
-            .clone()
-            .save_file(&record)
-            .map_err(|e| LearningError::Model {
-                path: record.display().to_string(),
-                reason: e.to_string(),
-            })?;
-        let json = serde_json::to_string_pretty(&self.meta).map_err(|e| LearningError::Model {
-            path: meta.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        std::fs::write(&meta, json).map_err(io_err(&meta))
+        crate::mlp::save_model(&self.net, &record, &meta, &self.meta)
     }
 
     /// Load a model saved by [`DynamicsModel::save`]. A missing, corrupt or mismatched file
     /// is an error naming the file.
     pub fn load(dir: &Path, kind: DynamicsKind, device: &Device) -> LearningResult<Self> {
         let (record, meta_path) = model_paths(dir, kind);
-        let text = std::fs::read_to_string(&meta_path).map_err(io_err(&meta_path))?;
         let model_err = |path: &Path, reason: String| LearningError::Model {
             path: path.display().to_string(),
             reason,
         };
-        let meta: DynamicsMeta =
-            serde_json::from_str(&text).map_err(|e| model_err(&meta_path, e.to_string()))?;
+        let meta: DynamicsMeta = crate::mlp::read_model_meta(&meta_path)?;
         if meta.format_version != MODEL_FORMAT_VERSION {
             return Err(model_err(
                 &meta_path,
@@ -308,11 +293,7 @@ impl DynamicsModel {
                 "an fd-residual IDM without its correction statistics".into(),
             ));
         }
-        let net = meta
-            .mlp
-            .init(device)
-            .try_load_file(&record)
-            .map_err(|e| model_err(&record, e.to_string()))?;
+        let net = meta.mlp.load(&record, device)?;
         Ok(Self {
             meta,
             net,

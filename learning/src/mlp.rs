@@ -66,3 +66,45 @@ impl Mlp {
         if self.sigmoid_output { sigmoid(h) } else { h }
     }
 }
+
+/// The error of a model file.
+fn model_err(path: &std::path::Path, reason: &impl std::fmt::Display) -> crate::error::LearningError {
+    crate::error::LearningError::Model {
+        path: path.display().to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// Save `net` as a burnpack `record` and `meta` as pretty JSON beside it (the layout of every
+/// model the project saves: the IDM, the FDM, the policies).
+pub fn save_model(
+    net: &Mlp,
+    record: &std::path::Path,
+    meta_path: &std::path::Path,
+    meta: &impl Serialize,
+) -> crate::error::LearningResult<()> {
+    if let Some(dir) = record.parent() {
+        std::fs::create_dir_all(dir).map_err(crate::error::io_err(dir))?;
+    }
+    net.clone().save_file(record).map_err(|e| model_err(record, &e))?;
+    let json = serde_json::to_string_pretty(meta).map_err(|e| model_err(meta_path, &e))?;
+    std::fs::write(meta_path, json).map_err(crate::error::io_err(meta_path))
+}
+
+/// Read the JSON metadata `meta_path` of a model; a missing or malformed file is an error naming it.
+pub fn read_model_meta<M: serde::de::DeserializeOwned>(
+    meta_path: &std::path::Path,
+) -> crate::error::LearningResult<M> {
+    let text = std::fs::read_to_string(meta_path).map_err(crate::error::io_err(meta_path))?;
+    serde_json::from_str(&text).map_err(|e| model_err(meta_path, &e))
+}
+
+impl MlpConfig {
+    /// A network of this shape with the weights of the burnpack `record` (an error naming the
+    /// file when it is missing, corrupt or of another shape).
+    pub fn load(&self, record: &std::path::Path, device: &Device) -> crate::error::LearningResult<Mlp> {
+        self.init(device)
+            .try_load_file(record)
+            .map_err(|e| model_err(record, &e))
+    }
+}

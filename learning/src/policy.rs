@@ -12,7 +12,6 @@
 
 use std::path::{Path, PathBuf};
 
-use burn::module::Module;
 use burn::tensor::Device;
 use fabco_hw::Demonstration;
 use rand::SeedableRng;
@@ -22,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::backend::SelectedBackend;
 use crate::data::{MinMax, Samples};
 use crate::dynamics::NORMALIZATION_PADDING;
-use crate::error::{LearningError, LearningResult, io_err};
+use crate::error::{LearningError, LearningResult};
 use crate::feasibility::FeasibilityReport;
 use crate::mlp::{Mlp, MlpConfig};
 use crate::train::{
@@ -326,47 +325,25 @@ impl Policy {
 
     /// Save as `<dir>/policy.bpk` (burnpack record) and `<dir>/policy.json` (metadata).
     pub fn save(&self, dir: &Path) -> LearningResult<()> {
-        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let (record, meta) = policy_paths(dir);
-        self.net
-            .clone()
-            .save_file(&record)
-            .map_err(|e| LearningError::Model {
-                path: record.display().to_string(),
-                reason: e.to_string(),
-            })?;
-        let json = serde_json::to_string_pretty(&self.meta).map_err(|e| LearningError::Model {
-            path: meta.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        std::fs::write(&meta, json).map_err(io_err(&meta))
+        crate::mlp::save_model(&self.net, &record, &meta, &self.meta)
     }
 
     /// Load a policy saved by [`Policy::save`]; a missing, corrupt or mismatched file is an
     /// error naming it.
     pub fn load(dir: &Path, device: &Device) -> LearningResult<Self> {
         let (record, meta_path) = policy_paths(dir);
-        let model_err = |path: &Path, reason: String| LearningError::Model {
-            path: path.display().to_string(),
-            reason,
-        };
-        let text = std::fs::read_to_string(&meta_path).map_err(io_err(&meta_path))?;
-        let meta: PolicyMeta =
-            serde_json::from_str(&text).map_err(|e| model_err(&meta_path, e.to_string()))?;
+        let meta: PolicyMeta = crate::mlp::read_model_meta(&meta_path)?;
         if meta.mlp.input_dim != STATE_DIM || meta.mlp.output_dim != 6 {
-            return Err(model_err(
-                &meta_path,
-                format!(
+            return Err(LearningError::Model {
+                path: meta_path.display().to_string(),
+                reason: format!(
                     "network {}->{} is not a policy (12->6)",
                     meta.mlp.input_dim, meta.mlp.output_dim
                 ),
-            ));
+            });
         }
-        let net = meta
-            .mlp
-            .init(device)
-            .try_load_file(&record)
-            .map_err(|e| model_err(&record, e.to_string()))?;
+        let net = meta.mlp.load(&record, device)?;
         Ok(Self {
             meta,
             net,

@@ -124,8 +124,8 @@ fn wrong_dimensions_are_rejected() {
     assert!(e.contains("expected 4, got 3"), "{e}");
 }
 
-#[test]
-fn all_ones_weights_train_exactly_like_no_weights() {
+/// `n` rows of a smooth 3 -> 2 map and a small network for it.
+fn smooth_rows(n: usize) -> (MlpConfig, Samples) {
     let config = MlpConfig {
         input_dim: 3,
         hidden: vec![8],
@@ -133,11 +133,17 @@ fn all_ones_weights_train_exactly_like_no_weights() {
         sigmoid_output: true,
     };
     let mut s = Samples::new(3, 2);
-    for i in 0..200 {
-        let x = i as f32 / 200.0;
+    for i in 0..n {
+        let x = i as f32 / n as f32;
         s.inputs.extend([x, 1.0 - x, x * x]);
         s.targets.extend([0.5 * x + 0.2, 0.8 - 0.3 * x]);
     }
+    (config, s)
+}
+
+#[test]
+fn all_ones_weights_train_exactly_like_no_weights() {
+    let (config, s) = smooth_rows(200);
     let settings = tiny_settings(3).train;
     let ones = vec![1.0_f32; s.len()];
     let (_, a) = fit(
@@ -291,18 +297,7 @@ fn the_fused_adam_follows_burns_adam_step_for_step() {
 
 #[test]
 fn an_epoch_callback_that_stops_ends_the_fit_after_that_epoch_with_no_model() {
-    let config = MlpConfig {
-        input_dim: 3,
-        hidden: vec![8],
-        output_dim: 2,
-        sigmoid_output: true,
-    };
-    let mut s = Samples::new(3, 2);
-    for i in 0..64 {
-        let x = i as f32 / 64.0;
-        s.inputs.extend([x, 1.0 - x, x * x]);
-        s.targets.extend([0.5 * x + 0.2, 0.8 - 0.3 * x]);
-    }
+    let (config, s) = smooth_rows(64);
     let settings = tiny_settings(10).train;
     let mut seen = Vec::new();
     let e = fit(&config, &s, None, &s, &settings, &Device::flex(), &mut |r| {

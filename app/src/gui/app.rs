@@ -171,6 +171,9 @@ impl FabcoApp {
 
 impl eframe::App for FabcoApp {
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
+        // The training job's events are taken every frame, whatever the screen, so a job never
+        // waits on a full channel and its models are selected when it finishes.
+        self.state.poll_training();
         self.run_script(ctx);
         if let Some(runner) = &self.script {
             if runner.is_training() {

@@ -202,7 +202,6 @@ impl ScriptRunner {
         use ScriptStep as S;
         match step {
             S::EnsureModels => {
-                state.poll_training();
                 if state.selected_model.is_some() {
                     return Ok(true);
                 }
@@ -302,7 +301,6 @@ impl ScriptRunner {
                     // job's events and twice a second, as it does for a user.
                     ctx.request_repaint();
                 }
-                state.poll_training();
                 let job = state
                     .training
                     .as_ref()

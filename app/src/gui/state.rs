@@ -180,16 +180,16 @@ impl AppState {
         settings: DynamicsJobSettings,
         repaint: impl Fn() + Send + Sync + 'static,
     ) -> Result<()> {
-        self.no_job_running()?;
-        self.training = Some(dynamics_job::spawn(
-            settings,
-            self.bench.clone(),
-            self.store.path().to_path_buf(),
-            self.models_dir.clone(),
-            self.backend_choice,
-            repaint,
-        )?);
-        Ok(())
+        self.start_job(|s| {
+            dynamics_job::spawn(
+                settings,
+                s.bench.clone(),
+                s.store.path().to_path_buf(),
+                s.models_dir.clone(),
+                s.backend_choice,
+                repaint,
+            )
+        })
     }
 
     /// Start training the four policies of the settings' participants in the background.
@@ -198,16 +198,16 @@ impl AppState {
         settings: PoliciesJobSettings,
         repaint: impl Fn() + Send + Sync + 'static,
     ) -> Result<()> {
-        self.no_job_running()?;
-        self.training = Some(policies_job::spawn(
-            settings,
-            self.store.path().to_path_buf(),
-            self.models_dir.clone(),
-            self.bench.arm.control_period_secs,
-            self.backend_choice,
-            repaint,
-        )?);
-        Ok(())
+        self.start_job(|s| {
+            policies_job::spawn(
+                settings,
+                s.store.path().to_path_buf(),
+                s.models_dir.clone(),
+                s.bench.arm.control_period_secs,
+                s.backend_choice,
+                repaint,
+            )
+        })
     }
 
     /// Start rolling out a policies job's policies in the background.
@@ -216,21 +216,23 @@ impl AppState {
         settings: EvaluationSettings,
         repaint: impl Fn() + Send + Sync + 'static,
     ) -> Result<()> {
-        self.no_job_running()?;
-        self.training = Some(evaluation_job::spawn(
-            settings,
-            self.bench.clone(),
-            self.store.path().to_path_buf(),
-            self.backend_choice,
-            repaint,
-        )?);
-        Ok(())
+        self.start_job(|s| {
+            evaluation_job::spawn(
+                settings,
+                s.bench.clone(),
+                s.store.path().to_path_buf(),
+                s.backend_choice,
+                repaint,
+            )
+        })
     }
 
-    fn no_job_running(&self) -> Result<()> {
+    /// One job at a time: start the one `spawn` makes unless another runs.
+    fn start_job(&mut self, spawn: impl FnOnce(&Self) -> Result<TrainingJob>) -> Result<()> {
         if self.training.as_ref().is_some_and(TrainingJob::is_running) {
             bail!("a training is already running: wait for it or cancel it");
         }
+        self.training = Some(spawn(self)?);
         Ok(())
     }
 

@@ -3,8 +3,6 @@
 //! trajectory figure (a participant's accepted demonstrations with and without feedback in 3-D,
 //! coloured by w; the project's own renderer, headless).
 
-use std::sync::Once;
-
 use anyhow::{Context, Result};
 use fabco_hw::{BenchConfig, Pose6};
 use fabco_render::scene::{Legend, Path as ScenePath};
@@ -14,8 +12,6 @@ use plotters::prelude::*;
 use crate::feedback_scene::{bench_scene, interface_points};
 use crate::store::{AttemptStatus, Condition, Store};
 
-const FONT: &str = "fabco-sans-figures";
-static REGISTER_FONT: Once = Once::new();
 const WITH_FEEDBACK: RGBColor = RGBColor(0, 114, 178);
 const WITHOUT_FEEDBACK: RGBColor = RGBColor(230, 159, 0);
 
@@ -63,16 +59,9 @@ pub fn transition(store: &Store) -> Result<Vec<TransitionPoint>> {
         .collect())
 }
 
-fn register_font() {
-    REGISTER_FONT.call_once(|| {
-        // A valid TrueType font shipped inside egui; a failure would only lose the text.
-        let _ = plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT);
-    });
-}
-
 /// The transition figure as an RGBA image.
 pub fn transition_chart(points: &[TransitionPoint], width: u32, height: u32) -> Result<Image, String> {
-    register_font();
+    let font = crate::figure_font::plotters_font();
     let mut rgb = vec![255u8; (width * height * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
@@ -81,7 +70,7 @@ pub fn transition_chart(points: &[TransitionPoint], width: u32, height: u32) -> 
         let mut chart = ChartBuilder::on(&root)
             .caption(
                 "Feasibility over the demonstrations (mean over participants, ± SD band)",
-                (FONT, 20),
+                (font, 20),
             )
             .margin(12)
             .x_label_area_size(45)
@@ -92,8 +81,8 @@ pub fn transition_chart(points: &[TransitionPoint], width: u32, height: u32) -> 
             .configure_mesh()
             .x_desc("accepted demonstration")
             .y_desc("mean feasibility w")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
+            .label_style((font, 13))
+            .axis_desc_style((font, 14))
             .draw()
             .map_err(|e| e.to_string())?;
         for (colour, name, with) in [
@@ -131,7 +120,7 @@ pub fn transition_chart(points: &[TransitionPoint], width: u32, height: u32) -> 
         }
         chart
             .configure_series_labels()
-            .label_font((FONT, 14))
+            .label_font((font, 14))
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .position(SeriesLabelPosition::LowerRight)
@@ -151,20 +140,15 @@ fn demonstrations_of(
     condition: Condition,
 ) -> Result<Vec<(Vec<Pose6>, Vec<f64>)>> {
     let mut out = Vec::new();
-    for s in store
-        .sessions()?
-        .iter()
-        .filter(|s| s.participant_id == participant && s.condition == condition)
+    for (_, d) in store
+        .accepted_demonstrations(participant)?
+        .into_iter()
+        .filter(|(c, _)| *c == condition)
     {
-        for d in store.demonstrations(s.id)? {
-            if d.status != AttemptStatus::Accepted {
-                continue;
-            }
-            let stored = store.load_demonstration(d.id)?;
-            let poses: Vec<Pose6> = stored.steps.iter().map(|st| st.interface).collect();
-            let w: Vec<f64> = stored.steps.iter().map(|st| st.w.unwrap_or(f64::NAN)).collect();
-            out.push((poses, w));
-        }
+        let stored = store.load_demonstration(d.id)?;
+        let poses: Vec<Pose6> = stored.steps.iter().map(|st| st.interface).collect();
+        let w: Vec<f64> = stored.steps.iter().map(|st| st.w.unwrap_or(f64::NAN)).collect();
+        out.push((poses, w));
     }
     Ok(out)
 }
@@ -218,7 +202,7 @@ pub fn trajectory_figure(
 
 /// Write each (x, text) at the top of `img`, over what is there.
 fn titles(img: &mut Image, texts: &[(u32, String)]) -> Result<(), String> {
-    register_font();
+    let font = crate::figure_font::plotters_font();
     let (w, h) = (img.width, img.height);
     let mut rgb: Vec<u8> = img.rgba.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
     {
@@ -227,7 +211,7 @@ fn titles(img: &mut Image, texts: &[(u32, String)]) -> Result<(), String> {
             root.draw(&Text::new(
                 text.clone(),
                 (*x as i32 + 16, 12),
-                (FONT, 22).into_font().color(&BLACK),
+                (font, 22).into_font().color(&BLACK),
             ))
             .map_err(|e| e.to_string())?;
         }

@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use fabco_hw::BenchConfig;
 
-use crate::store::{AttemptStatus, Condition, JobKind, JobState, Store};
+use crate::store::{Condition, JobKind, JobState, Store};
 
 pub mod figures;
 
@@ -27,6 +27,26 @@ pub struct TableOne {
     pub job_id: i64,
     /// One cell per participant and method, in the order of the store.
     pub cells: Vec<SuccessCell>,
+}
+
+impl TableOne {
+    /// The participants, in the order of their first cell.
+    pub fn participants(&self) -> Vec<&str> {
+        let mut out: Vec<&str> = Vec::new();
+        for c in &self.cells {
+            if !out.contains(&c.participant.as_str()) {
+                out.push(&c.participant);
+            }
+        }
+        out
+    }
+
+    /// The cell of `participant` and `method`.
+    pub fn cell(&self, participant: &str, method: Method) -> Option<&SuccessCell> {
+        self.cells
+            .iter()
+            .find(|c| c.participant == participant && c.method == method)
+    }
 }
 
 /// Table I of the newest finished evaluation job, if there is one.
@@ -97,16 +117,10 @@ pub fn table_one_markdown(t: &TableOne) -> String {
         Method::ALL.map(Method::label).join(" | "),
         "---|".repeat(Method::ALL.len())
     );
-    let mut participants: Vec<&str> = Vec::new();
-    for c in &t.cells {
-        if !participants.contains(&c.participant.as_str()) {
-            participants.push(&c.participant);
-        }
-    }
-    for p in participants {
+    for p in t.participants() {
         out.push_str(&format!("| {p} |"));
         for m in Method::ALL {
-            match t.cells.iter().find(|c| c.participant == p && c.method == m) {
+            match t.cell(p, m) {
                 Some(c) => {
                     let f = failures_text(c);
                     out.push_str(&format!(
@@ -166,18 +180,12 @@ impl FeasibilityRow {
 
 /// Per participant with accepted demonstrations: their mean w per condition.
 pub fn feasibility_rows(store: &Store) -> Result<Vec<FeasibilityRow>> {
-    let sessions = store.sessions()?;
     let mut out = Vec::new();
     for p in store.participants()? {
         let mut sides = [Vec::new(), Vec::new()];
-        for s in sessions.iter().filter(|s| s.participant_id == p.id) {
-            let side = usize::from(s.condition == Condition::WithoutFeedback);
-            for d in store.demonstrations(s.id)? {
-                if d.status == AttemptStatus::Accepted
-                    && let Some(w) = d.mean_w
-                {
-                    sides[side].push(w);
-                }
+        for (condition, d) in store.accepted_demonstrations(p.id)? {
+            if let Some(w) = d.mean_w {
+                sides[usize::from(condition == Condition::WithoutFeedback)].push(w);
             }
         }
         if sides.iter().all(Vec::is_empty) {

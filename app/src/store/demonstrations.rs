@@ -8,7 +8,7 @@ use rusqlite::types::Value;
 use rusqlite::{OptionalExtension, Transaction, params, params_from_iter};
 
 use super::schema::{POSE6_COLUMNS, POSE7_COLUMNS, RESIDUAL_COLUMNS, TWIST_COLUMNS};
-use super::{Store, StoreError, StoreResult, now_unix_s};
+use super::{Condition, Store, StoreError, StoreResult, now_unix_s};
 
 /// What became of an attempt.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -347,6 +347,29 @@ impl Store {
         .map_err(|e| self.err(e))?
         .collect::<Result<_, _>>()
         .map_err(|e| self.err(e))
+    }
+
+    /// The accepted demonstrations of a participant with the condition of their session, in
+    /// session order and then in the order they were accepted (what learning and the result
+    /// tables use).
+    pub fn accepted_demonstrations(
+        &self,
+        participant_id: i64,
+    ) -> StoreResult<Vec<(Condition, DemonstrationRow)>> {
+        let mut out = Vec::new();
+        for s in self
+            .sessions()?
+            .into_iter()
+            .filter(|s| s.participant_id == participant_id)
+        {
+            out.extend(
+                self.demonstrations(s.id)?
+                    .into_iter()
+                    .filter(|d| d.status == AttemptStatus::Accepted)
+                    .map(|d| (s.condition, d)),
+            );
+        }
+        Ok(out)
     }
 
     /// Every attempt in the store (all sessions), in order of id.

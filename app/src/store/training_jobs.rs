@@ -4,8 +4,8 @@
 //! A job still `running` when the app starts again was cut off (closed or killed): it is
 //! marked `interrupted`, and its models never reached their folder (see `training`).
 
-use fabco_learning::{Method, Rollout};
-use rusqlite::{OptionalExtension, params};
+use fabco_learning::{EpochReport, Method, Rollout};
+use rusqlite::params;
 
 use super::{Store, StoreError, StoreResult, now_unix_s};
 
@@ -117,6 +117,19 @@ pub struct EpochRow {
     pub is_best: bool,
     /// Seconds since the job started.
     pub elapsed_s: f64,
+}
+
+impl EpochRow {
+    /// The epoch as the training loop reported it.
+    pub fn report(&self) -> EpochReport {
+        EpochReport {
+            epoch: self.epoch,
+            epochs: self.epochs,
+            train_loss: self.train_loss,
+            val_loss: self.val_loss,
+            is_best: self.is_best,
+        }
+    }
 }
 
 fn finite(what: &str, v: f64) -> StoreResult<()> {
@@ -301,21 +314,6 @@ impl Store {
         .map_err(|e| self.err(e))?
         .collect::<Result<_, _>>()
         .map_err(|e| self.err(e))
-    }
-
-    /// The newest job that finished with models, if any.
-    pub fn newest_finished_job(&self, kind: JobKind) -> StoreResult<Option<TrainingJobRow>> {
-        let id: Option<i64> = self
-            .conn
-            .query_row(
-                "SELECT id FROM training_jobs WHERE kind = ?1 AND state = 'finished'
-                 ORDER BY id DESC LIMIT 1",
-                params![kind.as_str()],
-                |r| r.get(0),
-            )
-            .optional()
-            .map_err(|e| self.err(e))?;
-        id.map(|id| self.training_job(id)).transpose()
     }
 
     /// Commit the rollouts of one policy of an evaluation job (one transaction).

@@ -1,17 +1,12 @@
 //! The workload figure: one pair of bars per measure (with feedback, without), the height the
 //! mean, the error bar ± one SD; drawn with plotters into an RGB buffer and written as PNG by
-//! fabco-render. Text uses the Ubuntu font egui ships, registered once, so no system font is
+//! fabco-render. Text uses the Ubuntu font egui ships (`figure_font`), so no system font is
 //! needed.
-
-use std::sync::Once;
 
 use plotters::prelude::*;
 
 use super::TlxScale;
 use super::analysis::WorkloadRow;
-
-const FONT: &str = "fabco-sans";
-static REGISTER_FONT: Once = Once::new();
 
 /// The two conditions' colours (colour-blind safe: blue and orange).
 const WITH_FEEDBACK: RGBColor = RGBColor(0, 114, 178);
@@ -24,11 +19,7 @@ pub fn workload_chart(
     width: u32,
     height: u32,
 ) -> Result<fabco_render::Image, String> {
-    REGISTER_FONT.call_once(|| {
-        // The bytes are a valid TrueType font shipped inside egui; a failure here would only
-        // mean missing text, which the caller sees in the figure.
-        let _ = plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT);
-    });
+    let font = crate::figure_font::plotters_font();
     let mut rgb = vec![255u8; (width * height * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
@@ -36,7 +27,7 @@ pub fn workload_chart(
         let n = rows.len().max(1) as f64;
         let top = scale.max_value();
         let mut chart = ChartBuilder::on(&root)
-            .caption("NASA-TLX: mean ± SD per subscale", (FONT, 22))
+            .caption("NASA-TLX: mean ± SD per subscale", (font, 22))
             .margin(12)
             .x_label_area_size(70)
             .y_label_area_size(50)
@@ -55,10 +46,10 @@ pub fn workload_chart(
                     String::new()
                 }
             })
-            .x_label_style((FONT, 13))
-            .y_label_style((FONT, 13))
+            .x_label_style((font, 13))
+            .y_label_style((font, 13))
             .y_desc(format!("rating ({})", scale.name()))
-            .axis_desc_style((FONT, 14))
+            .axis_desc_style((font, 14))
             .draw()
             .map_err(|e| e.to_string())?;
         for (offset, colour, name, with_feedback) in [
@@ -95,7 +86,7 @@ pub fn workload_chart(
         }
         chart
             .configure_series_labels()
-            .label_font((FONT, 14))
+            .label_font((font, 14))
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperRight)

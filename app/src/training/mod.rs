@@ -16,9 +16,9 @@ pub mod policies;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use anyhow::{Context, Result};
 use fabco_learning::{EpochReport, LearningError};
@@ -48,6 +48,8 @@ pub enum JobEvent {
         model: String,
         /// Its numbers.
         report: EpochReport,
+        /// Fraction of the whole job done after it.
+        progress: f32,
     },
     /// How the job ended.
     Ended(JobEnd),
@@ -64,7 +66,8 @@ pub enum JobEnd {
     Failed(String),
 }
 
-/// Events waiting for the UI at most; a job that gets ahead waits (epochs are far apart).
+/// Events waiting for the UI at most; a job that gets ahead waits for the UI, which drains the
+/// channel every frame (`AppState::poll_training`, called by the app whatever the screen).
 pub const CHANNEL_CAPACITY: usize = 256;
 
 /// The job's side: send events, see a cancel.
@@ -87,18 +90,7 @@ impl std::fmt::Debug for JobContext {
 impl JobContext {
     /// Tell the UI (and wake it). A UI that went away is no one to tell.
     pub fn send(&self, e: JobEvent) {
-        let mut e = e;
-        // Block while the UI is behind, but notice a closed UI.
-        loop {
-            match self.tx.try_send(e) {
-                Ok(()) | Err(TrySendError::Disconnected(_)) => break,
-                Err(TrySendError::Full(back)) => {
-                    e = back;
-                    (self.repaint)();
-                    std::thread::sleep(Duration::from_millis(5));
-                }
-            }
-        }
+        let _ = self.tx.send(e);
         (self.repaint)();
     }
 
@@ -162,13 +154,10 @@ pub(crate) fn epoch_finished(
         *store_error = Some(e);
         return fabco_learning::EpochControl::Break(());
     }
-    ctx.send(JobEvent::Stage {
-        text: format!("training the {model}: epoch {} of {}", r.epoch, r.epochs),
-        progress,
-    });
     ctx.send(JobEvent::Epoch {
         model: model.to_owned(),
         report: r.clone(),
+        progress,
     });
     if ctx.cancelled() {
         fabco_learning::EpochControl::Break(())
@@ -393,8 +382,13 @@ impl TrainingJob {
                 self.stage = text;
                 self.progress = progress;
             }
-            JobEvent::Epoch { model, report } => {
+            JobEvent::Epoch {
+                model,
+                report,
+                progress,
+            } => {
                 self.epoch_times.push(Instant::now());
+                self.progress = progress;
                 self.stage = format!(
                     "training the {model}: epoch {} of {} (validation L1 {:.4})",
                     report.epoch, report.epochs, report.val_loss

@@ -17,7 +17,7 @@ use fabco_learning::{
 use serde::{Deserialize, Serialize};
 
 use super::{JobContext, JobEnd, JobEvent, TrainingJob};
-use crate::store::{AttemptStatus, Condition, JobKind, StepRow, Store};
+use crate::store::{Condition, JobKind, StepRow, Store};
 
 /// What a policies job trains.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -89,24 +89,15 @@ fn load_scored(store: &Store, participant: i64, scorer: &FeasibilityModel, perio
         with_feedback: Vec::new(),
         without_feedback: Vec::new(),
     };
-    for session in store
-        .sessions()?
-        .iter()
-        .filter(|s| s.participant_id == participant)
-    {
-        for row in store.demonstrations(session.id)? {
-            if row.status != AttemptStatus::Accepted {
-                continue;
-            }
-            let stored = store.load_demonstration(row.id)?;
-            let demo = demonstration_of(&stored.steps, period_s);
-            let report = scorer
-                .score(&demo.interface, Some(&demo.tracked))
-                .with_context(|| format!("scoring demonstration {} of {}", row.id, p.code))?;
-            match session.condition {
-                Condition::WithFeedback => out.with_feedback.push((demo, report)),
-                Condition::WithoutFeedback => out.without_feedback.push((demo, report)),
-            }
+    for (condition, row) in store.accepted_demonstrations(participant)? {
+        let stored = store.load_demonstration(row.id)?;
+        let demo = demonstration_of(&stored.steps, period_s);
+        let report = scorer
+            .score(&demo.interface, Some(&demo.tracked))
+            .with_context(|| format!("scoring demonstration {} of {}", row.id, p.code))?;
+        match condition {
+            Condition::WithFeedback => out.with_feedback.push((demo, report)),
+            Condition::WithoutFeedback => out.without_feedback.push((demo, report)),
         }
     }
     Ok(out)
@@ -199,12 +190,6 @@ fn train(
                 LabelSource::Idm,
             )?;
             let model = format!("{} {}", scored.code, method.label());
-            if demos.len() < 2 {
-                bail!(
-                    "{model}: {} accepted demonstration(s) in that condition; a policy needs at least 2",
-                    demos.len()
-                );
-            }
             let mut store_error = None;
             let trained = Policy::train(
                 &data,

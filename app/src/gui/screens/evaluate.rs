@@ -88,7 +88,9 @@ impl Default for EvaluateScreen {
     }
 }
 
-fn read_cache(state: &AppState) -> anyhow::Result<Cache> {
+/// The jobs of the store; the rollouts of the newest evaluation are read only when that job is
+/// new (the store changes with every epoch of a training, the rollouts do not).
+fn read_cache(state: &AppState, previous: Option<&Cache>) -> anyhow::Result<Cache> {
     let store = &state.store;
     let revision = store.revision()?;
     let jobs = store.training_jobs()?;
@@ -97,12 +99,14 @@ fn read_cache(state: &AppState) -> anyhow::Result<Cache> {
         .filter(|j| j.kind == JobKind::Policies && j.state == JobState::Finished)
         .filter_map(|j| j.model_dir.clone().map(|d| (j.id, d.into())))
         .collect();
-    let evaluation = match jobs
+    let newest = jobs
         .iter()
         .find(|j| j.kind == JobKind::Evaluation && j.state == JobState::Finished)
-    {
-        Some(j) => Some((j.id, store.rollouts(j.id)?)),
-        None => None,
+        .map(|j| j.id);
+    let evaluation = match (newest, previous.and_then(|c| c.evaluation.as_ref())) {
+        (Some(id), Some((known, rollouts))) if *known == id => Some((id, rollouts.clone())),
+        (Some(id), _) => Some((id, store.rollouts(id)?)),
+        (None, _) => None,
     };
     Ok(Cache {
         revision,
@@ -122,7 +126,7 @@ impl EvaluateScreen {
             _ => true,
         };
         if stale {
-            match read_cache(state) {
+            match read_cache(state, self.cache.as_ref()) {
                 Ok(c) => self.cache = Some(c),
                 Err(e) => state.notify(true, format!("{e:#}")),
             }
@@ -356,7 +360,6 @@ impl Screen for EvaluateScreen {
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame, state: &mut AppState) -> Option<ScreenId> {
-        state.poll_training();
         self.refresh(state);
         let previous_hover = self.hovered.take();
         egui::Panel::left("evaluate-controls")

@@ -220,16 +220,10 @@ fn table_one_ui(ui: &mut egui::Ui, t: Option<&TableOne>) {
                 ui.strong(m.label());
             }
             ui.end_row();
-            let mut participants: Vec<&str> = Vec::new();
-            for c in &t.cells {
-                if !participants.contains(&c.participant.as_str()) {
-                    participants.push(&c.participant);
-                }
-            }
-            for p in participants {
+            for p in t.participants() {
                 ui.label(p);
                 for m in fabco_learning::Method::ALL {
-                    match t.cells.iter().find(|c| c.participant == p && c.method == m) {
+                    match t.cell(p, m) {
                         Some(c) => {
                             let f = failures_text(c);
                             let r = ui.label(success_text(c));

@@ -99,7 +99,6 @@ impl SetupScreen {
 
     fn models_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         ui.heading("Dynamics models (IDM + FDM)");
-        state.poll_training();
         let training = state.training.as_ref().filter(|j| j.is_running());
         if let Some(st) = training {
             ui.add(egui::ProgressBar::new(st.progress).show_percentage());

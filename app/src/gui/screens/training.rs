@@ -3,12 +3,12 @@
 //! and Cancel (the models from before stay selected); every job of the store with its curve.
 
 use fabco_learning::study::STUDY_PRESET_NAMES;
-use fabco_learning::{DynamicsPreset, EpochReport, presets::PRESET_NAMES};
+use fabco_learning::{DynamicsPreset, presets::PRESET_NAMES};
 
 use super::{Screen, ScreenId};
 use crate::gui::loss_plot::loss_plot;
 use crate::gui::state::AppState;
-use crate::store::{AttemptStatus, Condition, JobState, TrainingJobRow};
+use crate::store::{Condition, JobState, TrainingJobRow};
 use crate::training::dynamics::DynamicsJobSettings;
 use crate::training::policies::PoliciesJobSettings;
 use crate::training::{Curve, push_epoch};
@@ -123,27 +123,26 @@ pub struct TrainingScreen {
     shown: Option<i64>,
 }
 
-fn read_history(state: &AppState) -> Result<History, String> {
+/// The store's jobs with their curves and the participants' accepted demonstrations. A job that
+/// ended and was read before (`previous`) keeps its curves: only new and running jobs are read
+/// again when the store changes (every epoch while a job trains).
+fn read_history(state: &AppState, previous: Option<&History>) -> crate::store::StoreResult<History> {
     let store = &state.store;
-    let revision = store.revision().map_err(|e| e.to_string())?;
-    let rows = store.training_jobs().map_err(|e| e.to_string())?;
-    let mut jobs = Vec::with_capacity(rows.len());
-    for row in rows {
-        let epochs = store.training_epochs(row.id).map_err(|e| e.to_string())?;
+    let revision = store.revision()?;
+    let mut jobs = Vec::new();
+    for row in store.training_jobs()? {
+        let known = previous
+            .and_then(|h| h.jobs.iter().find(|j| j.row == row))
+            .filter(|j| j.row.state != JobState::Running);
+        if let Some(j) = known {
+            jobs.push(j.clone());
+            continue;
+        }
+        let epochs = store.training_epochs(row.id)?;
         let last_epoch_s = epochs.iter().map(|e| e.elapsed_s).fold(0.0, f64::max);
         let mut curves = Vec::new();
-        for e in epochs {
-            push_epoch(
-                &mut curves,
-                &e.model,
-                EpochReport {
-                    epoch: e.epoch,
-                    epochs: e.epochs,
-                    train_loss: e.train_loss,
-                    val_loss: e.val_loss,
-                    is_best: e.is_best,
-                },
-            );
+        for e in &epochs {
+            push_epoch(&mut curves, &e.model, e.report());
         }
         jobs.push(StoredJob {
             row,
@@ -151,18 +150,13 @@ fn read_history(state: &AppState) -> Result<History, String> {
             last_epoch_s,
         });
     }
-    let sessions = store.sessions().map_err(|e| e.to_string())?;
+    let sessions = store.sessions()?;
     let mut participants = Vec::new();
-    for p in store.participants().map_err(|e| e.to_string())? {
+    for p in store.participants()? {
         let mut counts = [0usize; 2];
         for s in sessions.iter().filter(|s| s.participant_id == p.id) {
-            let accepted = store
-                .demonstrations(s.id)
-                .map_err(|e| e.to_string())?
-                .iter()
-                .filter(|d| d.status == AttemptStatus::Accepted)
-                .count();
-            counts[usize::from(s.condition == Condition::WithoutFeedback)] += accepted;
+            counts[usize::from(s.condition == Condition::WithoutFeedback)] +=
+                store.session_progress(s.id)?.accepted;
         }
         participants.push(Participant {
             id: p.id,
@@ -315,10 +309,10 @@ impl TrainingScreen {
             _ => true,
         };
         if stale {
-            match read_history(state) {
+            match read_history(state, self.history.as_ref()) {
                 Ok(h) => self.history = Some(h),
                 Err(e) => {
-                    ui.colored_label(ui.visuals().error_fg_color, e);
+                    ui.colored_label(ui.visuals().error_fg_color, e.to_string());
                 }
             }
         }
@@ -466,7 +460,6 @@ impl Screen for TrainingScreen {
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &eframe::Frame, state: &mut AppState) -> Option<ScreenId> {
-        state.poll_training();
         self.refresh(ui, state);
         egui::ScrollArea::vertical().show(ui, |ui| {
             ui.heading("Dynamics models (IDM + FDM) from random robot motion");
