@@ -14,8 +14,7 @@ use crate::results::{
 use crate::store::QuestionnaireRow;
 use crate::tlx::TlxScale;
 use crate::tlx::analysis::{WorkloadRow, workload_table};
-use crate::tlx::chart::workload_chart;
-use crate::tlx::export::{FIGURE_SIZE_PX, write_workload_files};
+use crate::tlx::export::write_workload_files;
 
 /// What the screen shows, for one store revision and scale.
 struct Computed {
@@ -25,7 +24,6 @@ struct Computed {
     table_one: Option<TableOne>,
     feasibility: Vec<FeasibilityRow>,
     transition: Vec<TransitionPoint>,
-    figure: Option<egui::TextureHandle>,
 }
 
 /// The results screen.
@@ -50,7 +48,7 @@ fn p_text(p: Option<f64>) -> String {
 
 impl ResultsScreen {
     /// Recompute the table and the figure when the store or the scale changed.
-    fn refresh(&mut self, ctx: &egui::Context, state: &mut AppState) -> Result<(), String> {
+    fn refresh(&mut self, state: &AppState) -> Result<(), String> {
         let key = (state.store.revision().map_err(|e| e.to_string())?, self.scale);
         if self.computed.as_ref().is_some_and(|c| c.key == key) {
             return Ok(());
@@ -60,19 +58,6 @@ impl ResultsScreen {
         let feasibility = feasibility_rows(&state.store).map_err(|e| format!("{e:#}"))?;
         let transition = transition(&state.store).map_err(|e| format!("{e:#}"))?;
         let rows = workload_table(&questionnaires, self.scale);
-        let figure = match workload_chart(&rows, self.scale, FIGURE_SIZE_PX.0, FIGURE_SIZE_PX.1) {
-            Ok(img) => {
-                let image = egui::ColorImage::from_rgba_unmultiplied(
-                    [img.width as usize, img.height as usize],
-                    &img.rgba,
-                );
-                Some(ctx.load_texture("workload figure", image, egui::TextureOptions::LINEAR))
-            }
-            Err(e) => {
-                state.notify(true, e);
-                None
-            }
-        };
         self.computed = Some(Computed {
             key,
             questionnaires,
@@ -80,7 +65,6 @@ impl ResultsScreen {
             table_one,
             feasibility,
             transition,
-            figure,
         });
         Ok(())
     }
@@ -100,7 +84,7 @@ impl Screen for ResultsScreen {
 impl ResultsScreen {
     fn contents_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         ui.heading("Results");
-        if let Err(e) = self.refresh(ui.ctx(), state) {
+        if let Err(e) = self.refresh(state) {
             ui.colored_label(ui.visuals().error_fg_color, e);
             return;
         }
@@ -149,11 +133,7 @@ impl ResultsScreen {
                     ui.end_row();
                 }
             });
-        if let Some(texture) = &c.figure {
-            let w = ui.available_width().min(FIGURE_SIZE_PX.0 as f32);
-            let h = w * FIGURE_SIZE_PX.1 as f32 / FIGURE_SIZE_PX.0 as f32;
-            ui.image((texture.id(), egui::vec2(w, h)));
-        }
+        workload_plot_ui(ui, &c.rows, self.scale);
     }
 }
 
@@ -328,6 +308,62 @@ fn transition_ui(ui: &mut egui::Ui, points: &[TransitionPoint]) {
                         .color(colour)
                         .width(2.0),
                 );
+            }
+        });
+}
+
+/// The workload figure on screen (egui_plot; the exported PNG is plotters'): per measure a bar
+/// per condition, height the mean, a whisker of ± one SD.
+fn workload_plot_ui(ui: &mut egui::Ui, rows: &[WorkloadRow], scale: TlxScale) {
+    if rows.iter().all(|r| r.side(true).1 == 0 && r.side(false).1 == 0) {
+        return;
+    }
+    let names: Vec<String> = rows.iter().map(|r| r.measure.clone()).collect();
+    egui_plot::Plot::new("workload-plot")
+        .height(300.0)
+        .legend(egui_plot::Legend::default())
+        .y_axis_label(format!("rating ({})", scale.name()))
+        .include_y(0.0)
+        .include_y(scale.max_value())
+        .x_axis_formatter(move |mark, _| {
+            let k = mark.value.round();
+            if (mark.value - k).abs() < 1e-6 && k >= 0.0 {
+                names.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .allow_scroll(false)
+        .show(ui, |plot| {
+            for (name, colour, with, offset) in [
+                ("with feedback", egui::Color32::from_rgb(0, 114, 178), true, -0.2),
+                (
+                    "without feedback",
+                    egui::Color32::from_rgb(230, 159, 0),
+                    false,
+                    0.2,
+                ),
+            ] {
+                let mut bars = Vec::new();
+                for (k, r) in rows.iter().enumerate() {
+                    let ((mean, sd), n) = r.side(with);
+                    if n == 0 || !mean.is_finite() {
+                        continue;
+                    }
+                    let x = k as f64 + offset;
+                    bars.push(egui_plot::Bar::new(x, mean).width(0.36));
+                    if n > 1 && sd.is_finite() {
+                        plot.line(
+                            egui_plot::Line::new(
+                                format!("{name} ± SD"),
+                                vec![[x, mean - sd], [x, mean + sd]],
+                            )
+                            .color(egui::Color32::BLACK)
+                            .width(1.5),
+                        );
+                    }
+                }
+                plot.bar_chart(egui_plot::BarChart::new(name, bars).color(colour));
             }
         });
 }
