@@ -52,6 +52,10 @@ pub enum Command {
     /// workload table (mean ± SD per subscale and condition, raw and weighted TLX, paired t and
     /// Wilcoxon signed-rank tests) as workload.md, workload.png and tlx_answers.csv.
     Report(ReportArgs),
+    /// The UR5e's digital twin on loopback: an RTDE server, the script port and the dashboard
+    /// server, backed by the simulated arm, until interrupted. A bench TOML with
+    /// `[robot] kind = "ur5e"` and its ports drives it through the real driver.
+    Twin(TwinArgs),
     /// Accept synthetic demonstrations into a store one by one, printing each acknowledged
     /// id (the durability test kills it).
     #[command(hide = true)]
@@ -60,6 +64,32 @@ pub enum Command {
     /// between them (the durability test kills it mid-questionnaire).
     #[command(hide = true)]
     TlxSoak(TlxSoakArgs),
+}
+
+/// `fabco twin`.
+#[derive(Args, Debug)]
+pub struct TwinArgs {
+    /// Address to listen on.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub host: std::net::IpAddr,
+    /// RTDE port (0: any free one).
+    #[arg(long, default_value_t = 30004)]
+    pub rtde_port: u16,
+    /// Script port the control program is sent to (0: any free one).
+    #[arg(long, default_value_t = 30002)]
+    pub script_port: u16,
+    /// Dashboard server port (0: any free one).
+    #[arg(long, default_value_t = 29999)]
+    pub dashboard_port: u16,
+    /// Tick the arm once per input package instead of in real time (deterministic).
+    #[arg(long)]
+    pub stepped: bool,
+    /// Write a whole bench configuration that points at the twin to this file.
+    #[arg(long)]
+    pub write_bench: Option<PathBuf>,
+    /// Stop after this much controller time, seconds (default: run until interrupted).
+    #[arg(long)]
+    pub seconds: Option<f64>,
 }
 
 /// `fabco report`.
@@ -375,6 +405,10 @@ pub struct StudyArgs {
     /// Trials per method and participant (default: the preset's).
     #[arg(long)]
     pub trials: Option<usize>,
+    /// On a UR5e bench (`[robot] kind = "ur5e"`), run every trial without the operator's
+    /// confirmation: for the digital twin only, never with a robot and people near it.
+    #[arg(long)]
+    pub unattended: bool,
     /// Retrain the IDM/FDM even when <out>/dynamics holds models made with the same bench,
     /// preset and seed.
     #[arg(long)]

@@ -11,6 +11,7 @@ pub mod dynamics_models;
 pub mod feedback_scene;
 pub mod figure_font;
 pub mod gui;
+pub mod operator_gate;
 pub mod path_file;
 pub mod results;
 pub mod starter_models;

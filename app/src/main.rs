@@ -36,5 +36,6 @@ fn main() -> Result<ExitCode> {
         Some(Command::StoreSoak(a)) => ok(commands::store_soak::run(&bench, &a, backend, &store)),
         Some(Command::TlxSoak(a)) => ok(commands::tlx_soak::run(&a, &store)),
         Some(Command::Report(a)) => ok(commands::report::run(&bench, &a, &store)),
+        Some(Command::Twin(a)) => ok(commands::twin::run(&bench, &a)),
     }
 }

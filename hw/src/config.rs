@@ -25,6 +25,32 @@ pub struct BenchConfig {
     pub task: TaskConfig,
     /// The motion-capture system and how demonstrations are resampled from it.
     pub mocap: MocapConfig,
+    /// Which arm the bench drives: the built-in simulator (default) or a UR5e over RTDE.
+    #[serde(default)]
+    pub robot: RobotConfig,
+}
+
+/// Which arm the bench drives (`[robot]` of the bench TOML).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// `simulated` or `ur5e`.
+    #[serde(default)]
+    pub kind: RobotKind,
+    /// The UR5e's controller (used when `kind = "ur5e"`).
+    #[serde(default)]
+    pub ur5e: crate::ur::Ur5eConfig,
+}
+
+/// The arm of the bench.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RobotKind {
+    /// The built-in simulated UR5e.
+    #[default]
+    Simulated,
+    /// A UR5e (or its digital twin) over RTDE.
+    Ur5e,
 }
 
 /// The pipette-insertion task.
@@ -209,6 +235,7 @@ impl BenchConfig {
 
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> HwResult<()> {
+        self.robot.ur5e.validate()?;
         let a = &self.arm;
         positive("arm.control_period_secs", a.control_period_secs)?;
         positive("arm.servo_period_secs", a.servo_period_secs)?;

@@ -44,6 +44,28 @@ pub enum HwError {
     /// The pose tracker sent something unusable.
     #[error("pose tracker: {0}")]
     Tracker(String),
+    /// The RTDE exchange with the controller failed (bytes, recipe, socket).
+    #[error(transparent)]
+    Rtde(#[from] crate::ur::rtde::RtdeError),
+    /// The connection to the robot's controller was lost or never made.
+    #[error("robot connection: {0}")]
+    RobotConnection(String),
+    /// The robot stopped: a protective or emergency stop, the watchdog, or the program ended.
+    #[error("robot stopped ({reason}); safety mode {safety_mode}, robot mode {robot_mode}")]
+    RobotStopped {
+        /// Why, in words.
+        reason: String,
+        /// The controller's safety mode when it happened.
+        safety_mode: crate::ur::SafetyMode,
+        /// The controller's robot mode when it happened.
+        robot_mode: crate::ur::RobotMode,
+    },
+    /// The driver refuses commands until the operator re-arms it.
+    #[error("robot not armed: {0}; re-arm from the app (Bench setup) once the cause is cleared")]
+    RobotNotArmed(String),
+    /// The dashboard server refused or failed a command.
+    #[error("robot dashboard: {0}")]
+    Dashboard(String),
     /// A dimension did not match what was expected.
     #[error("wrong dimension for {what}: expected {expected}, got {got}")]
     Dimension {

@@ -1,9 +1,11 @@
 //! The FABCO bench: poses and twists, the robot-arm trait, the bench limits and the safety
-//! layer, and the built-in simulated bench (UR5e kinematics and controller model).
+//! layer, the built-in simulated bench (UR5e kinematics and controller model), and the real
+//! UR5e driver over RTDE with its digital twin (`ur`).
 //!
 //! This crate knows nothing of learning, rendering or the UI.
 
 pub mod arm;
+pub mod bench;
 pub mod config;
 pub mod demonstration;
 pub mod error;
@@ -15,9 +17,11 @@ pub mod safety;
 pub mod sim;
 pub mod task;
 pub mod twist;
+pub mod ur;
 
 pub use arm::RobotArm;
-pub use config::{BenchConfig, MocapConfig, SceneConfig, TaskConfig};
+pub use bench::{BenchArm, open_bench};
+pub use config::{BenchConfig, MocapConfig, RobotConfig, RobotKind, SceneConfig, TaskConfig};
 pub use demonstration::{
     Demonstration, PoseTracker, RecordedTake, TrackerFrame, TrackingStats, record_demonstration, resample_at,
 };

@@ -78,6 +78,11 @@ impl<A: RobotArm> SafeArm<A> {
         &self.inner
     }
 
+    /// The wrapped arm, mutably: for operations that send no motion (re-arming a driver).
+    pub fn inner_mut(&mut self) -> &mut A {
+        &mut self.inner
+    }
+
     /// The limits the arm is kept in.
     pub fn limits(&self) -> &PoseLimits {
         &self.limits

@@ -2,14 +2,21 @@
 //! (the same set for every method, so comparisons are paired), every command through the
 //! same [`fabco_hw::SafeArm`] as everything else, success decided by the task scene.
 //!
-//! All trials of a policy run in lockstep so that the policy sees one batch per control step.
+//! On the simulator all trials of a policy run in lockstep so that the policy sees one batch
+//! per control step ([`evaluate_policy`]). On a real arm (or its twin) the trials run one after
+//! the other on the one arm, each started only when the operator's [`TrialGate`] says so and
+//! stopped when it asks ([`evaluate_policy_on_arm`]); [`evaluate_policy_on_bench`] picks by the
+//! bench configuration.
 
 use fabco_hw::sim::PoseNoise;
-use fabco_hw::{BenchConfig, Outcome, Pose, Pose6, RobotArm, TaskScene, TaskStart, Twist, sim_bench};
+use fabco_hw::{
+    BenchConfig, Outcome, Pose, Pose6, RobotArm, RobotKind, TaskScene, TaskStart, Twist, open_bench,
+    sim_bench,
+};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::LearningResult;
+use crate::error::{LearningError, LearningResult};
 use crate::policy::{Policy, STATE_DIM};
 
 /// `n` random starts from `seed` (use the same for every method).
@@ -131,4 +138,131 @@ pub fn evaluate_policy(
         fabco_hw::unwrap_angles(&mut t.rollout.pipette);
     }
     Ok(trials.into_iter().map(|t| t.rollout).collect())
+}
+
+/// The operator of a real arm: confirms each trial before it starts, may stop one at any time.
+pub trait TrialGate {
+    /// Whether to run trial `trial` (of `total`) from `start`; `false` ends the evaluation.
+    fn confirm(&mut self, trial: usize, total: usize, start: &TaskStart) -> bool;
+    /// Polled every control step: `true` stops the running trial (the arm is stopped and the
+    /// trial counts as a safety stop) and ends the evaluation.
+    fn stop_requested(&mut self) -> bool;
+}
+
+/// A gate that runs every trial: for the twin and tests, never for a robot with people near it.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Unattended;
+
+impl TrialGate for Unattended {
+    fn confirm(&mut self, _trial: usize, _total: usize, _start: &TaskStart) -> bool {
+        true
+    }
+
+    fn stop_requested(&mut self) -> bool {
+        false
+    }
+}
+
+/// Roll `policy` out on one arm, trial after trial, each behind the operator's gate. Returns
+/// the trials that ran (fewer than `starts` when the operator ended the evaluation).
+pub fn evaluate_policy_on_arm<A: RobotArm>(
+    policy: &Policy,
+    bench: &BenchConfig,
+    arm: &mut A,
+    starts: &[TaskStart],
+    seed: u64,
+    gate: &mut dyn TrialGate,
+) -> LearningResult<Vec<Rollout>> {
+    let scene = TaskScene::new(bench);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let noise = PoseNoise::new(&bench.mocap)?;
+    let mut rollouts = Vec::with_capacity(starts.len());
+    for (i, start) in starts.iter().enumerate() {
+        if !gate.confirm(i, starts.len(), start) {
+            break;
+        }
+        arm.move_to(&start.pose)?;
+        let tcp = arm.tcp_pose()?;
+        let observe = |tcp: &Pose, rng: &mut rand::rngs::StdRng| {
+            noise.apply(&scene.pipette_pose(tcp, &start.grasp), rng)
+        };
+        let mut rollout = Rollout {
+            trial: i,
+            tcp: vec![tcp.to_pose6()],
+            pipette: vec![observe(&tcp, &mut rng).to_pose6()],
+            requested: Vec::new(),
+            sent: Vec::new(),
+            outcome: Outcome::Timeout { max_depth_m: 0.0 },
+        };
+        let mut monitor = scene.monitor();
+        let mut stopped = false;
+        for step in 0..bench.task.episode_steps {
+            if gate.stop_requested() {
+                arm.stop()?;
+                rollout.outcome = Outcome::SafetyStop { step };
+                stopped = true;
+                break;
+            }
+            let mut state = [0.0; STATE_DIM];
+            state[..6].copy_from_slice(rollout.tcp.last().expect("has the start"));
+            state[6..].copy_from_slice(rollout.pipette.last().expect("has the start"));
+            let action = policy.act(&[state])?[0];
+            rollout.requested.push(action);
+            let sent = match arm.send_twist(Twist::from_array(action)) {
+                Ok(s) => s,
+                Err(fabco_hw::HwError::NonFinite { .. }) => {
+                    rollout.outcome = Outcome::SafetyStop { step };
+                    break;
+                }
+                Err(e) => return Err(e.into()),
+            };
+            rollout.sent.push(sent.to_array());
+            arm.step()?;
+            let tcp = arm.tcp_pose()?;
+            rollout.tcp.push(tcp.to_pose6());
+            rollout.pipette.push(observe(&tcp, &mut rng).to_pose6());
+            if let Some(o) = monitor.update(&scene.pipette_pose(&tcp, &start.grasp)) {
+                rollout.outcome = o.clone();
+                arm.stop()?;
+                break;
+            }
+        }
+        if matches!(rollout.outcome, Outcome::Timeout { .. })
+            && let Some(o) = monitor.outcome()
+        {
+            rollout.outcome = o.clone();
+        }
+        arm.stop()?;
+        fabco_hw::unwrap_angles(&mut rollout.tcp);
+        fabco_hw::unwrap_angles(&mut rollout.pipette);
+        rollouts.push(rollout);
+        if stopped {
+            break;
+        }
+    }
+    Ok(rollouts)
+}
+
+/// Roll `policy` out on the arm the bench configuration names: the simulator in lockstep, a
+/// UR5e (or its twin) trial by trial behind `gate`. A real arm without a gate is refused.
+pub fn evaluate_policy_on_bench<'g>(
+    policy: &Policy,
+    bench: &BenchConfig,
+    starts: &[TaskStart],
+    seed: u64,
+    gate: Option<&mut (dyn TrialGate + 'g)>,
+) -> LearningResult<Vec<Rollout>> {
+    match (bench.robot.kind, gate) {
+        (RobotKind::Simulated, _) => evaluate_policy(policy, bench, starts, seed),
+        (RobotKind::Ur5e, Some(gate)) => {
+            let mut arm = open_bench(bench)?;
+            evaluate_policy_on_arm(policy, bench, &mut arm, starts, seed, gate)
+        }
+        (RobotKind::Ur5e, None) => Err(LearningError::InvalidSetting {
+            field: "robot.kind".into(),
+            reason: "rollouts on the UR5e need an operator to confirm each trial (`fabco study` asks on the \
+                     terminal)"
+                .into(),
+        }),
+    }
 }

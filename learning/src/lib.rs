@@ -25,7 +25,10 @@ pub use backend::{BackendChoice, BackendKind, SelectedBackend};
 pub use data::{MinMax, RobotDataset, Samples};
 pub use dynamics::{DynamicsEval, DynamicsKind, DynamicsModel, DynamicsSettings, FdmTarget};
 pub use error::{LearningError, LearningResult};
-pub use evaluate::{Rollout, evaluate_policy, trial_starts};
+pub use evaluate::{
+    Rollout, TrialGate, Unattended, evaluate_policy, evaluate_policy_on_arm, evaluate_policy_on_bench,
+    trial_starts,
+};
 pub use feasibility::{
     FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration, TransitionScore,
 };

@@ -314,7 +314,7 @@ fn study_store(dir: &Path) -> (PathBuf, PathBuf) {
         labels: LabelSource::Idm,
     };
     let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
-    let results = run_study(&bench, &cfg, &cpu, &mut |_| {}).expect("study");
+    let results = run_study(&bench, &cfg, &cpu, None, &mut |_| {}).expect("study");
     let store_path = dir.join("study.sqlite3");
     let mut store = Store::open(&store_path).expect("store");
     let (idm, fdm) = fabco::dynamics_models::register(&mut store, &dynamics, "test").expect("register");

@@ -5,7 +5,7 @@
 use std::sync::OnceLock;
 
 use fabco_hw::sim::{MotionSource, Participant, ParticipantConfig, SimTracker, capture_demonstration};
-use fabco_hw::{BenchConfig, HwError, Outcome, Pose, PoseLimits, RobotTrajectory, TaskScene};
+use fabco_hw::{BenchConfig, HwError, Outcome, Pose, PoseLimits, RobotTrajectory, TaskScene, TaskStart};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::feasibility::FeasibilityReport;
 use fabco_learning::keep_training;
@@ -341,6 +341,7 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
     // The same starts give the same rollouts (paired comparisons are reproducible).
     let again = evaluate_policy(&policy, &bench, &starts, 0).expect("rollouts");
     assert_eq!(rollouts, again);
+    rollouts_on_the_ur_twin_match_the_simulator(&policy, &bench, &starts);
     // A policy whose actions are not finite: the safety layer stops the arm at once, and the
     // trial fails with that reason (not as a timeout), the arm where it started.
     policy.meta.action_norm.min[0] = f64::NAN;
@@ -384,4 +385,70 @@ fn finite_difference_labels_are_the_demonstrated_velocity() {
         assert!((fd.actions[0][0] - v).abs() < 1e-12);
     }
     assert!("bogus".parse::<fabco_learning::LabelSource>().is_err());
+}
+
+/// The same policy rolled out trial by trial through the UR driver on its twin and on the
+/// simulator directly: the same motion; the operator's gate ends an evaluation and stops a
+/// trial; a UR5e bench without a gate is refused.
+fn rollouts_on_the_ur_twin_match_the_simulator(policy: &Policy, bench: &BenchConfig, starts: &[TaskStart]) {
+    use fabco_hw::ur::{TwinClock, TwinOptions, UrTwin};
+    use fabco_learning::{TrialGate, Unattended, evaluate_policy_on_arm, evaluate_policy_on_bench};
+
+    let twin = UrTwin::start(
+        bench,
+        &TwinOptions {
+            clock: TwinClock::Stepped,
+            ..TwinOptions::default()
+        },
+    )
+    .expect("twin");
+    let ur_bench = twin.bench_config(bench);
+    let on_twin =
+        evaluate_policy_on_bench(policy, &ur_bench, starts, 0, Some(&mut Unattended)).expect("twin rollouts");
+    let mut sim = fabco_hw::sim_bench(bench).expect("sim");
+    let on_sim =
+        evaluate_policy_on_arm(policy, bench, &mut sim, starts, 0, &mut Unattended).expect("sim rollouts");
+    assert_eq!(on_twin.len(), starts.len());
+    for (a, b) in on_twin.iter().zip(&on_sim) {
+        assert_eq!(a.outcome.label(), b.outcome.label(), "trial {}", a.trial);
+        assert_eq!(a.tcp.len(), b.tcp.len());
+        let worst = a
+            .tcp
+            .iter()
+            .zip(&b.tcp)
+            .flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (x - y).abs()))
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-9,
+            "trial {}: the twin's rollout differs by {worst:e}",
+            a.trial
+        );
+    }
+    assert!(matches!(
+        evaluate_policy_on_bench(policy, &ur_bench, starts, 0, None),
+        Err(fabco_learning::LearningError::InvalidSetting { .. })
+    ));
+
+    /// Runs the first trial, stops it after two steps, ends the evaluation.
+    struct StopEarly {
+        polls: usize,
+    }
+    impl TrialGate for StopEarly {
+        fn confirm(&mut self, trial: usize, _total: usize, _start: &TaskStart) -> bool {
+            trial == 0
+        }
+        fn stop_requested(&mut self) -> bool {
+            self.polls += 1;
+            self.polls > 2
+        }
+    }
+    let stopped = evaluate_policy_on_bench(policy, &ur_bench, starts, 0, Some(&mut StopEarly { polls: 0 }))
+        .expect("gated");
+    assert_eq!(
+        stopped.len(),
+        1,
+        "the operator ended the evaluation after one trial"
+    );
+    assert_eq!(stopped[0].outcome, Outcome::SafetyStop { step: 2 });
+    assert_eq!(stopped[0].sent.len(), 2);
 }

@@ -1,7 +1,7 @@
 //! `fabco collect`: random-motion data on the simulated bench.
 
 use anyhow::{Context, Result};
-use fabco_hw::{BenchConfig, RandomMotion, RobotArm, sim_bench};
+use fabco_hw::{BenchConfig, RandomMotion, RobotArm, open_bench};
 use fabco_learning::DynamicsPreset;
 use fabco_learning::collect::collect_random_motion;
 
@@ -19,7 +19,7 @@ pub fn run(bench: &BenchConfig, a: &CollectArgs) -> Result<()> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let mut arm = sim_bench(bench)?;
+    let mut arm = open_bench(bench)?;
     println!("collecting {n} random-motion trajectories on the {}", arm.name());
     let bar = progress(n as u64, "collect");
     let motion = RandomMotion::new(bench);

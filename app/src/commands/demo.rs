@@ -1,12 +1,12 @@
 //! `fabco demo`: a short text session on the simulated bench (no window).
 
 use anyhow::Result;
-use fabco_hw::{BenchConfig, RandomMotion, RobotArm, sim_bench};
+use fabco_hw::{BenchConfig, RandomMotion, RobotArm, open_bench};
 use fabco_learning::collect::collect_random_motion;
 
 /// Run it.
 pub fn run(bench: &BenchConfig) -> Result<()> {
-    let mut arm = sim_bench(bench)?;
+    let mut arm = open_bench(bench)?;
     println!(
         "FABCO bench: {} (control period {} s)",
         arm.name(),

@@ -10,6 +10,7 @@ pub mod store_soak;
 pub mod study;
 pub mod tlx_soak;
 pub mod train_dynamics;
+pub mod twin;
 
 use std::path::{Path, PathBuf};
 

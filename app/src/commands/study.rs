@@ -74,9 +74,21 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Pa
             LabelsArg::FiniteDifference => LabelSource::FiniteDifference,
         },
     };
+    // On a real arm every trial waits for the operator; the simulator needs no one.
+    let mut terminal;
+    let mut unattended = fabco_learning::Unattended;
+    let gate: Option<&mut dyn fabco_learning::TrialGate> = match (bench.robot.kind, a.unattended) {
+        (fabco_hw::RobotKind::Simulated, _) => None,
+        (fabco_hw::RobotKind::Ur5e, true) => Some(&mut unattended),
+        (fabco_hw::RobotKind::Ur5e, false) => {
+            terminal =
+                crate::operator_gate::TerminalGate::new(&format!("UR5e at {}", bench.robot.ur5e.host))?;
+            Some(&mut terminal)
+        }
+    };
     let bar = progress(1, "study");
     let mut current = String::new();
-    let results = run_study(bench, &cfg, &backend, &mut |e| match e {
+    let results = run_study(bench, &cfg, &backend, gate, &mut |e| match e {
         StudyEvent::Stage(s) => {
             if bar.is_hidden() {
                 eprintln!("== {s}");

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
+use fabco_hw::{BenchConfig, RandomMotion, open_bench};
 use fabco_learning::backend::BackendChoice;
 use fabco_learning::collect::collect_random_motion;
 use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, LearningError, SelectedBackend};
@@ -145,7 +145,7 @@ fn train(
     let total = p.trajectories;
     // Collection is ~15 % of a job's time on two cores; the rest is split by epochs.
     let collect_share = 0.15_f32;
-    let mut arm = sim_bench(bench)?;
+    let mut arm = open_bench(bench)?;
     let data = collect_random_motion(
         &mut arm,
         &RandomMotion::new(bench),

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use fabco_hw::{BenchConfig, TaskScene};
 use fabco_learning::backend::BackendChoice;
-use fabco_learning::{LearningError, Method, Policy, SelectedBackend, evaluate_policy, trial_starts};
+use fabco_learning::{
+    LearningError, Method, Policy, SelectedBackend, evaluate_policy_on_bench, trial_starts,
+};
 use serde::{Deserialize, Serialize};
 
 use super::policies::policy_dir;
@@ -119,7 +121,9 @@ fn evaluate(
             });
             let dir = policy_dir(&settings.policies_dir, code, method);
             let policy = Policy::load(&dir, &selected.device)?;
-            let rollouts = evaluate_policy(&policy, bench, &starts, settings.seed ^ 0xE7A1)
+            // The window has no operator confirmation yet: on a UR5e bench this is refused with a
+            // message that points at `fabco study`, which asks on the terminal.
+            let rollouts = evaluate_policy_on_bench(&policy, bench, &starts, settings.seed ^ 0xE7A1, None)
                 .with_context(|| format!("rolling out {code} {}", method.label()))?;
             store.record_rollouts(job_id, code, method, &rollouts)?;
             done += 1;

@@ -86,7 +86,17 @@ impl SimArm {
         }
     }
 
-    fn servo_step(&mut self) {
+    /// Stop dead (a protective stop): no joint motion, the command and the controller's
+    /// pending response cleared.
+    pub fn halt(&mut self) {
+        self.joint_rates_radps = [0.0; 6];
+        self.response.reset();
+        self.command = Twist::ZERO;
+    }
+
+    /// Advance one servo period with the current command ([`RobotArm::step`] is
+    /// `servo_steps_per_control` of these); the UR twin ticks the arm with it.
+    pub fn step_servo(&mut self) {
         let h = self.arm.servo_period_secs;
         let twist = self.response.step(self.command);
         // Midpoint rule: joint rates that realise the twist over the whole servo step, not
@@ -147,7 +157,7 @@ impl RobotArm for SimArm {
 
     fn step(&mut self) -> HwResult<()> {
         for _ in 0..self.servo_steps {
-            self.servo_step();
+            self.step_servo();
         }
         Ok(())
     }

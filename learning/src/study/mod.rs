@@ -30,6 +30,7 @@ pub fn run_study(
     bench: &BenchConfig,
     cfg: &StudyConfig,
     backend: &SelectedBackend,
+    gate: Option<&mut dyn crate::evaluate::TrialGate>,
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<StudyResults> {
     let start_time = std::time::Instant::now();
@@ -48,8 +49,15 @@ pub fn run_study(
     }
     let models = stages::dynamics::dynamics_models(bench, cfg, backend, on_event)?;
     let demonstrations = stages::demonstrations::demonstrations(bench, cfg, &models.scorer, on_event)?;
-    let policies =
-        stages::policies::policies(bench, cfg, &models.scorer, &demonstrations, backend, on_event)?;
+    let policies = stages::policies::policies(
+        bench,
+        cfg,
+        &models.scorer,
+        &demonstrations,
+        backend,
+        gate,
+        on_event,
+    )?;
     let table1 = stages::statistics::table1(&policies);
     let feasibility_comparison =
         stages::statistics::feasibility_comparison(&cfg.participants, &demonstrations);

@@ -1,7 +1,7 @@
 //! Stage 1: robot motion and the IDM/FDM (from the cache when its key fits), their held-out
 //! errors, and sigma_w calibrated on the robot's own motion.
 
-use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
+use fabco_hw::{BenchConfig, RandomMotion, open_bench};
 
 use super::super::cache::{cached_dynamics, save_dynamics};
 use super::super::config::StudyConfig;
@@ -52,7 +52,7 @@ pub fn dynamics_models(
                 "collecting {} random-motion trajectories",
                 p.dynamics.trajectories
             )));
-            let mut arm = sim_bench(bench)?;
+            let mut arm = open_bench(bench)?;
             let data = collect_random_motion(
                 &mut arm,
                 &RandomMotion::new(bench),

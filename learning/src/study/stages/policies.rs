@@ -1,5 +1,5 @@
 //! Stage 3: the four policies per participant from that participant's demonstrations, each
-//! evaluated on the same seeded trial starts (paired comparisons).
+//! evaluated on the same seeded trial starts (paired comparisons), on the bench's arm.
 
 use fabco_hw::{BenchConfig, TaskScene};
 
@@ -7,7 +7,7 @@ use super::super::config::StudyConfig;
 use super::super::results::{DemoRecord, PolicyRollouts, StudyEvent};
 use crate::backend::SelectedBackend;
 use crate::error::LearningResult;
-use crate::evaluate::{evaluate_policy, trial_starts};
+use crate::evaluate::{TrialGate, evaluate_policy_on_bench, trial_starts};
 use crate::feasibility::FeasibilityModel;
 use crate::policy::{Method, Policy, PolicyData};
 
@@ -18,6 +18,7 @@ pub fn policies(
     scorer: &FeasibilityModel,
     demonstrations: &[DemoRecord],
     backend: &SelectedBackend,
+    mut gate: Option<&mut dyn TrialGate>,
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<Vec<PolicyRollouts>> {
     let p = &cfg.preset;
@@ -52,7 +53,8 @@ pub fn policies(
                 });
                 crate::train::EpochControl::Continue(())
             })?;
-            let rollouts = evaluate_policy(&policy, bench, &starts, cfg.seed ^ 0xE7A1)?;
+            let rollouts =
+                evaluate_policy_on_bench(&policy, bench, &starts, cfg.seed ^ 0xE7A1, gate.as_deref_mut())?;
             policies.push(PolicyRollouts {
                 participant: pc.name.clone(),
                 method,

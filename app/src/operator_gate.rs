@@ -1,0 +1,68 @@
+//! The operator at a real arm, on the terminal: each trial starts only after Enter, and Enter
+//! (any line) during a trial stops it. One thread reads standard input for both.
+
+use std::io::BufRead;
+use std::sync::mpsc::{self, Receiver, TryRecvError};
+
+use fabco_hw::TaskStart;
+use fabco_learning::TrialGate;
+
+/// A [`TrialGate`] on standard input.
+#[derive(Debug)]
+pub struct TerminalGate {
+    lines: Receiver<String>,
+    arm: String,
+}
+
+impl TerminalGate {
+    /// Start reading standard input.
+    pub fn new(arm: &str) -> std::io::Result<Self> {
+        let (tx, rx) = mpsc::channel();
+        std::thread::Builder::new()
+            .name("operator-stdin".into())
+            .spawn(move || {
+                for line in std::io::stdin().lock().lines() {
+                    let Ok(line) = line else { return };
+                    if tx.send(line).is_err() {
+                        return;
+                    }
+                }
+            })?;
+        Ok(Self {
+            lines: rx,
+            arm: arm.to_owned(),
+        })
+    }
+}
+
+impl TrialGate for TerminalGate {
+    fn confirm(&mut self, trial: usize, total: usize, start: &TaskStart) -> bool {
+        // Lines typed before the prompt do not count.
+        while self.lines.try_recv().is_ok() {}
+        let p = start.pose.position_m * 1000.0;
+        eprintln!(
+            "{}: trial {} of {total} from ({:.0}, {:.0}, {:.0}) mm. Clear the workspace, then Enter to start, \
+             q and Enter to end the evaluation; Enter during the trial stops the arm.",
+            self.arm,
+            trial + 1,
+            p.x,
+            p.y,
+            p.z
+        );
+        match self.lines.recv() {
+            Ok(line) => !line.trim().eq_ignore_ascii_case("q"),
+            Err(_) => false,
+        }
+    }
+
+    fn stop_requested(&mut self) -> bool {
+        match self.lines.try_recv() {
+            Ok(_) => {
+                eprintln!("{}: stopped by the operator", self.arm);
+                true
+            }
+            Err(TryRecvError::Empty) => false,
+            Err(TryRecvError::Disconnected) => true,
+        }
+    }
+}

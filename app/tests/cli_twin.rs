@@ -1,0 +1,101 @@
+//! `fabco twin` and a bench that names the UR5e: `fabco collect` through the real driver
+//! against the twin gives the simulator's data.
+
+mod support;
+
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+struct KillOnDrop(Child);
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn read_csv(path: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .expect("csv")
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|f| f.trim().parse::<f64>().expect("number"))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn collect_through_the_twin_equals_the_simulator() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let bench = dir.path().join("twin.toml");
+    let child = support::fabco_command(dir.path())
+        .args([
+            "twin",
+            "--rtde-port",
+            "0",
+            "--script-port",
+            "0",
+            "--dashboard-port",
+            "0",
+            "--stepped",
+            "--write-bench",
+        ])
+        .arg(&bench)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start the twin");
+    let _twin = KillOnDrop(child);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !bench.exists() {
+        assert!(Instant::now() < deadline, "the twin wrote no bench file");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let text = std::fs::read_to_string(&bench).expect("bench");
+    assert!(text.contains("kind = \"ur5e\""), "{text}");
+    let out = support::fabco_ok(
+        dir.path(),
+        &[
+            "--bench",
+            "twin.toml",
+            "collect",
+            "--trajectories",
+            "3",
+            "--seed",
+            "4",
+            "--out",
+            "ur.csv",
+        ],
+    );
+    assert!(out.contains("UR5e at 127.0.0.1"), "{out}");
+    support::fabco_ok(
+        dir.path(),
+        &[
+            "collect",
+            "--trajectories",
+            "3",
+            "--seed",
+            "4",
+            "--out",
+            "sim.csv",
+        ],
+    );
+    let ur = read_csv(&dir.path().join("ur.csv"));
+    let sim = read_csv(&dir.path().join("sim.csv"));
+    assert_eq!(ur.len(), sim.len());
+    assert_eq!(ur.len(), 150, "3 trajectories of 50 samples");
+    let worst = ur
+        .iter()
+        .zip(&sim)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .fold(0.0, f64::max);
+    // The CSV keeps 10 significant digits: equal up to its last digit.
+    assert!(
+        worst < 1e-8,
+        "the twin's data differs from the simulator's by {worst:e}"
+    );
+}
