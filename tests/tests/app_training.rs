@@ -436,4 +436,108 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
     assert_eq!(table.job_id, eval_id);
     assert_eq!(table.cells.len(), 4);
     snapshot(&mut h, "app_results_table1");
+    evaluate_on_the_ur_twin(&mut h, &store);
+}
+
+/// The Setup screen's bench selector points the app at a UR5e twin and checks the connection;
+/// the evaluation then runs trial by trial on it, each trial after the operator's go (the
+/// button or Enter) in the operator window.
+fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
+    use fabco_hw::ur::{TwinClock, TwinOptions, UrTwin};
+    let bench = BenchConfig::default_sim();
+    let twin = UrTwin::start(
+        &bench,
+        &TwinOptions {
+            clock: TwinClock::Stepped,
+            ..TwinOptions::default()
+        },
+    )
+    .expect("twin");
+    let twin_bench = twin.bench_config(&bench);
+    h.state_mut().show_screen(ScreenId::Setup);
+    h.run_steps(3);
+    h.get_by_label("Arm").click();
+    h.run_steps(2);
+    h.get_by_label("UR5e over RTDE (or its twin: fabco twin)").click();
+    h.run_steps(2);
+    assert!(
+        h.query_by_label("RTDE port").is_some(),
+        "the UR5e's host and ports are shown"
+    );
+    snapshot(h, "app_setup_ur5e");
+    // The ports of the twin are free ones; the fields show what is set.
+    h.state_mut().state.bench.robot.ur5e = twin_bench.robot.ur5e.clone();
+    h.run_steps(2);
+    h.get_by_label("Check connection").click();
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("connected: controller 5.15.0, robot mode RUNNING, safety mode NORMAL")
+            .is_some(),
+        "the check reports the twin's controller"
+    );
+
+    h.state_mut().show_screen(ScreenId::Evaluate);
+    h.run_steps(3);
+    set_field(h, "Trials per policy", "2");
+    h.get_by_label("Run the evaluation").click();
+    h.run_steps(2);
+    // Answer each prompt once: the button for even ones, Enter for odd ones.
+    let mut answered: Vec<(String, usize)> = Vec::new();
+    let start = Instant::now();
+    while h
+        .state()
+        .state
+        .training
+        .as_ref()
+        .is_some_and(|j| j.kind == JobKind::Evaluation && j.is_running())
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "the evaluation did not end"
+        );
+        h.run_steps(1);
+        let Some(p) = h.state().state.operator.prompt() else {
+            std::thread::sleep(Duration::from_millis(5));
+            continue;
+        };
+        if answered.contains(&(p.policy.clone(), p.trial)) {
+            continue;
+        }
+        // The window appears on the frames after the prompt (egui sizes a new window first).
+        h.run_steps(2);
+        assert!(
+            h.query_by_label_contains(&format!(
+                "{}: trial {} of 2 on the UR5e at 127.0.0.1",
+                p.policy,
+                p.trial + 1
+            ))
+            .is_some(),
+            "the operator window names the trial"
+        );
+        if answered.is_empty() {
+            snapshot(h, "app_operator_prompt");
+        }
+        if answered.len().is_multiple_of(2) {
+            h.get_by_label("Start trial (Enter)").click();
+        } else {
+            h.key_press(Key::Enter);
+        }
+        answered.push((p.policy.clone(), p.trial));
+        h.run_steps(1);
+    }
+    h.run_steps(2);
+    assert_eq!(answered.len(), 8, "one go per trial: {answered:?}");
+    let eval = h.state().state.training.as_ref().expect("job");
+    assert!(
+        matches!(eval.ended, Some(JobEnd::Finished(_))),
+        "{:?}",
+        eval.ended
+    );
+    let rollouts = store.rollouts(eval.job_id.expect("id")).expect("rollouts");
+    assert_eq!(
+        rollouts.len(),
+        4 * 2,
+        "2 trials of each of the 4 policies, on the twin"
+    );
+    drop(twin);
 }

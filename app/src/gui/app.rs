@@ -218,6 +218,7 @@ impl eframe::App for FabcoApp {
             // The take stopped (or was decided) this frame: draw the next screen right away.
             ui.ctx().request_repaint();
         }
+        crate::gui::operator_window::show(ui.ctx(), &self.state);
         if let Some((participant_id, condition)) = self.state.tlx_request.take() {
             self.questionnaire.open_for(participant_id, condition);
         }

@@ -3,9 +3,11 @@
 //! scripted session for smoke tests and measurements.
 
 pub mod app;
+pub mod bench_selector;
 pub mod colour_bar;
 pub mod frame_stats;
 pub mod loss_plot;
+pub mod operator_window;
 pub mod rating_scale;
 pub mod scene_view;
 pub mod screens;

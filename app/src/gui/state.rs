@@ -96,6 +96,8 @@ pub struct AppState {
     pub frame_stats: bool,
     /// A screen asked for the NASA-TLX questionnaire of (participant id, condition).
     pub tlx_request: Option<(i64, Condition)>,
+    /// The operator's go / stop for rollouts on a real arm.
+    pub operator: std::sync::Arc<crate::training::operator::OperatorPanel>,
     loaded: Option<LoadedModels>,
 }
 
@@ -137,6 +139,7 @@ impl AppState {
             script: o.script,
             frame_stats: o.frame_stats,
             tlx_request: None,
+            operator: std::sync::Arc::default(),
             loaded: None,
         };
         s.refresh_models();
@@ -222,6 +225,7 @@ impl AppState {
                 s.bench.clone(),
                 s.store.path().to_path_buf(),
                 s.backend_choice,
+                std::sync::Arc::clone(&s.operator),
                 repaint,
             )
         })

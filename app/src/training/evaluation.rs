@@ -1,9 +1,12 @@
 //! The evaluation job: every policy of a finished policies job rolled out on the simulated
 //! bench from the same seeded starts (paired trials, as `fabco study` does: the starts from
 //! `seed ^ 0x7121`, the tracking noise from `seed ^ 0xE7A1`), every command through the
-//! safety layer; each policy's rollouts committed to the store as one transaction.
+//! safety layer; each policy's rollouts committed to the store as one transaction. On a UR5e
+//! bench the trials run one by one on the arm, each after the operator's go in the window
+//! ([`super::operator`]); any key stops a trial.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use fabco_hw::{BenchConfig, TaskScene};
@@ -13,6 +16,7 @@ use fabco_learning::{
 };
 use serde::{Deserialize, Serialize};
 
+use super::operator::OperatorPanel;
 use super::policies::policy_dir;
 use super::{JobContext, JobEnd, JobEvent, TrainingJob};
 use crate::store::{JobKind, Store};
@@ -52,6 +56,7 @@ pub fn spawn(
     bench: BenchConfig,
     store_path: PathBuf,
     choice: BackendChoice,
+    operator: Arc<OperatorPanel>,
     repaint: impl Fn() + Send + Sync + 'static,
 ) -> Result<TrainingJob> {
     if settings.participants.is_empty() {
@@ -73,7 +78,7 @@ pub fn spawn(
         title,
         0,
         repaint,
-        move |ctx| run(ctx, &settings, &bench, &store_path, choice),
+        move |ctx| run(ctx, &settings, &bench, &store_path, choice, &operator),
     )
 }
 
@@ -83,14 +88,15 @@ fn run(
     bench: &BenchConfig,
     store_path: &Path,
     choice: BackendChoice,
+    operator: &OperatorPanel,
 ) -> JobEnd {
     let (mut store, selected, job_id) =
         match super::begin_job(ctx, store_path, choice, JobKind::Evaluation, settings) {
             Ok(v) => v,
             Err(end) => return end,
         };
-    let result =
-        evaluate(ctx, settings, bench, &mut store, job_id, &selected).map(|()| settings.policies_dir.clone());
+    let result = evaluate(ctx, settings, bench, &mut store, job_id, &selected, operator)
+        .map(|()| settings.policies_dir.clone());
     // No folder is written: the "models" of an evaluation are the policies it evaluated.
     super::end_job(ctx, &mut store, job_id, Path::new(""), result)
 }
@@ -102,6 +108,7 @@ fn evaluate(
     store: &mut Store,
     job_id: i64,
     selected: &SelectedBackend,
+    operator: &OperatorPanel,
 ) -> Result<()> {
     let starts = trial_starts(&TaskScene::new(bench), settings.trials, settings.seed ^ 0x7121);
     let total = (settings.participants.len() * Method::ALL.len()).max(1);
@@ -121,10 +128,11 @@ fn evaluate(
             });
             let dir = policy_dir(&settings.policies_dir, code, method);
             let policy = Policy::load(&dir, &selected.device)?;
-            // The window has no operator confirmation yet: on a UR5e bench this is refused with a
-            // message that points at `fabco study`, which asks on the terminal.
-            let rollouts = evaluate_policy_on_bench(&policy, bench, &starts, settings.seed ^ 0xE7A1, None)
-                .with_context(|| format!("rolling out {code} {}", method.label()))?;
+            // On the simulator the gate is not asked; on a UR5e every trial waits for the window.
+            let mut gate = operator.gate(ctx, format!("{code} {}", method.label()));
+            let rollouts =
+                evaluate_policy_on_bench(&policy, bench, &starts, settings.seed ^ 0xE7A1, Some(&mut gate))
+                    .with_context(|| format!("rolling out {code} {}", method.label()))?;
             store.record_rollouts(job_id, code, method, &rollouts)?;
             done += 1;
         }

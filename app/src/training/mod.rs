@@ -11,6 +11,7 @@
 
 pub mod dynamics;
 pub mod evaluation;
+pub mod operator;
 pub mod policies;
 
 use std::path::PathBuf;
@@ -39,7 +40,7 @@ pub enum JobEvent {
     Stage {
         /// Words for the experimenter.
         text: String,
-        /// Fraction done.
+        /// Fraction done (NaN: unchanged).
         progress: f32,
     },
     /// An epoch of one network finished.
@@ -380,7 +381,10 @@ impl TrainingJob {
             }
             JobEvent::Stage { text, progress } => {
                 self.stage = text;
-                self.progress = progress;
+                // NaN: the words changed, the fraction did not (a trial waiting for the operator).
+                if progress.is_finite() {
+                    self.progress = progress;
+                }
             }
             JobEvent::Epoch {
                 model,

@@ -22,7 +22,7 @@ use super::dashboard::Dashboard;
 use super::frames::{base_from_workspace, workspace_from_base};
 use super::modes::{RobotMode, RuntimeState, SafetyMode};
 use super::program::{self, ProgramParams, STATE_RUNNING, STATE_WATCHDOG};
-use super::rtde::{ControllerVersion, RtdeClient, Value};
+use super::rtde::{ControllerVersion, RtdeClient, RtdeError, Value};
 use crate::arm::RobotArm;
 use crate::config::BenchConfig;
 use crate::error::{HwError, HwResult};
@@ -133,7 +133,21 @@ impl UrArm {
             self.cfg.rtde_frequency_hz,
             &outputs.iter().map(String::as_str).collect::<Vec<_>>(),
         )?;
-        c.setup_inputs(&inputs.iter().map(String::as_str).collect::<Vec<_>>())?;
+        // A previous connection of ours may still hold the inputs for a moment after it closed
+        // (the controller answers IN_USE): try again until the timeout.
+        let names: Vec<&str> = inputs.iter().map(String::as_str).collect();
+        let deadline = Instant::now() + self.timeout();
+        loop {
+            match c.setup_inputs(&names) {
+                Ok(_) => break,
+                Err(RtdeError::RecipeRefused { reason, .. })
+                    if reason == "IN_USE" && Instant::now() < deadline =>
+                {
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                Err(e) => return Err(e.into()),
+            }
+        }
         c.start()?;
         let state = RobotState::from_values(&c.receive_outputs()?)?;
         // Continue from what the controller holds, so that a reconnect is not a new move.

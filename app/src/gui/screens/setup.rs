@@ -5,23 +5,15 @@
 use fabco_hw::sim::{ParticipantConfig, SHIPPED_PARTICIPANTS};
 
 use super::{Screen, ScreenId};
+use crate::gui::bench_selector::BenchSelector;
 use crate::gui::state::{AppState, SourceChoice};
 use crate::starter_models;
 use crate::store::{Condition, NewParticipant, ParticipantRow};
 
-/// The benches the selector offers; the real one plugs in here.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum BenchChoice {
-    /// The built-in simulated bench.
-    Simulated,
-    /// UR5e + OptiTrack + gripper (drivers not yet connected).
-    Real,
-}
-
 /// The setup screen's own state (the form).
 #[derive(Debug)]
 pub struct SetupScreen {
-    bench: BenchChoice,
+    bench: BenchSelector,
     /// Selected participant (store id); `None`: the new-participant form.
     participant_id: Option<i64>,
     new_code: String,
@@ -37,7 +29,7 @@ pub struct SetupScreen {
 impl Default for SetupScreen {
     fn default() -> Self {
         Self {
-            bench: BenchChoice::Simulated,
+            bench: BenchSelector::default(),
             participant_id: None,
             new_code: String::new(),
             new_name: String::new(),
@@ -74,29 +66,6 @@ impl SetupScreen {
         }
     }
 
-    fn bench_ui(&mut self, ui: &mut egui::Ui) {
-        ui.heading("Bench");
-        egui::ComboBox::from_label("Bench")
-            .selected_text(match self.bench {
-                BenchChoice::Simulated => "Simulated bench (built-in UR5e, motion capture, vial)",
-                BenchChoice::Real => "Real bench",
-            })
-            .show_ui(ui, |ui| {
-                ui.selectable_value(
-                    &mut self.bench,
-                    BenchChoice::Simulated,
-                    "Simulated bench (built-in)",
-                );
-                ui.add_enabled_ui(false, |ui| {
-                    ui.selectable_value(
-                        &mut self.bench,
-                        BenchChoice::Real,
-                        "Real bench: UR5e + OptiTrack + gripper (drivers not connected yet)",
-                    );
-                });
-            });
-    }
-
     fn models_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         ui.heading("Dynamics models (IDM + FDM)");
         let training = state.training.as_ref().filter(|j| j.is_running());
@@ -125,7 +94,7 @@ impl SetupScreen {
                 state.notify(true, format!("{e:#}"));
             }
             ui.label(format!(
-                "This runs `{}` on the simulated bench. For better models run `fabco collect --preset quick && fabco train-dynamics --preset quick` in a terminal (about 10 minutes), then Refresh.",
+                "This runs `{}` on the bench's arm (Bench, above). For better models run `fabco collect --preset quick && fabco train-dynamics --preset quick` in a terminal (about 10 minutes), then Refresh.",
                 starter_models::equivalent_command()
             ));
         } else {
@@ -382,7 +351,7 @@ impl Screen for SetupScreen {
         egui::ScrollArea::vertical().show(ui, |ui| {
             ui.columns(2, |cols| {
                 let [left, right] = cols else { return };
-                self.bench_ui(left);
+                self.bench.ui(left, state);
                 left.separator();
                 self.models_ui(left, state);
                 left.separator();
