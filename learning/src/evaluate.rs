@@ -266,3 +266,80 @@ pub fn evaluate_policy_on_bench<'g>(
         }),
     }
 }
+
+/// A recorded motion played back on an arm: where the arm went against where it was asked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replay {
+    /// TCP pose after each step (the start included), 6-D, m / rad.
+    pub tcp: Vec<Pose6>,
+    /// Largest distance of the arm from the recorded pose of the same step, metres.
+    pub max_deviation_m: f64,
+    /// Distance at the last step, metres.
+    pub end_deviation_m: f64,
+    /// Steps the safety layer scaled down.
+    pub limited_steps: usize,
+    /// True when the operator stopped it (or declined to start it: then no step ran).
+    pub stopped: bool,
+}
+
+/// Play `actions` (one twist per transition of `poses`) on `arm` from `poses[0]`, behind the
+/// operator's gate, and measure how far the arm stays from `poses`.
+pub fn replay_on_arm<A: RobotArm>(
+    arm: &mut fabco_hw::SafeArm<A>,
+    poses: &[Pose6],
+    actions: &[[f64; 6]],
+    gate: &mut dyn TrialGate,
+) -> LearningResult<Replay> {
+    if poses.len() != actions.len() + 1 {
+        return Err(LearningError::InvalidSetting {
+            field: "replay".into(),
+            reason: format!(
+                "{} poses need {} actions, got {}",
+                poses.len(),
+                poses.len().saturating_sub(1),
+                actions.len()
+            ),
+        });
+    }
+    let targets: Vec<Pose> = poses.iter().map(Pose::from_pose6).collect::<Result<_, _>>()?;
+    let mut out = Replay {
+        tcp: Vec::new(),
+        max_deviation_m: 0.0,
+        end_deviation_m: 0.0,
+        limited_steps: 0,
+        stopped: false,
+    };
+    let Some(start) = targets.first() else {
+        return Ok(out);
+    };
+    let start_task = TaskStart {
+        pose: *start,
+        grasp: fabco_hw::GraspOffset::NOMINAL,
+    };
+    if !gate.confirm(0, 1, &start_task) {
+        out.stopped = true;
+        return Ok(out);
+    }
+    arm.move_to(start)?;
+    out.tcp.push(arm.tcp_pose()?.to_pose6());
+    for (t, a) in actions.iter().enumerate() {
+        if gate.stop_requested() {
+            out.stopped = true;
+            break;
+        }
+        arm.send_twist(Twist::from_array(*a))?;
+        let r = arm.last_report();
+        if r.speed_clamped || r.linear_scale < 1.0 || r.angular_scale < 1.0 {
+            out.limited_steps += 1;
+        }
+        arm.step()?;
+        let tcp = arm.tcp_pose()?;
+        let d = tcp.distance_m(&targets[t + 1]);
+        out.max_deviation_m = out.max_deviation_m.max(d);
+        out.end_deviation_m = d;
+        out.tcp.push(tcp.to_pose6());
+    }
+    arm.stop()?;
+    fabco_hw::unwrap_angles(&mut out.tcp);
+    Ok(out)
+}

@@ -539,5 +539,69 @@ fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
         4 * 2,
         "2 trials of each of the 4 policies, on the twin"
     );
+    replay_on_the_ur_twin(h, store);
     drop(twin);
+}
+
+/// The Sessions screen replays an accepted demonstration on the twin after the operator's go;
+/// the arm goes where the simulator takes the same actions.
+fn replay_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
+    use fabco::training::replay::{ReplayActions, motion_of};
+    h.state_mut().show_screen(ScreenId::Sessions);
+    h.run_steps(3);
+    h.get_by_label("Replay on the UR5e at 127.0.0.1").click();
+    h.run_steps(1);
+    step_until(h, Duration::from_secs(60), |h| {
+        h.state().state.operator.prompt().is_some()
+    });
+    h.run_steps(2);
+    assert!(
+        h.query_all_by_label_contains("trial 1 of 1 on the UR5e").count() == 1,
+        "the operator window asks for the replay"
+    );
+    h.get_by_label("Start trial (Enter)").click();
+    step_until(h, Duration::from_secs(60), |h| {
+        h.state().state.replay.as_ref().is_some_and(|r| !r.is_running())
+    });
+    h.run_steps(2);
+    let run = h.state().state.replay.as_ref().expect("replay");
+    let on_twin = run.result.clone().expect("ended").expect("replayed");
+    assert_eq!(
+        run.actions,
+        ReplayActions::Idm,
+        "the stored IDM labels are played"
+    );
+    let demo = store
+        .load_demonstration(run.demonstration_id)
+        .expect("demonstration");
+    let motion = motion_of(&demo, BenchConfig::default_sim().arm.control_period_secs).expect("motion");
+    let mut sim = sim_bench(&BenchConfig::default_sim()).expect("sim");
+    let on_sim = fabco_learning::replay_on_arm(
+        &mut sim,
+        &motion.poses,
+        &motion.actions,
+        &mut fabco_learning::Unattended,
+    )
+    .expect("sim replay");
+    assert_eq!(on_twin.tcp.len(), motion.poses.len());
+    let worst = on_twin
+        .tcp
+        .iter()
+        .zip(&on_sim.tcp)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-9,
+        "the twin's replay differs from the simulator's by {worst:e}"
+    );
+    let shown = format!(
+        "at most {:.1} mm from the demonstration",
+        on_sim.max_deviation_m * 1000.0
+    );
+    assert!(
+        h.query_by_label_contains(&shown).is_some(),
+        "the screen shows {shown}"
+    );
+    assert!(on_sim.max_deviation_m > 0.0 && on_sim.max_deviation_m < 0.2);
+    snapshot(h, "app_sessions_replay");
 }

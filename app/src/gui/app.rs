@@ -55,7 +55,7 @@ impl FabcoApp {
             setup: SetupScreen::default(),
             demonstrate: DemonstrateScreen::default(),
             feedback: FeedbackScreen::default(),
-            sessions: SessionsScreen,
+            sessions: SessionsScreen::default(),
             training: TrainingScreen::default(),
             evaluate: EvaluateScreen::default(),
             questionnaire: QuestionnaireScreen::default(),
@@ -174,6 +174,9 @@ impl eframe::App for FabcoApp {
         // The training job's events are taken every frame, whatever the screen, so a job never
         // waits on a full channel and its models are selected when it finishes.
         self.state.poll_training();
+        if let Some(r) = &mut self.state.replay {
+            r.poll();
+        }
         self.run_script(ctx);
         if let Some(runner) = &self.script {
             if runner.is_training() {

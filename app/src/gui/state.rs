@@ -98,6 +98,8 @@ pub struct AppState {
     pub tlx_request: Option<(i64, Condition)>,
     /// The operator's go / stop for rollouts on a real arm.
     pub operator: std::sync::Arc<crate::training::operator::OperatorPanel>,
+    /// A demonstration replayed on the arm (running or the last one).
+    pub replay: Option<crate::training::replay::ReplayRun>,
     loaded: Option<LoadedModels>,
 }
 
@@ -140,6 +142,7 @@ impl AppState {
             frame_stats: o.frame_stats,
             tlx_request: None,
             operator: std::sync::Arc::default(),
+            replay: None,
             loaded: None,
         };
         s.refresh_models();

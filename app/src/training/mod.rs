@@ -13,6 +13,7 @@ pub mod dynamics;
 pub mod evaluation;
 pub mod operator;
 pub mod policies;
+pub mod replay;
 
 use std::path::PathBuf;
 use std::sync::Arc;

@@ -11,6 +11,28 @@ use fabco_learning::TrialGate;
 
 use super::{JobContext, JobEvent};
 
+/// What a gate needs of whoever runs the trials: whether to give up, and where to say what
+/// is happening.
+pub trait GateContext {
+    /// True once the run should end.
+    fn cancelled(&self) -> bool;
+    /// Tell the window what happens now.
+    fn stage(&self, text: String);
+}
+
+impl GateContext for JobContext {
+    fn cancelled(&self) -> bool {
+        JobContext::cancelled(self)
+    }
+
+    fn stage(&self, text: String) {
+        self.send(JobEvent::Stage {
+            text,
+            progress: f32::NAN,
+        });
+    }
+}
+
 /// What the job asks the operator.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialPrompt {
@@ -73,7 +95,7 @@ impl OperatorPanel {
     }
 
     /// The gate the job rolls out behind.
-    pub fn gate<'a>(&'a self, ctx: &'a JobContext, policy: String) -> PanelGate<'a> {
+    pub fn gate<'a>(&'a self, ctx: &'a dyn GateContext, policy: String) -> PanelGate<'a> {
         PanelGate {
             panel: self,
             ctx,
@@ -86,8 +108,14 @@ impl OperatorPanel {
 #[derive(Debug)]
 pub struct PanelGate<'a> {
     panel: &'a OperatorPanel,
-    ctx: &'a JobContext,
+    ctx: &'a dyn GateContext,
     policy: String,
+}
+
+impl std::fmt::Debug for dyn GateContext + '_ {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("GateContext")
+    }
 }
 
 impl TrialGate for PanelGate<'_> {
@@ -106,14 +134,11 @@ impl TrialGate for PanelGate<'_> {
             s.waiting = Some(prompt.clone());
         }
         self.panel.stop.store(false, Ordering::SeqCst);
-        self.ctx.send(JobEvent::Stage {
-            text: format!(
-                "{}: trial {} of {total} waits for the operator",
-                self.policy,
-                trial + 1
-            ),
-            progress: f32::NAN,
-        });
+        self.ctx.stage(format!(
+            "{}: trial {} of {total} waits for the operator",
+            self.policy,
+            trial + 1
+        ));
         let mut s = self.panel.lock();
         let go = loop {
             if let Some(go) = s.answer.take() {
@@ -132,10 +157,8 @@ impl TrialGate for PanelGate<'_> {
         s.running = go.then_some(prompt);
         drop(s);
         if go {
-            self.ctx.send(JobEvent::Stage {
-                text: format!("{}: trial {} of {total} running", self.policy, trial + 1),
-                progress: f32::NAN,
-            });
+            self.ctx
+                .stage(format!("{}: trial {} of {total} running", self.policy, trial + 1));
         }
         go
     }

@@ -1,5 +1,7 @@
 //! Every participant's sessions and their progress; continue an interrupted one. Feasibility
-//! is listed only for sessions with feedback (the control condition never shows it).
+//! is listed only for sessions with feedback (the control condition never shows it). An
+//! accepted demonstration can be replayed on the bench's arm (the simulator, or the UR5e after
+//! the operator's go).
 
 use super::{Screen, ScreenId};
 use crate::gui::state::{AppState, SourceChoice};
@@ -7,7 +9,10 @@ use crate::store::{AttemptStatus, Condition};
 
 /// The sessions screen.
 #[derive(Debug, Default)]
-pub struct SessionsScreen;
+pub struct SessionsScreen {
+    /// The demonstration picked for a replay (store id).
+    replay_pick: Option<i64>,
+}
 
 impl Screen for SessionsScreen {
     fn title(&self) -> &'static str {
@@ -86,6 +91,8 @@ impl Screen for SessionsScreen {
                     ui.end_row();
                 }
             });
+        ui.separator();
+        self.replay_ui(ui, state, &sessions, &participants);
         if let Some(request) = tlx {
             state.tlx_request = Some(request);
             return Some(ScreenId::Questionnaire);
@@ -102,5 +109,107 @@ impl Screen for SessionsScreen {
             }
         }
         None
+    }
+}
+
+impl SessionsScreen {
+    /// Pick an accepted demonstration and play it on the bench's arm.
+    fn replay_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        state: &mut AppState,
+        sessions: &[crate::store::SessionRow],
+        participants: &[crate::store::ParticipantRow],
+    ) {
+        ui.heading("Replay a demonstration on the arm");
+        let mut choices: Vec<(i64, String)> = Vec::new();
+        for s in sessions {
+            let Some(p) = participants.iter().find(|p| p.id == s.participant_id) else {
+                continue;
+            };
+            for d in state.store.demonstrations(s.id).unwrap_or_default() {
+                if let (AttemptStatus::Accepted, Some(i)) = (d.status, d.accepted_index) {
+                    choices.push((d.id, format!("{} {} #{i}", p.code, s.condition.label())));
+                }
+            }
+        }
+        if choices.is_empty() {
+            ui.label("No accepted demonstration yet.");
+            return;
+        }
+        let pick = self
+            .replay_pick
+            .filter(|id| choices.iter().any(|(c, _)| c == id))
+            .unwrap_or(choices[0].0);
+        let mut chosen = pick;
+        let running = state
+            .replay
+            .as_ref()
+            .is_some_and(crate::training::replay::ReplayRun::is_running);
+        let arm_busy = state.bench.robot.kind == fabco_hw::RobotKind::Ur5e
+            && state
+                .training
+                .as_ref()
+                .is_some_and(crate::training::TrainingJob::is_running);
+        ui.add_enabled_ui(!running, |ui| {
+            let l = ui.label("Demonstration");
+            egui::ComboBox::from_id_salt("replay-demonstration")
+                .selected_text(
+                    choices
+                        .iter()
+                        .find(|(c, _)| *c == pick)
+                        .map_or("", |(_, t)| t.as_str()),
+                )
+                .show_ui(ui, |ui| {
+                    for (id, text) in &choices {
+                        ui.selectable_value(&mut chosen, *id, text);
+                    }
+                })
+                .response
+                .labelled_by(l.id);
+        });
+        self.replay_pick = Some(chosen);
+        let arm = match state.bench.robot.kind {
+            fabco_hw::RobotKind::Simulated => "the simulated UR5e".to_owned(),
+            fabco_hw::RobotKind::Ur5e => format!("the UR5e at {}", state.bench.robot.ur5e.host),
+        };
+        if ui
+            .add_enabled(
+                !running && !arm_busy,
+                egui::Button::new(format!("Replay on {arm}")),
+            )
+            .clicked()
+        {
+            let ctx = ui.ctx().clone();
+            let started = state
+                .store
+                .load_demonstration(chosen)
+                .map_err(anyhow::Error::from)
+                .and_then(|demo| {
+                    crate::training::replay::ReplayRun::spawn(
+                        state.bench.clone(),
+                        &demo,
+                        std::sync::Arc::clone(&state.operator),
+                        move || ctx.request_repaint(),
+                    )
+                });
+            match started {
+                Ok(r) => state.replay = Some(r),
+                Err(e) => state.notify(true, format!("{e:#}")),
+            }
+        }
+        if arm_busy {
+            ui.label("A job is using the arm.");
+        }
+        if let Some(r) = &state.replay {
+            ui.label(r.summary());
+            if r.is_running() {
+                if ui.button("Cancel the replay").clicked() {
+                    r.cancel();
+                }
+                ui.ctx()
+                    .request_repaint_after(std::time::Duration::from_millis(100));
+            }
+        }
     }
 }
