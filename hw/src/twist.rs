@@ -6,6 +6,7 @@ use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::config::ArmConfig;
+use crate::error::{HwError, HwResult};
 use crate::pose::Pose;
 
 /// A TCP twist in the workspace frame (axes of the robot base): the paper's 6-D action.
@@ -47,6 +48,18 @@ impl Twist {
     /// True when every component is finite.
     pub fn is_finite(&self) -> bool {
         self.linear_mps.is_finite() && self.angular_radps.is_finite()
+    }
+
+    /// The twist when it is finite, else the error a driver reports (nothing is sent then).
+    pub fn checked(self, what: &'static str) -> HwResult<Self> {
+        if self.is_finite() {
+            Ok(self)
+        } else {
+            Err(HwError::NonFinite {
+                what,
+                values: self.to_array().to_vec(),
+            })
+        }
     }
 
     /// The twist that moves `from` to `to` in `dt_secs` at constant velocity.

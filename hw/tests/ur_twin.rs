@@ -325,3 +325,32 @@ fn the_twin_ignores_programs_that_are_not_ours() {
     assert!(twin.with_state(|s| s.program.is_none()));
     assert!(twin.with_state(|s| s.events[0].contains("ignored")));
 }
+
+#[test]
+fn an_emergency_stop_is_reported_and_rearming_waits_for_its_release() {
+    let (twin, cfg) = twin(TwinClock::Stepped);
+    let mut arm = SafeArm::new(UrArm::connect(&cfg).expect("connect"), &cfg);
+    arm.send_twist(Twist::from_array([0.02, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        .expect("send");
+    arm.step().expect("step");
+    twin.inject_safety_stop(SafetyMode::RobotEmergencyStop);
+    match arm.step() {
+        Err(HwError::RobotStopped { safety_mode, .. }) => {
+            assert_eq!(safety_mode, SafetyMode::RobotEmergencyStop)
+        }
+        other => panic!("expected an emergency stop, got {other:?}"),
+    }
+    match arm.inner_mut().rearm() {
+        Err(HwError::RobotNotArmed(reason)) => assert!(reason.contains("ROBOT_EMERGENCY_STOP"), "{reason}"),
+        other => panic!("re-arming during an emergency stop must be refused, got {other:?}"),
+    }
+    assert!(matches!(
+        arm.send_twist(Twist::ZERO),
+        Err(HwError::RobotNotArmed(_))
+    ));
+    // Released at the robot (the twin's safety mode back to normal): re-arming works.
+    twin.with_state(|s| s.safety_mode = SafetyMode::Normal);
+    arm.inner_mut().rearm().expect("rearm after the release");
+    arm.send_twist(Twist::ZERO).expect("send");
+    arm.step().expect("step");
+}

@@ -1,6 +1,7 @@
 //! The bench selector of the Setup screen: the built-in simulator or a UR5e (or its twin) over
 //! RTDE with its host and ports, a connection check that reports the controller's state, and
-//! the operator's dashboard commands (power, brakes, clearing a protective stop: re-arming).
+//! the operator's dashboard commands (power, brakes, stopping the program, clearing a
+//! protective stop: re-arming).
 //!
 //! The choice is `AppState::bench.robot`, which the Training screen's robot data and the
 //! Evaluate screen's rollouts use. Motion capture stays simulated until its driver lands.
@@ -128,6 +129,12 @@ impl BenchSelector {
                     self.status = Some(as_status(dashboard(state).and_then(|mut d| {
                         Ok(d.brake_release().map(|()| "releasing the brakes".to_owned())?)
                     })));
+                }
+                if ui.button("Stop program").clicked() {
+                    self.status =
+                        Some(as_status(dashboard(state).and_then(|mut d| {
+                            Ok(d.stop().map(|()| "program stopped".to_owned())?)
+                        })));
                 }
                 if ui
                     .button("Re-arm")

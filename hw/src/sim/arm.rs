@@ -10,7 +10,7 @@ use glam::{DQuat, DVec3};
 
 use crate::arm::RobotArm;
 use crate::config::{ArmConfig, BenchConfig};
-use crate::error::{HwError, HwResult};
+use crate::error::HwResult;
 use crate::kinematics::{Joints, Kinematics, TcpInBase};
 use crate::pose::Pose;
 use crate::twist::{Twist, TwistResponse};
@@ -144,14 +144,9 @@ impl RobotArm for SimArm {
     }
 
     fn send_twist(&mut self, twist: Twist) -> HwResult<Twist> {
-        if !twist.is_finite() {
-            self.command = Twist::ZERO;
-            return Err(HwError::NonFinite {
-                what: "twist command",
-                values: twist.to_array().to_vec(),
-            });
-        }
-        self.command = twist;
+        // A malformed command leaves the arm stopping, not holding the last command.
+        self.command = Twist::ZERO;
+        self.command = twist.checked("twist command")?;
         Ok(twist)
     }
 

@@ -348,14 +348,8 @@ impl RobotArm for UrArm {
             self.command = Twist::ZERO;
             return Err(HwError::RobotNotArmed(reason.clone()));
         }
-        if !twist.is_finite() {
-            self.command = Twist::ZERO;
-            return Err(HwError::NonFinite {
-                what: "twist command",
-                values: twist.to_array().to_vec(),
-            });
-        }
-        self.command = twist;
+        self.command = Twist::ZERO;
+        self.command = twist.checked("twist command")?;
         Ok(twist)
     }
 

@@ -355,6 +355,14 @@ fn encode_text(t: &TextMessage) -> RtdeResult<Vec<u8>> {
     Ok(p)
 }
 
+/// A data package: the recipe id, then the values.
+fn data_frame(recipe_id: u8, payload: &[u8]) -> RtdeResult<Vec<u8>> {
+    let mut p = Vec::with_capacity(payload.len() + 1);
+    p.push(recipe_id);
+    p.extend_from_slice(payload);
+    frame(PacketType::DataPackage, &p)
+}
+
 fn join(variables: &[String]) -> Vec<u8> {
     variables.join(",").into_bytes()
 }
@@ -376,11 +384,7 @@ impl ClientPacket {
             Self::SetupInputs { variables } => frame(PacketType::SetupInputs, &join(variables)),
             Self::Start => frame(PacketType::Start, &[]),
             Self::Pause => frame(PacketType::Pause, &[]),
-            Self::Data { recipe_id, payload } => {
-                let mut p = vec![*recipe_id];
-                p.extend_from_slice(payload);
-                frame(PacketType::DataPackage, &p)
-            }
+            Self::Data { recipe_id, payload } => data_frame(*recipe_id, payload),
             Self::Text(t) => frame(PacketType::TextMessage, &encode_text(t)?),
         }
     }
@@ -461,11 +465,7 @@ impl ServerPacket {
             }
             Self::StartAccepted(a) => frame(PacketType::Start, &[u8::from(*a)]),
             Self::PauseAccepted(a) => frame(PacketType::Pause, &[u8::from(*a)]),
-            Self::Data { recipe_id, payload } => {
-                let mut p = vec![*recipe_id];
-                p.extend_from_slice(payload);
-                frame(PacketType::DataPackage, &p)
-            }
+            Self::Data { recipe_id, payload } => data_frame(*recipe_id, payload),
             Self::Text(t) => frame(PacketType::TextMessage, &encode_text(t)?),
         }
     }

@@ -9,12 +9,22 @@ use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
 use super::{Shared, TwinClock, TwinState};
+use crate::ur::rtde::codec::recipe_from_reply;
 use crate::ur::rtde::{
     ClientPacket, MessageLevel, PROTOCOL_VERSION, Recipe, RtdeResult, ServerPacket, TextMessage, read_frame,
 };
 
 const OUTPUT_RECIPE: u8 = 1;
 const INPUT_RECIPE: u8 = 2;
+
+/// The recipe the twin grants: every variable known and free (the client's own check of a
+/// reply, from the same codec).
+fn accepted_recipe(id: u8, variables: &[String], types: &[String]) -> Option<Recipe> {
+    if variables.is_empty() {
+        return None;
+    }
+    recipe_from_reply(id, variables, types).ok()
+}
 
 struct Connection {
     id: u64,
@@ -154,15 +164,10 @@ impl Connection {
                         .collect();
                     (types, 1.0 / s.servo_period_secs())
                 };
-                let ok = !variables.is_empty() && types.iter().all(|t| t != "NOT_FOUND");
-                let recipe_id = if ok { OUTPUT_RECIPE } else { 0 };
-                if ok {
-                    let vars = variables
-                        .iter()
-                        .zip(&types)
-                        .filter_map(|(n, t)| Some((n.clone(), crate::ur::rtde::VarType::from_name(t).ok()?)))
-                        .collect();
-                    self.outputs = Some(Recipe::new(recipe_id, vars));
+                let recipe = accepted_recipe(OUTPUT_RECIPE, &variables, &types);
+                let recipe_id = recipe.as_ref().map_or(0, Recipe::id);
+                if recipe.is_some() {
+                    self.outputs = recipe;
                     if (frequency_hz - rate_hz).abs() > 1e-6 {
                         self.text(
                             MessageLevel::Warning,
@@ -191,15 +196,10 @@ impl Connection {
                     }
                     types
                 };
-                let ok = !variables.is_empty() && types.iter().all(|t| t != "NOT_FOUND" && t != "IN_USE");
-                let recipe_id = if ok { INPUT_RECIPE } else { 0 };
-                if ok {
-                    let vars = variables
-                        .iter()
-                        .zip(&types)
-                        .filter_map(|(n, t)| Some((n.clone(), crate::ur::rtde::VarType::from_name(t).ok()?)))
-                        .collect();
-                    self.inputs = Some(Recipe::new(recipe_id, vars));
+                let recipe = accepted_recipe(INPUT_RECIPE, &variables, &types);
+                let recipe_id = recipe.as_ref().map_or(0, Recipe::id);
+                if recipe.is_some() {
+                    self.inputs = recipe;
                 }
                 self.send(&ServerPacket::SetupInputs { recipe_id, types })
             }
