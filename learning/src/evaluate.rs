@@ -19,6 +19,28 @@ use serde::{Deserialize, Serialize};
 use crate::error::{LearningError, LearningResult};
 use crate::policy::{Policy, STATE_DIM};
 
+/// How far an evaluation of one policy is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EvalProgress {
+    /// Trials that have ended.
+    pub trials_done: usize,
+    /// Trials in all.
+    pub trials: usize,
+    /// Control step of the trial(s) running.
+    pub step: usize,
+    /// Steps a trial may take.
+    pub steps: usize,
+}
+
+impl EvalProgress {
+    /// Fraction of the whole evaluation of the policy, 0..1.
+    pub fn fraction(&self) -> f32 {
+        let running =
+            (self.trials - self.trials_done).min(1) as f64 * self.step as f64 / self.steps.max(1) as f64;
+        ((self.trials_done as f64 + running) / self.trials.max(1) as f64).min(1.0) as f32
+    }
+}
+
 /// `n` random starts from `seed` (use the same for every method).
 pub fn trial_starts(scene: &TaskScene, n: usize, seed: u64) -> Vec<TaskStart> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
@@ -48,6 +70,17 @@ pub fn evaluate_policy(
     bench: &BenchConfig,
     starts: &[TaskStart],
     seed: u64,
+) -> LearningResult<Vec<Rollout>> {
+    evaluate_policy_observed(policy, bench, starts, seed, &mut |_| {})
+}
+
+/// [`evaluate_policy`], telling `on_step` after every control step how far it is.
+pub fn evaluate_policy_observed(
+    policy: &Policy,
+    bench: &BenchConfig,
+    starts: &[TaskStart],
+    seed: u64,
+    on_step: &mut dyn FnMut(EvalProgress),
 ) -> LearningResult<Vec<Rollout>> {
     let scene = TaskScene::new(bench);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
@@ -81,8 +114,14 @@ pub fn evaluate_policy(
             done: false,
         });
     }
-    for _ in 0..bench.task.episode_steps {
+    for step in 0..bench.task.episode_steps {
         let active: Vec<usize> = (0..trials.len()).filter(|&i| !trials[i].done).collect();
+        on_step(EvalProgress {
+            trials_done: trials.len() - active.len(),
+            trials: trials.len(),
+            step,
+            steps: bench.task.episode_steps,
+        });
         if active.is_empty() {
             break;
         }
@@ -172,6 +211,7 @@ pub fn evaluate_policy_on_arm<A: RobotArm>(
     starts: &[TaskStart],
     seed: u64,
     gate: &mut dyn TrialGate,
+    on_step: &mut dyn FnMut(EvalProgress),
 ) -> LearningResult<Vec<Rollout>> {
     let scene = TaskScene::new(bench);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
@@ -197,6 +237,12 @@ pub fn evaluate_policy_on_arm<A: RobotArm>(
         let mut monitor = scene.monitor();
         let mut stopped = false;
         for step in 0..bench.task.episode_steps {
+            on_step(EvalProgress {
+                trials_done: i,
+                trials: starts.len(),
+                step,
+                steps: bench.task.episode_steps,
+            });
             if gate.stop_requested() {
                 arm.stop()?;
                 rollout.outcome = Outcome::SafetyStop { step };
@@ -251,12 +297,13 @@ pub fn evaluate_policy_on_bench<'g>(
     starts: &[TaskStart],
     seed: u64,
     gate: Option<&mut (dyn TrialGate + 'g)>,
+    on_step: &mut dyn FnMut(EvalProgress),
 ) -> LearningResult<Vec<Rollout>> {
     match (bench.robot.kind, gate) {
-        (RobotKind::Simulated, _) => evaluate_policy(policy, bench, starts, seed),
+        (RobotKind::Simulated, _) => evaluate_policy_observed(policy, bench, starts, seed, on_step),
         (RobotKind::Ur5e, Some(gate)) => {
             let mut arm = open_bench(bench)?;
-            evaluate_policy_on_arm(policy, bench, &mut arm, starts, seed, gate)
+            evaluate_policy_on_arm(policy, bench, &mut arm, starts, seed, gate, on_step)
         }
         (RobotKind::Ur5e, None) => Err(LearningError::InvalidSetting {
             field: "robot.kind".into(),

@@ -26,8 +26,8 @@ pub use data::{MinMax, RobotDataset, Samples};
 pub use dynamics::{DynamicsEval, DynamicsKind, DynamicsModel, DynamicsSettings, FdmTarget};
 pub use error::{LearningError, LearningResult};
 pub use evaluate::{
-    Replay, Rollout, TrialGate, Unattended, evaluate_policy, evaluate_policy_on_arm,
-    evaluate_policy_on_bench, replay_on_arm, trial_starts,
+    EvalProgress, Replay, Rollout, TrialGate, Unattended, evaluate_policy, evaluate_policy_observed,
+    evaluate_policy_on_arm, evaluate_policy_on_bench, replay_on_arm, trial_starts,
 };
 pub use feasibility::{
     FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration, TransitionScore,

@@ -367,6 +367,21 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
     assert_eq!((row.kind, row.state), (JobKind::Policies, JobState::Finished));
     let epochs = store.training_epochs(id).expect("epochs");
     assert_eq!(epochs.len(), 4 * 4, "4 methods x 4 epochs of the smoke preset");
+    // The four policies are registered by hash beside the dynamics models.
+    let policies: Vec<_> = store
+        .models()
+        .expect("models")
+        .into_iter()
+        .filter(|m| m.kind == "policy")
+        .collect();
+    assert_eq!(policies.len(), 4, "{policies:?}");
+    for m in &policies {
+        assert!(m.path.starts_with(&folder.display().to_string()), "{}", m.path);
+        assert_eq!(
+            m.sha256,
+            fabco::dynamics_models::sha256_file(Path::new(&m.path)).expect("hash")
+        );
+    }
     let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
     let idm = DynamicsModel::load(&dynamics, DynamicsKind::Idm, &cpu.device).expect("idm");
     let range = &idm.meta.normalization.action;

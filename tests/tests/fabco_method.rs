@@ -341,6 +341,22 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
     // The same starts give the same rollouts (paired comparisons are reproducible).
     let again = evaluate_policy(&policy, &bench, &starts, 0).expect("rollouts");
     assert_eq!(rollouts, again);
+    // The same rollouts with progress: every control step told, trials ending along the way.
+    let mut seen = Vec::new();
+    let observed =
+        fabco_learning::evaluate_policy_observed(&policy, &bench, &starts, 0, &mut |p| seen.push(p))
+            .expect("rollouts");
+    assert_eq!(observed, rollouts);
+    assert_eq!((seen[0].step, seen[0].trials_done), (0, 0));
+    assert!(seen.windows(2).all(|w| w[1].step == w[0].step + 1
+        && w[1].trials_done >= w[0].trials_done
+        && w[1].fraction() >= w[0].fraction()));
+    let last = seen.last().expect("progress");
+    assert!(
+        last.trials_done == starts.len() || last.step + 1 == bench.task.episode_steps,
+        "{last:?}"
+    );
+    assert!(seen.iter().all(|p| (0.0..=1.0).contains(&p.fraction())));
     rollouts_on_the_ur_twin_match_the_simulator(&policy, &bench, &starts);
     // A policy whose actions are not finite: the safety layer stops the arm at once, and the
     // trial fails with that reason (not as a timeout), the arm where it started.
@@ -403,11 +419,11 @@ fn rollouts_on_the_ur_twin_match_the_simulator(policy: &Policy, bench: &BenchCon
     )
     .expect("twin");
     let ur_bench = twin.bench_config(bench);
-    let on_twin =
-        evaluate_policy_on_bench(policy, &ur_bench, starts, 0, Some(&mut Unattended)).expect("twin rollouts");
+    let on_twin = evaluate_policy_on_bench(policy, &ur_bench, starts, 0, Some(&mut Unattended), &mut |_| {})
+        .expect("twin rollouts");
     let mut sim = fabco_hw::sim_bench(bench).expect("sim");
-    let on_sim =
-        evaluate_policy_on_arm(policy, bench, &mut sim, starts, 0, &mut Unattended).expect("sim rollouts");
+    let on_sim = evaluate_policy_on_arm(policy, bench, &mut sim, starts, 0, &mut Unattended, &mut |_| {})
+        .expect("sim rollouts");
     assert_eq!(on_twin.len(), starts.len());
     for (a, b) in on_twin.iter().zip(&on_sim) {
         assert_eq!(a.outcome.label(), b.outcome.label(), "trial {}", a.trial);
@@ -425,7 +441,7 @@ fn rollouts_on_the_ur_twin_match_the_simulator(policy: &Policy, bench: &BenchCon
         );
     }
     assert!(matches!(
-        evaluate_policy_on_bench(policy, &ur_bench, starts, 0, None),
+        evaluate_policy_on_bench(policy, &ur_bench, starts, 0, None, &mut |_| {}),
         Err(fabco_learning::LearningError::InvalidSetting { .. })
     ));
 
@@ -442,8 +458,15 @@ fn rollouts_on_the_ur_twin_match_the_simulator(policy: &Policy, bench: &BenchCon
             self.polls > 2
         }
     }
-    let stopped = evaluate_policy_on_bench(policy, &ur_bench, starts, 0, Some(&mut StopEarly { polls: 0 }))
-        .expect("gated");
+    let stopped = evaluate_policy_on_bench(
+        policy,
+        &ur_bench,
+        starts,
+        0,
+        Some(&mut StopEarly { polls: 0 }),
+        &mut |_| {},
+    )
+    .expect("gated");
     assert_eq!(
         stopped.len(),
         1,

@@ -12,7 +12,7 @@ use anyhow::{Context, Result, bail};
 use fabco_hw::{BenchConfig, TaskScene};
 use fabco_learning::backend::BackendChoice;
 use fabco_learning::{
-    LearningError, Method, Policy, SelectedBackend, evaluate_policy_on_bench, trial_starts,
+    EvalProgress, LearningError, Method, Policy, SelectedBackend, evaluate_policy_on_bench, trial_starts,
 };
 use serde::{Deserialize, Serialize};
 
@@ -129,10 +129,32 @@ fn evaluate(
             let dir = policy_dir(&settings.policies_dir, code, method);
             let policy = Policy::load(&dir, &selected.device)?;
             // On the simulator the gate is not asked; on a UR5e every trial waits for the window.
-            let mut gate = operator.gate(ctx, format!("{code} {}", method.label()));
-            let rollouts =
-                evaluate_policy_on_bench(&policy, bench, &starts, settings.seed ^ 0xE7A1, Some(&mut gate))
-                    .with_context(|| format!("rolling out {code} {}", method.label()))?;
+            let label = format!("{code} {}", method.label());
+            let mut gate = operator.gate(ctx, label.clone());
+            // Progress per trial and every 10 control steps (the channel is bounded).
+            let mut shown = None;
+            let mut on_step = |p: EvalProgress| {
+                let key = (p.trials_done, p.step / 10);
+                if shown != Some(key) {
+                    shown = Some(key);
+                    ctx.send(JobEvent::Stage {
+                        text: format!(
+                            "{label}: {} of {} trials ended, step {} of {}",
+                            p.trials_done, p.trials, p.step, p.steps
+                        ),
+                        progress: (done as f32 + p.fraction()) / total as f32,
+                    });
+                }
+            };
+            let rollouts = evaluate_policy_on_bench(
+                &policy,
+                bench,
+                &starts,
+                settings.seed ^ 0xE7A1,
+                Some(&mut gate),
+                &mut on_step,
+            )
+            .with_context(|| format!("rolling out {label}"))?;
             store.record_rollouts(job_id, code, method, &rollouts)?;
             done += 1;
         }

@@ -146,11 +146,36 @@ fn run(
         };
     let final_dir = models_dir.join(format!("job{job_id}-policies"));
     let partial = models_dir.join(format!("job{job_id}-policies.partial"));
-    let result = train(ctx, settings, &mut store, job_id, &selected, period_s, &partial).and_then(|()| {
-        std::fs::rename(&partial, &final_dir)
-            .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
-    });
+    let result = train(ctx, settings, &mut store, job_id, &selected, period_s, &partial)
+        .and_then(|()| {
+            std::fs::rename(&partial, &final_dir)
+                .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
+        })
+        .and_then(|()| register_policies(&mut store, &final_dir, job_id).map(|_| ()));
     super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
+}
+
+/// Register every policy of a finished job's folder in the store's `models` table (by the hash
+/// of its record, with its metadata), as the dynamics models are. Returns their ids.
+pub fn register_policies(store: &mut Store, job_dir: &Path, job_id: i64) -> Result<Vec<i64>> {
+    let mut ids = Vec::new();
+    for code in super::evaluation::participants_in(job_dir) {
+        for method in Method::ALL {
+            let (record, meta) = fabco_learning::policy::policy_paths(&policy_dir(job_dir, &code, method));
+            if !record.exists() {
+                continue;
+            }
+            ids.push(store.register_model(&crate::store::NewModel {
+                kind: crate::store::ModelKind::Policy,
+                path: record.display().to_string(),
+                sha256: crate::dynamics_models::sha256_file(&record)?,
+                config_json:
+                    std::fs::read_to_string(&meta).with_context(|| format!("reading {}", meta.display()))?,
+                made_by: format!("policies job {job_id}: {code} {}", method.label()),
+            })?);
+        }
+    }
+    Ok(ids)
 }
 
 fn train(

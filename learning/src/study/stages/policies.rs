@@ -53,8 +53,14 @@ pub fn policies(
                 });
                 crate::train::EpochControl::Continue(())
             })?;
-            let rollouts =
-                evaluate_policy_on_bench(&policy, bench, &starts, cfg.seed ^ 0xE7A1, gate.as_deref_mut())?;
+            let rollouts = evaluate_policy_on_bench(
+                &policy,
+                bench,
+                &starts,
+                cfg.seed ^ 0xE7A1,
+                gate.as_deref_mut(),
+                &mut |_| {},
+            )?;
             policies.push(PolicyRollouts {
                 participant: pc.name.clone(),
                 method,
