@@ -63,6 +63,9 @@ pub enum HwError {
     /// The driver refuses commands until the operator re-arms it.
     #[error("robot not armed: {0}; re-arm from the app (Bench setup) once the cause is cleared")]
     RobotNotArmed(String),
+    /// The motion-capture calibration cannot be made or is refused.
+    #[error("calibration: {0}")]
+    Calibration(String),
     /// The dashboard server refused or failed a command.
     #[error("robot dashboard: {0}")]
     Dashboard(String),

@@ -6,6 +6,7 @@
 
 pub mod arm;
 pub mod bench;
+pub mod calibration;
 pub mod config;
 pub mod demonstration;
 pub mod error;
