@@ -102,6 +102,9 @@ pub struct MocapConfig {
     pub max_lost_frame_fraction: f64,
     /// Standard deviation of the interface's finger-opening encoder, metres.
     pub gripper_noise_m: f64,
+    /// The OptiTrack NatNet stream of the real bench (`[mocap.natnet]`).
+    #[serde(default)]
+    pub natnet: crate::natnet::NatNetConfig,
 }
 
 /// The pipette-insertion scene.
@@ -236,6 +239,7 @@ impl BenchConfig {
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> HwResult<()> {
         self.robot.ur5e.validate()?;
+        self.mocap.natnet.validate()?;
         let a = &self.arm;
         positive("arm.control_period_secs", a.control_period_secs)?;
         positive("arm.servo_period_secs", a.servo_period_secs)?;

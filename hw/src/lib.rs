@@ -12,6 +12,7 @@ pub mod demonstration;
 pub mod error;
 pub mod kinematics;
 pub mod limits;
+pub mod natnet;
 pub mod pose;
 pub mod random_motion;
 pub mod safety;
