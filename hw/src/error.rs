@@ -66,6 +66,12 @@ pub enum HwError {
     /// The motion-capture calibration cannot be made or is refused.
     #[error("calibration: {0}")]
     Calibration(String),
+    /// A serial line (gripper, encoder) failed.
+    #[error("serial: {0}")]
+    Serial(String),
+    /// The gripper refused or failed a command.
+    #[error("gripper: {0}")]
+    Gripper(String),
     /// The dashboard server refused or failed a command.
     #[error("robot dashboard: {0}")]
     Dashboard(String),

@@ -1,0 +1,148 @@
+//! The ROBOTIS RH-P12-RN(A) gripper on DYNAMIXEL Protocol 2.0: torque, goal and present
+//! position. Addresses from the RH-P12-RN(A) control table of the ROBOTIS e-manual (check them
+//! against the unit's firmware before the first run): torque enable 512 (1 byte), goal position
+//! 564 (4 bytes), present position 580 (4 bytes); model number at 0.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use super::dynamixel::{self, Packet};
+use super::{Gripper, GripperConfig};
+use crate::error::{HwError, HwResult};
+use crate::serial::SerialLine;
+
+/// Torque enable, 1 byte.
+pub const TORQUE_ENABLE: u16 = 512;
+/// Goal position, 4 bytes, ticks.
+pub const GOAL_POSITION: u16 = 564;
+/// Present position, 4 bytes, ticks.
+pub const PRESENT_POSITION: u16 = 580;
+
+/// The gripper driver.
+#[derive(Debug)]
+pub struct RhP12Rn {
+    line: SerialLine,
+    cfg: GripperConfig,
+    name: String,
+    pending: Vec<u8>,
+}
+
+fn err(what: impl std::fmt::Display) -> HwError {
+    HwError::Gripper(what.to_string())
+}
+
+impl RhP12Rn {
+    /// Open the serial line and ping the gripper.
+    pub fn open(cfg: &GripperConfig) -> HwResult<Self> {
+        cfg.validate()?;
+        let line = SerialLine::open(
+            Path::new(&cfg.port),
+            cfg.baud,
+            Duration::from_secs_f64(cfg.timeout_secs),
+        )?;
+        let mut g = Self {
+            name: format!("RH-P12-RN(A) id {} on {}", cfg.id, cfg.port),
+            line,
+            cfg: cfg.clone(),
+            pending: Vec::new(),
+        };
+        g.line.flush_input()?;
+        g.ping()?;
+        Ok(g)
+    }
+
+    /// One instruction, its status back (checked: id, error byte).
+    fn transact(&mut self, p: &Packet) -> HwResult<Packet> {
+        self.line.write_all(&p.encode())?;
+        let deadline = Instant::now() + Duration::from_secs_f64(self.cfg.timeout_secs);
+        let mut buf = [0u8; 256];
+        loop {
+            let (decoded, used) = dynamixel::decode(&self.pending);
+            self.pending.drain(..used);
+            match decoded {
+                Ok(Some(s)) if s.instruction == dynamixel::STATUS && s.id == self.cfg.id => {
+                    if s.error & 0x7F != 0 {
+                        return Err(err(format!(
+                            "the gripper answered {}",
+                            dynamixel::error_text(s.error)
+                        )));
+                    }
+                    return Ok(s);
+                }
+                Ok(Some(_)) => continue,
+                Ok(None) => {}
+                Err(e) => return Err(e),
+            }
+            if Instant::now() > deadline {
+                return Err(err(format!(
+                    "no status from id {} on {}",
+                    self.cfg.id, self.cfg.port
+                )));
+            }
+            let n = self.line.read_some(&mut buf)?;
+            self.pending.extend_from_slice(&buf[..n]);
+        }
+    }
+
+    /// Ping: the model number.
+    pub fn ping(&mut self) -> HwResult<u16> {
+        let s = self.transact(&Packet::instruction(self.cfg.id, dynamixel::PING, Vec::new()))?;
+        match s.params.as_slice() {
+            [lo, hi, ..] => Ok(u16::from_le_bytes([*lo, *hi])),
+            _ => Err(err("a ping status without the model number")),
+        }
+    }
+
+    /// Goal position in ticks; outside the configured bounds it is refused and nothing is sent.
+    pub fn set_goal_position(&mut self, ticks: i32) -> HwResult<()> {
+        let (lo, hi) = (self.cfg.open_position, self.cfg.closed_position);
+        if !(lo..=hi).contains(&ticks) {
+            return Err(err(format!("goal position {ticks} is outside [{lo}, {hi}]")));
+        }
+        self.transact(&dynamixel::write(
+            self.cfg.id,
+            GOAL_POSITION,
+            &ticks.to_le_bytes(),
+        ))
+        .map(|_| ())
+    }
+
+    /// Present position, ticks.
+    pub fn present_position(&mut self) -> HwResult<i32> {
+        let s = self.transact(&dynamixel::read(self.cfg.id, PRESENT_POSITION, 4))?;
+        match s.params.as_slice() {
+            [a, b, c, d] => Ok(i32::from_le_bytes([*a, *b, *c, *d])),
+            other => Err(err(format!("present position of {} bytes", other.len()))),
+        }
+    }
+}
+
+impl Gripper for RhP12Rn {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn set_torque(&mut self, on: bool) -> HwResult<()> {
+        self.transact(&dynamixel::write(self.cfg.id, TORQUE_ENABLE, &[u8::from(on)]))
+            .map(|_| ())
+    }
+
+    fn set_closure(&mut self, closure: f64) -> HwResult<()> {
+        if !(0.0..=1.0).contains(&closure) {
+            return Err(err(format!("closure {closure} is outside [0, 1]")));
+        }
+        let (lo, hi) = (
+            f64::from(self.cfg.open_position),
+            f64::from(self.cfg.closed_position),
+        );
+        self.set_goal_position((lo + closure * (hi - lo)).round() as i32)
+    }
+
+    fn closure(&mut self) -> HwResult<f64> {
+        let (lo, hi) = (
+            f64::from(self.cfg.open_position),
+            f64::from(self.cfg.closed_position),
+        );
+        Ok(((f64::from(self.present_position()?) - lo) / (hi - lo)).clamp(0.0, 1.0))
+    }
+}
