@@ -9,6 +9,7 @@ pub mod bench;
 pub mod calibration;
 pub mod config;
 pub mod demonstration;
+pub mod encoder;
 pub mod error;
 pub mod gripper;
 pub mod kinematics;
