@@ -56,6 +56,9 @@ pub enum Command {
     /// server, backed by the simulated arm, until interrupted. A bench TOML with
     /// `[robot] kind = "ur5e"` and its ports drives it through the real driver.
     Twin(TwinArgs),
+    /// Connect to every part of the bench the configuration names (arm, motion capture,
+    /// gripper, finger encoder), read for a while and report each; non-zero when one fails.
+    CheckBench(CheckBenchArgs),
     /// Accept synthetic demonstrations into a store one by one, printing each acknowledged
     /// id (the durability test kills it).
     #[command(hide = true)]
@@ -64,6 +67,14 @@ pub enum Command {
     /// between them (the durability test kills it mid-questionnaire).
     #[command(hide = true)]
     TlxSoak(TlxSoakArgs),
+}
+
+/// `fabco check-bench`.
+#[derive(Args, Debug)]
+pub struct CheckBenchArgs {
+    /// How long to read the streams, seconds.
+    #[arg(long, default_value_t = 1.0)]
+    pub seconds: f64,
 }
 
 /// `fabco twin`.
@@ -90,6 +101,19 @@ pub struct TwinArgs {
     /// Stop after this much controller time, seconds (default: run until interrupted).
     #[arg(long)]
     pub seconds: Option<f64>,
+    /// Also serve NatNet (as Motive) on this command port, streaming synthetic participants'
+    /// demonstrations in real time (0: any free port).
+    #[arg(long)]
+    pub natnet_port: Option<u16>,
+    /// The NatNet bitstream version the twin speaks (3.1, 4.0, 4.1).
+    #[arg(long, default_value = "4.1")]
+    pub natnet_version: String,
+    /// Also run a twin of the ROBOTIS gripper on a pseudo-terminal.
+    #[arg(long)]
+    pub gripper: bool,
+    /// Also run a twin of the interface's finger encoder on a pseudo-terminal.
+    #[arg(long)]
+    pub encoder: bool,
 }
 
 /// `fabco report`.

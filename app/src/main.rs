@@ -37,5 +37,6 @@ fn main() -> Result<ExitCode> {
         Some(Command::TlxSoak(a)) => ok(commands::tlx_soak::run(&a, &store)),
         Some(Command::Report(a)) => ok(commands::report::run(&bench, &a, &store)),
         Some(Command::Twin(a)) => ok(commands::twin::run(&bench, &a)),
+        Some(Command::CheckBench(a)) => ok(commands::check_bench::run(&bench, &a)),
     }
 }

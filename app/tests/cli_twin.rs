@@ -99,3 +99,50 @@ fn collect_through_the_twin_equals_the_simulator() {
         "the twin's data differs from the simulator's by {worst:e}"
     );
 }
+
+#[test]
+fn check_bench_reaches_every_twin_through_the_real_drivers() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let bench = dir.path().join("all.toml");
+    let child = support::fabco_command(dir.path())
+        .args([
+            "twin",
+            "--rtde-port",
+            "0",
+            "--script-port",
+            "0",
+            "--dashboard-port",
+            "0",
+            "--natnet-port",
+            "0",
+            "--gripper",
+            "--encoder",
+            "--write-bench",
+        ])
+        .arg(&bench)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start the twins");
+    let _twin = KillOnDrop(child);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !bench.exists() {
+        assert!(Instant::now() < deadline, "the twin wrote no bench file");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = support::fabco_ok(
+        dir.path(),
+        &["--bench", "all.toml", "check-bench", "--seconds", "0.5"],
+    );
+    for want in [
+        "ok    arm: UR5e at 127.0.0.1",
+        "robot mode RUNNING, safety mode NORMAL",
+        "ok    motion capture: OptiTrack NatNet at 127.0.0.1 (bitstream 4.1.0.0",
+        "`interface` id 1 and `pipette` id 2",
+        "ok    gripper: RH-P12-RN(A) id 1",
+        "model 35073",
+        "ok    finger encoder: /dev/pts/",
+    ] {
+        assert!(out.contains(want), "missing {want:?} in:\n{out}");
+    }
+}

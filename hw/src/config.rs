@@ -28,6 +28,23 @@ pub struct BenchConfig {
     /// Which arm the bench drives: the built-in simulator (default) or a UR5e over RTDE.
     #[serde(default)]
     pub robot: RobotConfig,
+    /// The robot's gripper (`[gripper]`; `enabled = false` on the simulated bench).
+    #[serde(default)]
+    pub gripper: crate::gripper::GripperConfig,
+    /// The interface's finger encoder (`[encoder]`; `enabled = false` on the simulated bench).
+    #[serde(default)]
+    pub encoder: crate::encoder::EncoderConfig,
+}
+
+/// The motion-capture system that records demonstrations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrackerKind {
+    /// The built-in simulated motion capture.
+    #[default]
+    Simulated,
+    /// OptiTrack Motive over NatNet.
+    Natnet,
 }
 
 /// Which arm the bench drives (`[robot]` of the bench TOML).
@@ -102,6 +119,9 @@ pub struct MocapConfig {
     pub max_lost_frame_fraction: f64,
     /// Standard deviation of the interface's finger-opening encoder, metres.
     pub gripper_noise_m: f64,
+    /// Which tracker records demonstrations: `simulated` (default) or `natnet` (OptiTrack).
+    #[serde(default)]
+    pub tracker: TrackerKind,
     /// The OptiTrack NatNet stream of the real bench (`[mocap.natnet]`).
     #[serde(default)]
     pub natnet: crate::natnet::NatNetConfig,
@@ -240,6 +260,7 @@ impl BenchConfig {
     pub fn validate(&self) -> HwResult<()> {
         self.robot.ur5e.validate()?;
         self.mocap.natnet.validate()?;
+        self.gripper.validate()?;
         let a = &self.arm;
         positive("arm.control_period_secs", a.control_period_secs)?;
         positive("arm.servo_period_secs", a.servo_period_secs)?;

@@ -1,6 +1,7 @@
 //! One file per subcommand; what they share (default paths, progress bars) is here.
 
 pub mod app;
+pub mod check_bench;
 pub mod collect;
 pub mod demo;
 pub mod eval_dynamics;

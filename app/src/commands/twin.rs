@@ -1,5 +1,7 @@
 //! `fabco twin`: the UR5e's digital twin on loopback (RTDE, script port, dashboard), backed by
-//! the simulated arm, until interrupted. Point a bench at it with the TOML it prints or writes.
+//! the simulated arm, and on request the sensing twins (NatNet as Motive, streaming synthetic
+//! participants' demonstrations; the gripper and the finger encoder on pseudo-terminals), until
+//! interrupted. Point a bench at them with the TOML it prints or writes.
 
 use std::time::Duration;
 
@@ -39,11 +41,12 @@ pub fn run(bench: &BenchConfig, a: &TwinArgs) -> Result<()> {
         "UR5e twin: RTDE {}, script port {}, dashboard {} ({:?} clock, the simulated arm)",
         addr.rtde, addr.script, addr.dashboard, options.clock
     );
+    let mut out = twin.bench_config(bench);
+    let _sensing = start_sensing_twins(bench, a, &mut out)?;
     let section = robot_toml(&twin, bench)?;
     match &a.write_bench {
         Some(path) => {
-            let mut full =
-                toml::to_string(&twin.bench_config(bench)).context("writing the bench configuration")?;
+            let mut full = toml::to_string(&out).context("writing the bench configuration")?;
             full.push('\n');
             // Written whole, then renamed: a reader never sees half a file.
             let partial = path.with_extension("toml.partial");
@@ -67,4 +70,119 @@ pub fn run(bench: &BenchConfig, a: &TwinArgs) -> Result<()> {
             return Ok(());
         }
     }
+}
+
+/// The sensing twins kept alive while `fabco twin` runs.
+struct SensingTwins {
+    _gripper: Option<fabco_hw::gripper::GripperTwin>,
+    _threads: Vec<std::thread::JoinHandle<()>>,
+}
+
+fn parse_version(text: &str) -> Result<fabco_hw::natnet::Version> {
+    let mut parts = text.split('.').map(str::parse::<u8>);
+    match (parts.next(), parts.next()) {
+        (Some(Ok(major)), Some(Ok(minor))) => Ok(fabco_hw::natnet::Version::new(major, minor)),
+        _ => anyhow::bail!("--natnet-version `{text}`: give major.minor, e.g. 4.1"),
+    }
+}
+
+/// Start what `a` asks for and point `out` at it.
+fn start_sensing_twins(bench: &BenchConfig, a: &TwinArgs, out: &mut BenchConfig) -> Result<SensingTwins> {
+    use fabco_hw::PoseTracker;
+    use fabco_hw::natnet::{NatNetTwin, NatNetTwinOptions};
+    let mut threads = Vec::new();
+    if let Some(port) = a.natnet_port {
+        let n = &bench.mocap.natnet;
+        let mut natnet = NatNetTwin::start(NatNetTwinOptions {
+            command_port: port,
+            version: parse_version(&a.natnet_version)?,
+            bodies: [n.interface_body.clone(), n.pipette_body.clone()],
+            rate_hz: bench.mocap.rate_hz,
+            base_from_mocap: n.base_from_mocap,
+            centre_in_base_m: bench.workspace.centre_in_base_m,
+            multicast: None,
+        })?;
+        println!(
+            "NatNet twin (Motive): command port {} (unicast, bitstream {})",
+            natnet.address(),
+            a.natnet_version
+        );
+        out.mocap.tracker = fabco_hw::config::TrackerKind::Natnet;
+        out.mocap.natnet.server = natnet.address().ip().to_string();
+        out.mocap.natnet.command_port = natnet.address().port();
+        out.mocap.natnet.multicast = false;
+        let b = bench.clone();
+        threads.push(
+            std::thread::Builder::new()
+                .name("natnet-twin-stream".into())
+                .spawn(move || {
+                    use rand::SeedableRng;
+                    let scene = fabco_hw::TaskScene::new(&b);
+                    let people = fabco_hw::sim::ParticipantConfig::shipped();
+                    let period = Duration::from_secs_f64(1.0 / b.mocap.rate_hz);
+                    for take in 0u64.. {
+                        let mut rng = rand::rngs::StdRng::seed_from_u64(take);
+                        let person =
+                            fabco_hw::sim::Participant::new(people[take as usize % people.len()].clone(), &b);
+                        let start = scene.random_demonstration_start(&mut rng);
+                        let motion = person.demonstrate(&scene, &start, &mut rng);
+                        let Ok(mut tracker) = fabco_hw::sim::SimTracker::new(&motion, &b.mocap, rng) else {
+                            return;
+                        };
+                        while let Ok(Some(f)) = tracker.next_frame() {
+                            if natnet.send_frame(&f).is_err() {
+                                return;
+                            }
+                            std::thread::sleep(period);
+                        }
+                        std::thread::sleep(Duration::from_secs(1));
+                    }
+                })
+                .context("starting the NatNet stream")?,
+        );
+    }
+    let gripper = if a.gripper {
+        let g = fabco_hw::gripper::GripperTwin::start(bench.gripper.id)?;
+        println!(
+            "gripper twin (RH-P12-RN(A), id {}): {}",
+            bench.gripper.id,
+            g.port().display()
+        );
+        out.gripper.enabled = true;
+        out.gripper.port = g.port().display().to_string();
+        Some(g)
+    } else {
+        None
+    };
+    if a.encoder {
+        let mut e = fabco_hw::encoder::EncoderTwin::start()?;
+        println!("finger encoder twin: {}", e.port().display());
+        out.encoder.enabled = true;
+        out.encoder.port = e.port().display().to_string();
+        threads.push(
+            std::thread::Builder::new()
+                .name("encoder-twin-stream".into())
+                .spawn(move || {
+                    for seq in 0u32.. {
+                        let t = f64::from(seq) * 0.005;
+                        let opening_m = 0.02 + 0.015 * (t * 0.8).sin();
+                        let r = fabco_hw::encoder::EncoderReading {
+                            seq,
+                            device_time_secs: t,
+                            raw: (opening_m / 0.04 * 4095.0).clamp(0.0, 4095.0) as u16,
+                            opening_m,
+                        };
+                        if e.send(&r).is_err() {
+                            return;
+                        }
+                        std::thread::sleep(Duration::from_millis(5));
+                    }
+                })
+                .context("starting the encoder stream")?,
+        );
+    }
+    Ok(SensingTwins {
+        _gripper: gripper,
+        _threads: threads,
+    })
 }

@@ -104,6 +104,8 @@ pub fn parse_line(line: &str) -> Result<EncoderReading, String> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EncoderConfig {
+    /// Connected on this bench (false on the simulated bench).
+    pub enabled: bool,
     /// Serial device of the interface (or the twin's pseudo-terminal).
     pub port: String,
     /// Baud rate.
@@ -115,6 +117,7 @@ pub struct EncoderConfig {
 impl Default for EncoderConfig {
     fn default() -> Self {
         Self {
+            enabled: false,
             port: "/dev/ttyACM0".into(),
             baud: 115_200,
             timeout_secs: 0.5,

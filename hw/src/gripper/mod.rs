@@ -28,6 +28,8 @@ pub trait Gripper {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GripperConfig {
+    /// Connected on this bench (false on the simulated bench).
+    pub enabled: bool,
     /// Serial device of the U2D2 (or the twin's pseudo-terminal).
     pub port: String,
     /// Baud rate (the RH-P12-RN(A) ships at 57600).
@@ -45,6 +47,7 @@ pub struct GripperConfig {
 impl Default for GripperConfig {
     fn default() -> Self {
         Self {
+            enabled: false,
             port: "/dev/ttyUSB0".into(),
             baud: 57_600,
             id: 1,
