@@ -295,6 +295,7 @@ impl BenchSession {
             insertion_outcome: Some(take.insertion_outcome.clone()),
             synthetic_state_json: self.source.state_json(),
             tracking,
+            base_from_mocap: self.source.base_from_mocap(),
         })?;
         self.progress = store.session_progress(self.session.id)?;
         let saved = Saved {

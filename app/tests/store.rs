@@ -74,6 +74,7 @@ fn attempt<'a>(
         insertion_outcome: Some("success".into()),
         synthetic_state_json: None,
         tracking: demo.stats,
+        base_from_mocap: None,
     }
 }
 

@@ -332,3 +332,140 @@ fn a_take_tracking_rejects_offers_only_redo() {
     assert_eq!(rows[0].status, AttemptStatus::Rejected);
     assert!(rows[0].frames > 0);
 }
+
+/// The real motion capture's path through the app: a NatNet twin streams a synthetic
+/// participant in real time; the Demonstrate screen shows which bodies are tracked and lets the
+/// take start only when both are; the accepted demonstration is stored with the transform
+/// that mapped Motive's frame.
+#[test]
+fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transform() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::time::{Duration, Instant};
+
+    use fabco_hw::PoseTracker;
+    use fabco_hw::calibration::BaseFromMocap;
+    use fabco_hw::natnet::{NatNetTwin, NatNetTwinOptions, Version};
+    use rand::SeedableRng;
+
+    let mut bench = BenchConfig::default_sim();
+    let calibration = BaseFromMocap {
+        rotation_xyzw: glam::DQuat::from_rotation_z(0.7).to_array(),
+        translation_m: [0.1, -0.4, 0.05],
+    };
+    let mut twin = NatNetTwin::start(NatNetTwinOptions {
+        command_port: 0,
+        version: Version::new(4, 1),
+        bodies: ["interface".into(), "pipette".into()],
+        rate_hz: bench.mocap.rate_hz,
+        base_from_mocap: calibration,
+        centre_in_base_m: bench.workspace.centre_in_base_m,
+        multicast: None,
+    })
+    .expect("twin");
+    bench.mocap.tracker = fabco_hw::config::TrackerKind::Natnet;
+    bench.mocap.natnet.command_port = twin.address().port();
+    bench.mocap.natnet.base_from_mocap = calibration;
+    // A slow demonstration streamed in real time, over and over, first with the pipette hidden.
+    let stop = Arc::new(AtomicBool::new(false));
+    let hide_pipette = Arc::new(AtomicBool::new(true));
+    let (s, hide, b) = (Arc::clone(&stop), Arc::clone(&hide_pipette), bench.clone());
+    let streamer = std::thread::spawn(move || {
+        let scene = fabco_hw::TaskScene::new(&b);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let person =
+            fabco_hw::sim::Participant::new(fabco_hw::sim::ParticipantConfig::shipped().remove(3), &b);
+        let start = scene.random_demonstration_start(&mut rng);
+        let motion = person.demonstrate(&scene, &start, &mut rng);
+        let mut cfg = b.mocap.clone();
+        cfg.dropout_start_probability = 0.0;
+        let mut t_offset = 0.0;
+        while !s.load(Ordering::Relaxed) {
+            let mut tracker =
+                fabco_hw::sim::SimTracker::new(&motion, &cfg, rand::rngs::StdRng::seed_from_u64(9))
+                    .expect("tracker");
+            let mut last = 0.0;
+            while let Ok(Some(mut f)) = tracker.next_frame() {
+                if s.load(Ordering::Relaxed) {
+                    return;
+                }
+                last = f.time_secs;
+                f.time_secs += t_offset;
+                if hide.load(Ordering::Relaxed) {
+                    f.pipette = None;
+                }
+                twin.send_frame(&f).expect("send");
+                std::thread::sleep(Duration::from_secs_f64(1.0 / cfg.rate_hz));
+            }
+            t_offset += last + 1.0;
+        }
+    });
+
+    let mut b = bench_app("mocap", bench);
+    let h = &mut b.harness;
+    h.run_steps(3);
+    click(h, "Create participant");
+    h.get_by_label_contains("Motion capture (OptiTrack at 127.0.0.1")
+        .click();
+    h.run_steps(2);
+    click(h, "Start session");
+    let wait =
+        |h: &mut Harness<'static, FabcoApp>, what: &str, f: &dyn Fn(&Harness<'static, FabcoApp>) -> bool| {
+            let t = Instant::now();
+            while !f(h) {
+                assert!(t.elapsed() < Duration::from_secs(30), "waited for {what}");
+                h.run_steps(1);
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        };
+    wait(h, "the pipette reported missing", &|h| {
+        h.query_by_label_contains("interface tracked, pipette NOT TRACKED")
+            .is_some()
+    });
+    // Start is refused while a body is missing.
+    h.get_by_label("Start demonstration (Space)").click();
+    h.run_steps(2);
+    assert!(
+        h.state()
+            .state
+            .session
+            .as_ref()
+            .is_some_and(|s| matches!(s.phase, Phase::Ready))
+    );
+    hide_pipette.store(false, Ordering::Relaxed);
+    wait(h, "both bodies tracked", &|h| {
+        h.query_by_label_contains("interface tracked, pipette tracked")
+            .is_some()
+    });
+    h.get_by_label("Start demonstration (Space)").click();
+    h.run_steps(2);
+    wait(h, "a take recording", &|h| {
+        h.state()
+            .state
+            .session
+            .as_ref()
+            .is_some_and(|s| matches!(s.phase, Phase::Recording { .. }))
+    });
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(2) && !phase_is_review(h) {
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    if !phase_is_review(h) {
+        click(h, "Stop (Space)");
+    }
+    wait(h, "the review", &phase_is_review);
+    h.run_steps(2);
+    click(h, "Accept (Enter)");
+    stop.store(true, Ordering::Relaxed);
+    streamer.join().expect("streamer");
+    let rows = accepted(h);
+    assert_eq!(rows.len(), 1, "one accepted demonstration");
+    assert_eq!(
+        rows[0].base_from_mocap,
+        Some(calibration),
+        "stored with the transform that mapped it"
+    );
+    assert!(rows[0].frames > 30, "{} frames from the twin", rows[0].frames);
+    assert!(rows[0].steps > 5, "{} resampled steps", rows[0].steps);
+}

@@ -25,6 +25,26 @@ pub struct TeleopInput {
     pub angular_radps: DVec3,
 }
 
+/// What a live motion-capture system sees right now (shown before a take may start).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LiveTracking {
+    /// Whether the interface and the pipette were tracked in the newest frame.
+    pub seen: [bool; 2],
+    /// Frames received.
+    pub frames: u64,
+    /// Frames in which the interface / the pipette were not tracked.
+    pub dropouts: [u64; 2],
+    /// The tracker's last error (Motive gone quiet, a body missing).
+    pub error: Option<String>,
+}
+
+impl LiveTracking {
+    /// Both bodies tracked and no error: a take may start.
+    pub fn ready(&self) -> bool {
+        self.seen == [true, true] && self.error.is_none()
+    }
+}
+
 /// A source of demonstrations at the bench. The app polls it every frame with the time since
 /// the take began; it returns the tracker frames captured up to then.
 pub trait DemonstrationSource {
@@ -45,6 +65,14 @@ pub trait DemonstrationSource {
     fn after_decision(&mut self, demonstration: &Demonstration, shown: Option<&FeasibilityReport>);
     /// State to save with the attempt so that a resumed session continues from it.
     fn state_json(&self) -> Option<String> {
+        None
+    }
+    /// A live tracker's state (`None` for simulated sources, which are always ready).
+    fn tracking(&self) -> Option<LiveTracking> {
+        None
+    }
+    /// The motion-capture frame → robot base transform that mapped its poses (real tracker).
+    fn base_from_mocap(&self) -> Option<fabco_hw::calibration::BaseFromMocap> {
         None
     }
     /// True when it reads [`TeleopInput`] (the UI then maps keys and mouse to it).

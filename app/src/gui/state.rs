@@ -49,6 +49,8 @@ pub enum SourceChoice {
     Synthetic,
     /// Keyboard and mouse.
     Teleoperation,
+    /// The real motion capture (OptiTrack over NatNet, `[mocap.natnet]` of the bench).
+    MotionCapture,
 }
 
 /// A message for the experimenter.
@@ -332,6 +334,7 @@ impl AppState {
                 )?)
             }
             SourceChoice::Teleoperation => Box::new(TeleopSource::new(&self.bench)?),
+            SourceChoice::MotionCapture => Box::new(crate::demonstrate::MocapSource::connect(&self.bench)?),
         };
         let session = BenchSession::open(
             &mut self.store,

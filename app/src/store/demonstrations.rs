@@ -115,6 +115,8 @@ pub struct NewAttempt<'a> {
     pub synthetic_state_json: Option<String>,
     /// Tracking statistics (also for rejected takes).
     pub tracking: TrackingStats,
+    /// The motion-capture frame → robot base transform that mapped the poses (real tracker).
+    pub base_from_mocap: Option<fabco_hw::calibration::BaseFromMocap>,
 }
 
 /// A stored attempt (without its frames and steps).
@@ -148,6 +150,8 @@ pub struct DemonstrationRow {
     pub frames: usize,
     /// Resampled steps stored.
     pub steps: usize,
+    /// The transform from Motive's frame that mapped its poses (real motion capture only).
+    pub base_from_mocap: Option<fabco_hw::calibration::BaseFromMocap>,
 }
 
 /// One resampled step as stored.
@@ -315,7 +319,8 @@ impl Store {
                         d.reject_reason, d.feedback_shown, d.mean_w, d.share_below_half,
                         d.idm_model_id, d.fdm_model_id,
                         (SELECT count(*) FROM tracker_frames f WHERE f.demonstration_id = d.id),
-                        (SELECT count(*) FROM demonstration_steps s WHERE s.demonstration_id = d.id)
+                        (SELECT count(*) FROM demonstration_steps s WHERE s.demonstration_id = d.id),
+                        d.base_from_mocap_json
                  FROM demonstrations d WHERE d.session_id = ?1 ORDER BY d.attempt",
             )
             .map_err(|e| self.err(e))?;
@@ -342,6 +347,18 @@ impl Store {
                 fdm_model_id: r.get(11)?,
                 frames: r.get::<_, i64>(12)? as usize,
                 steps: r.get::<_, i64>(13)? as usize,
+                base_from_mocap: r
+                    .get::<_, Option<String>>(14)?
+                    .map(|j| {
+                        serde_json::from_str(&j).map_err(|e| {
+                            rusqlite::Error::FromSqlConversionFailure(
+                                14,
+                                rusqlite::types::Type::Text,
+                                e.into(),
+                            )
+                        })
+                    })
+                    .transpose()?,
             })
         })
         .map_err(|e| self.err(e))?
@@ -477,8 +494,9 @@ fn insert_attempt(tx: &Transaction<'_>, a: &NewAttempt<'_>) -> rusqlite::Result<
     tx.execute(
         "INSERT INTO demonstrations (session_id, attempt, accepted_index, status, stop_reason, reject_reason,
             feedback_shown, recorded_at_unix_s, decided_at_unix_s, control_period_s, tracking_stats_json,
-            idm_model_id, fdm_model_id, sigma_w, residual_norm, mean_w, share_below_half, insertion_outcome)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)",
+            idm_model_id, fdm_model_id, sigma_w, residual_norm, mean_w, share_below_half, insertion_outcome,
+            base_from_mocap_json)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19)",
         params![
             a.session_id,
             attempt,
@@ -498,6 +516,7 @@ fn insert_attempt(tx: &Transaction<'_>, a: &NewAttempt<'_>) -> rusqlite::Result<
             mean_w,
             below,
             a.insertion_outcome,
+            a.base_from_mocap.and_then(|t| serde_json::to_string(&t).ok()),
         ],
     )?;
     let id = tx.last_insert_rowid();

@@ -208,11 +208,17 @@ CREATE TABLE rollouts (
     .to_owned()
 }
 
+/// Version 4: a demonstration recorded by the real motion capture keeps the transform that
+/// mapped Motive's frame to the robot base (JSON of `BaseFromMocap`; NULL for simulated ones).
+fn migration_4() -> String {
+    "ALTER TABLE demonstrations ADD COLUMN base_from_mocap_json TEXT;".to_owned()
+}
+
 /// The newest schema this build knows.
-pub const SCHEMA_VERSION: i64 = 3;
+pub const SCHEMA_VERSION: i64 = 4;
 
 fn migrations() -> Vec<String> {
-    vec![migration_1(), migration_2(), migration_3()]
+    vec![migration_1(), migration_2(), migration_3(), migration_4()]
 }
 
 /// Bring the store at `conn` to [`SCHEMA_VERSION`], one transaction per migration.

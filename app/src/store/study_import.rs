@@ -98,6 +98,7 @@ impl Store {
                             frames: r.frames.len(),
                             ..TrackingStats::default()
                         },
+                        base_from_mocap: None,
                     })?;
                     summary.rejected += 1;
                 }
@@ -120,6 +121,7 @@ impl Store {
                     insertion_outcome: d.insertion_outcome.clone(),
                     synthetic_state_json: None,
                     tracking: d.demonstration.stats,
+                    base_from_mocap: None,
                 })?;
                 summary.accepted += 1;
             }

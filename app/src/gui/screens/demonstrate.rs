@@ -62,7 +62,21 @@ fn controls_ui(ui: &mut egui::Ui, session: &mut BenchSession, now_secs: f64) -> 
     let space = ui.input(|i| i.key_pressed(Key::Space)) && !ui.ctx().egui_wants_keyboard_input();
     match &session.phase {
         Phase::Ready => {
-            if ui.button("Start demonstration (Space)").clicked() || space {
+            // A live tracker must see both bodies before a take may start.
+            let tracking = session.source.tracking();
+            let ready = tracking
+                .as_ref()
+                .is_none_or(crate::demonstrate::LiveTracking::ready);
+            if let Some(t) = &tracking {
+                tracking_ui(ui, t);
+                ui.ctx()
+                    .request_repaint_after(std::time::Duration::from_millis(100));
+            }
+            if ui
+                .add_enabled(ready, egui::Button::new("Start demonstration (Space)"))
+                .clicked()
+                || (space && ready)
+            {
                 session.start(now_secs).map_err(|e| format!("{e:#}"))?;
             }
             if let Some(saved) = &session.last_saved {
@@ -110,6 +124,29 @@ fn controls_ui(ui: &mut egui::Ui, session: &mut BenchSession, now_secs: f64) -> 
         ui.label("Teleoperation: W/S A/D move, Q/E down/up, I/K J/L tilt, U/O yaw, Shift slow; drag the view to move, scroll for height.");
     }
     Ok(false)
+}
+
+/// Which bodies the motion capture sees, and its dropouts so far.
+fn tracking_ui(ui: &mut egui::Ui, t: &crate::demonstrate::LiveTracking) {
+    let mark = |seen: bool| if seen { "tracked" } else { "NOT TRACKED" };
+    let text = format!(
+        "motion capture: interface {}, pipette {}; {} frames, dropouts {} / {}",
+        mark(t.seen[0]),
+        mark(t.seen[1]),
+        t.frames,
+        t.dropouts[0],
+        t.dropouts[1]
+    );
+    if t.ready() {
+        ui.label(text);
+    } else {
+        ui.colored_label(ui.visuals().warn_fg_color, text);
+        ui.label(
+            t.error
+                .as_deref()
+                .unwrap_or("Bring both bodies into the cameras' view to start."),
+        );
+    }
 }
 
 fn capitalise(s: &str) -> String {

@@ -287,9 +287,21 @@ impl SetupScreen {
             SourceChoice::Teleoperation,
             "Teleoperation (keyboard and mouse)",
         );
-        ui.add_enabled_ui(false, |ui| {
-            let mut no = false;
-            ui.radio_value(&mut no, true, "Motion capture (real bench, not connected yet)");
+        let natnet = state.bench.mocap.tracker == fabco_hw::config::TrackerKind::Natnet;
+        if !natnet && self.source == SourceChoice::MotionCapture {
+            self.source = SourceChoice::Teleoperation;
+        }
+        ui.add_enabled_ui(natnet, |ui| {
+            ui.radio_value(
+                &mut self.source,
+                SourceChoice::MotionCapture,
+                format!(
+                    "Motion capture (OptiTrack at {}; bodies `{}` and `{}`)",
+                    state.bench.mocap.natnet.server,
+                    state.bench.mocap.natnet.interface_body,
+                    state.bench.mocap.natnet.pipette_body
+                ),
+            );
         });
         ui.separator();
         let condition = condition?;
