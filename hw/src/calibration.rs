@@ -218,3 +218,78 @@ pub fn fit_rigid(pairs: &[PointPair], min_spread_m: f64) -> HwResult<RigidFit> {
         max_residual_m,
     })
 }
+
+/// Poses at which the arm carries the marker for a calibration: the corners of a box inside
+/// the workspace (`inset` of its half-size from each face) and its centre, tool down.
+pub fn calibration_poses(bench: &crate::config::BenchConfig, inset: f64) -> Vec<crate::pose::Pose> {
+    let half = DVec3::from_array(bench.workspace.size_m) * 0.5 * (1.0 - inset).clamp(0.1, 1.0);
+    let mut poses = vec![crate::pose::Pose::IDENTITY];
+    for k in 0..8 {
+        let s = |bit: usize| if k & (1 << bit) != 0 { 1.0 } else { -1.0 };
+        poses.push(crate::pose::Pose {
+            position_m: DVec3::new(s(0) * half.x, s(1) * half.y, s(2) * half.z),
+            rotation: DQuat::IDENTITY,
+        });
+    }
+    poses
+}
+
+/// Collect point pairs: the arm moves to each pose, stops, and the marker's position is
+/// averaged over `frames` frames of the tracked rigid body (`body_id`) in Motive's frame; the
+/// same point in the base frame comes from the arm (`marker_in_base` of its TCP pose).
+/// `keep_going` is asked before each pose (the operator may stop); the pairs so far are
+/// returned then.
+pub fn collect_pairs<A: crate::arm::RobotArm>(
+    arm: &mut A,
+    tracker: &mut crate::natnet::NatNetClient,
+    body_id: i32,
+    poses: &[crate::pose::Pose],
+    frames: usize,
+    marker_in_base: &dyn Fn(&crate::pose::Pose) -> DVec3,
+    keep_going: &mut dyn FnMut(usize) -> bool,
+) -> HwResult<Vec<PointPair>> {
+    let mut pairs = Vec::with_capacity(poses.len());
+    for (i, pose) in poses.iter().enumerate() {
+        if !keep_going(i) {
+            break;
+        }
+        arm.move_to(pose)?;
+        arm.stop()?;
+        let tcp = arm.tcp_pose()?;
+        // Frames sent while the arm moved are not of this pose; then let a few pass (latency).
+        tracker.drain()?;
+        for _ in 0..frames.min(30) {
+            tracker.next_data_frame()?;
+        }
+        let mut sum = DVec3::ZERO;
+        let mut seen = 0usize;
+        let mut tries = 0usize;
+        while seen < frames {
+            tries += 1;
+            if tries > 20 * frames.max(1) {
+                return Err(HwError::Calibration(format!(
+                    "the marker was not tracked at pose {} ({seen} of {frames} frames)",
+                    i + 1
+                )));
+            }
+            let f = tracker.next_data_frame()?;
+            if let Some(b) = f
+                .rigid_bodies
+                .iter()
+                .find(|b| b.id == body_id && b.tracking_valid)
+            {
+                sum += DVec3::new(
+                    f64::from(b.position_m[0]),
+                    f64::from(b.position_m[1]),
+                    f64::from(b.position_m[2]),
+                );
+                seen += 1;
+            }
+        }
+        pairs.push(PointPair {
+            in_mocap_m: (sum / seen as f64).to_array(),
+            in_base_m: marker_in_base(&tcp).to_array(),
+        });
+    }
+    Ok(pairs)
+}

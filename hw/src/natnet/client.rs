@@ -216,6 +216,18 @@ impl NatNetClient {
         &self.status
     }
 
+    /// Discard every datagram already waiting (frames from before a move), returning how many.
+    pub fn drain(&mut self) -> HwResult<usize> {
+        let socket = self.data.as_ref().unwrap_or(&self.command);
+        socket.set_nonblocking(true).map_err(err)?;
+        let mut n = 0;
+        while socket.recv_from(&mut self.buf).is_ok() {
+            n += 1;
+        }
+        socket.set_nonblocking(false).map_err(err)?;
+        Ok(n)
+    }
+
     /// The next frame of data, decoded.
     pub fn next_data_frame(&mut self) -> HwResult<FrameOfData> {
         let deadline = Instant::now() + Duration::from_secs_f64(self.cfg.timeout_secs);
