@@ -3,6 +3,7 @@
 //!
 //! See ARCHITECTURE.md at the repository root for what lives where.
 
+pub mod bench_check;
 pub mod bench_session;
 pub mod cli;
 pub mod commands;

@@ -469,3 +469,118 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
     assert!(rows[0].frames > 30, "{} frames from the twin", rows[0].frames);
     assert!(rows[0].steps > 5, "{} resampled steps", rows[0].steps);
 }
+
+/// The Calibrate step of the bench setup against the twins: the UR twin's arm carries the
+/// pipette, the NatNet twin streams it in a Motive frame offset from the base; after the
+/// operator's go the residuals are shown and the fit is taken into use; with a bound of 0 mm
+/// the same fit is refused.
+#[test]
+fn the_calibrate_step_shows_residuals_and_takes_the_fit_or_refuses_it() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::time::{Duration, Instant};
+
+    use egui::Key;
+    use fabco_hw::RobotArm;
+    use fabco_hw::calibration::BaseFromMocap;
+    use fabco_hw::natnet::{NatNetTwin, NatNetTwinOptions, Version};
+    use fabco_hw::ur::{TwinClock, TwinOptions, UrTwin};
+
+    let sim = BenchConfig::default_sim();
+    let truth = BaseFromMocap {
+        rotation_xyzw: glam::DQuat::from_rotation_z(-1.1).to_array(),
+        translation_m: [0.9, 0.3, -0.7],
+    };
+    let ur = Arc::new(
+        UrTwin::start(
+            &sim,
+            &TwinOptions {
+                clock: TwinClock::Stepped,
+                ..TwinOptions::default()
+            },
+        )
+        .expect("UR twin"),
+    );
+    let mut bench = ur.bench_config(&sim);
+    let mut natnet = NatNetTwin::start(NatNetTwinOptions {
+        command_port: 0,
+        version: Version::new(3, 1),
+        bodies: ["interface".into(), "pipette".into()],
+        rate_hz: 200.0,
+        base_from_mocap: truth,
+        centre_in_base_m: sim.workspace.centre_in_base_m,
+        multicast: None,
+    })
+    .expect("NatNet twin");
+    bench.mocap.tracker = fabco_hw::config::TrackerKind::Natnet;
+    bench.mocap.natnet.command_port = natnet.address().port();
+    let stop = Arc::new(AtomicBool::new(false));
+    let (s, arm, scene) = (Arc::clone(&stop), Arc::clone(&ur), fabco_hw::TaskScene::new(&sim));
+    let streamer = std::thread::spawn(move || {
+        let mut t = 0.0;
+        while !s.load(Ordering::Relaxed) {
+            let tcp = arm.with_state(|st| st.arm.tcp_pose()).expect("pose");
+            let pipette = scene.pipette_pose(&tcp, &fabco_hw::GraspOffset::NOMINAL);
+            let f = fabco_hw::TrackerFrame {
+                time_secs: t,
+                interface: Some(tcp),
+                pipette: Some(pipette),
+                gripper_opening_m: None,
+            };
+            natnet.send_frame(&f).expect("send");
+            t += 0.005;
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    });
+    let mut b = bench_app("calibrate", bench);
+    let h = &mut b.harness;
+    h.run_steps(3);
+    let calibrate = |h: &mut Harness<'static, FabcoApp>| {
+        h.get_by_label("Calibrate (the arm carries the pipette to 9 poses)")
+            .click();
+        let t = Instant::now();
+        loop {
+            assert!(
+                t.elapsed() < Duration::from_secs(60),
+                "the calibration did not end"
+            );
+            h.run_steps(1);
+            if h.query_by_label("Start trial (Enter)").is_some() {
+                h.get_by_label("Start trial (Enter)").click();
+            }
+            if h.query_by_label_contains("accepted: ").is_some()
+                || h.query_by_label_contains("refused: ").is_some()
+            {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        h.run_steps(2);
+    };
+    calibrate(h);
+    assert!(h.query_by_label("pair 9").is_some(), "a residual per pair");
+    assert!(
+        h.query_by_label_contains("accepted: this transform is now in use")
+            .is_some()
+    );
+    let used = h.state().state.bench.mocap.natnet.base_from_mocap;
+    let angle = used.rotation().angle_between(truth.rotation()).to_degrees();
+    let dt =
+        (glam::DVec3::from_array(used.translation_m) - glam::DVec3::from_array(truth.translation_m)).length();
+    assert!(angle < 0.01 && dt < 1e-4, "{angle} deg, {dt} m");
+    // A bound of 0 mm: the same kind of fit is refused, and the transform in use stays.
+    h.get_by_label("Largest residual allowed (mm)").click();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::A);
+    h.get_by_label("Largest residual allowed (mm)").type_text("0");
+    h.key_press(Key::Enter);
+    h.run_steps(2);
+    calibrate(h);
+    assert!(
+        h.query_by_label_contains("refused: calibration: pair").is_some(),
+        "refused by the bound"
+    );
+    assert_eq!(h.state().state.bench.mocap.natnet.base_from_mocap, used);
+    stop.store(true, Ordering::Relaxed);
+    streamer.join().expect("streamer");
+}
