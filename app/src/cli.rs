@@ -105,6 +105,10 @@ pub struct TwinArgs {
     /// demonstrations in real time (0: any free port).
     #[arg(long)]
     pub natnet_port: Option<u16>,
+    /// The NatNet twin's pipette body follows the UR twin's arm (for the Calibrate step)
+    /// instead of streaming synthetic participants.
+    #[arg(long)]
+    pub natnet_follows_arm: bool,
     /// The NatNet bitstream version the twin speaks (3.1, 4.0, 4.1).
     #[arg(long, default_value = "4.1")]
     pub natnet_version: String,

@@ -35,14 +35,14 @@ pub fn run(bench: &BenchConfig, a: &TwinArgs) -> Result<()> {
         },
         ..TwinOptions::default()
     };
-    let twin = UrTwin::start(bench, &options)?;
+    let twin = std::sync::Arc::new(UrTwin::start(bench, &options)?);
     let addr = twin.addresses();
     println!(
         "UR5e twin: RTDE {}, script port {}, dashboard {} ({:?} clock, the simulated arm)",
         addr.rtde, addr.script, addr.dashboard, options.clock
     );
     let mut out = twin.bench_config(bench);
-    let _sensing = start_sensing_twins(bench, a, &mut out)?;
+    let _sensing = start_sensing_twins(bench, a, &twin, &mut out)?;
     let section = robot_toml(&twin, bench)?;
     match &a.write_bench {
         Some(path) => {
@@ -87,7 +87,12 @@ fn parse_version(text: &str) -> Result<fabco_hw::natnet::Version> {
 }
 
 /// Start what `a` asks for and point `out` at it.
-fn start_sensing_twins(bench: &BenchConfig, a: &TwinArgs, out: &mut BenchConfig) -> Result<SensingTwins> {
+fn start_sensing_twins(
+    bench: &BenchConfig,
+    a: &TwinArgs,
+    arm: &std::sync::Arc<UrTwin>,
+    out: &mut BenchConfig,
+) -> Result<SensingTwins> {
     use fabco_hw::PoseTracker;
     use fabco_hw::natnet::{NatNetTwin, NatNetTwinOptions};
     let mut threads = Vec::new();
@@ -112,6 +117,36 @@ fn start_sensing_twins(bench: &BenchConfig, a: &TwinArgs, out: &mut BenchConfig)
         out.mocap.natnet.command_port = natnet.address().port();
         out.mocap.natnet.multicast = false;
         let b = bench.clone();
+        if a.natnet_follows_arm {
+            // The pipette body is the arm's gripped pipette (calibration, watching rollouts).
+            let arm = std::sync::Arc::clone(arm);
+            threads.push(
+                std::thread::Builder::new()
+                    .name("natnet-twin-arm".into())
+                    .spawn(move || {
+                        use fabco_hw::RobotArm;
+                        let scene = fabco_hw::TaskScene::new(&b);
+                        let period = Duration::from_secs_f64(1.0 / b.mocap.rate_hz);
+                        for k in 0u64.. {
+                            let Ok(tcp) = arm.with_state(|s| s.arm.tcp_pose()) else {
+                                return;
+                            };
+                            let f = fabco_hw::TrackerFrame {
+                                time_secs: k as f64 * period.as_secs_f64(),
+                                interface: Some(tcp),
+                                pipette: Some(scene.pipette_pose(&tcp, &fabco_hw::GraspOffset::NOMINAL)),
+                                gripper_opening_m: None,
+                            };
+                            if natnet.send_frame(&f).is_err() {
+                                return;
+                            }
+                            std::thread::sleep(period);
+                        }
+                    })
+                    .context("starting the NatNet stream")?,
+            );
+            return finish_sensing(bench, a, out, threads);
+        }
         threads.push(
             std::thread::Builder::new()
                 .name("natnet-twin-stream".into())
@@ -141,6 +176,16 @@ fn start_sensing_twins(bench: &BenchConfig, a: &TwinArgs, out: &mut BenchConfig)
                 .context("starting the NatNet stream")?,
         );
     }
+    finish_sensing(bench, a, out, threads)
+}
+
+/// The gripper and encoder twins, after the NatNet one.
+fn finish_sensing(
+    bench: &BenchConfig,
+    a: &TwinArgs,
+    out: &mut BenchConfig,
+    mut threads: Vec<std::thread::JoinHandle<()>>,
+) -> Result<SensingTwins> {
     let gripper = if a.gripper {
         let g = fabco_hw::gripper::GripperTwin::start(bench.gripper.id)?;
         println!(

@@ -92,7 +92,7 @@ impl Version {
         Self([major, minor, 0, 0])
     }
 
-    fn at_least(self, major: u8, minor: u8) -> bool {
+    pub(crate) fn at_least(self, major: u8, minor: u8) -> bool {
         (self.0[0], self.0[1]) >= (major, minor)
     }
 
@@ -128,7 +128,7 @@ impl<'a> Reader<'a> {
         Self { bytes, at: 0 }
     }
 
-    fn left(&self) -> usize {
+    pub(crate) fn left(&self) -> usize {
         self.bytes.len() - self.at
     }
 
@@ -145,7 +145,7 @@ impl<'a> Reader<'a> {
         Ok(s)
     }
 
-    fn array<const N: usize>(&mut self, field: &'static str) -> NatNetResult<[u8; N]> {
+    pub(crate) fn array<const N: usize>(&mut self, field: &'static str) -> NatNetResult<[u8; N]> {
         let mut a = [0u8; N];
         a.copy_from_slice(self.take(N, field)?);
         Ok(a)
@@ -159,32 +159,32 @@ impl<'a> Reader<'a> {
         Ok(u16::from_le_bytes(self.array(field)?))
     }
 
-    fn i16(&mut self, field: &'static str) -> NatNetResult<i16> {
+    pub(crate) fn i16(&mut self, field: &'static str) -> NatNetResult<i16> {
         Ok(i16::from_le_bytes(self.array(field)?))
     }
 
-    fn i32(&mut self, field: &'static str) -> NatNetResult<i32> {
+    pub(crate) fn i32(&mut self, field: &'static str) -> NatNetResult<i32> {
         Ok(i32::from_le_bytes(self.array(field)?))
     }
 
-    fn u32(&mut self, field: &'static str) -> NatNetResult<u32> {
+    pub(crate) fn u32(&mut self, field: &'static str) -> NatNetResult<u32> {
         Ok(u32::from_le_bytes(self.array(field)?))
     }
 
-    fn u64(&mut self, field: &'static str) -> NatNetResult<u64> {
+    pub(crate) fn u64(&mut self, field: &'static str) -> NatNetResult<u64> {
         Ok(u64::from_le_bytes(self.array(field)?))
     }
 
-    fn f32(&mut self, field: &'static str) -> NatNetResult<f32> {
+    pub(crate) fn f32(&mut self, field: &'static str) -> NatNetResult<f32> {
         Ok(f32::from_le_bytes(self.array(field)?))
     }
 
-    fn f64(&mut self, field: &'static str) -> NatNetResult<f64> {
+    pub(crate) fn f64(&mut self, field: &'static str) -> NatNetResult<f64> {
         Ok(f64::from_le_bytes(self.array(field)?))
     }
 
     /// A count that must be plausible for the bytes left (each item at least `item_bytes`).
-    fn count(&mut self, field: &'static str, item_bytes: usize) -> NatNetResult<usize> {
+    pub(crate) fn count(&mut self, field: &'static str, item_bytes: usize) -> NatNetResult<usize> {
         let n = self.i32(field)?;
         let n = usize::try_from(n).map_err(|_| NatNetError::Malformed {
             field,
@@ -200,7 +200,7 @@ impl<'a> Reader<'a> {
     }
 
     /// A NUL-terminated string.
-    fn cstr(&mut self, field: &'static str) -> NatNetResult<String> {
+    pub(crate) fn cstr(&mut self, field: &'static str) -> NatNetResult<String> {
         let rest = &self.bytes[self.at..];
         let end = rest.iter().position(|&b| b == 0).ok_or(NatNetError::Truncated {
             field,
@@ -213,7 +213,7 @@ impl<'a> Reader<'a> {
     }
 
     /// The section size of 4.1+ (absent before).
-    fn section_size(&mut self, v: Version, field: &'static str) -> NatNetResult<Option<usize>> {
+    pub(crate) fn section_size(&mut self, v: Version, field: &'static str) -> NatNetResult<Option<usize>> {
         if !v.has_sizes() {
             return Ok(None);
         }
@@ -221,7 +221,7 @@ impl<'a> Reader<'a> {
         Ok(Some(n))
     }
 
-    fn skip(&mut self, n: usize, field: &'static str) -> NatNetResult<()> {
+    pub(crate) fn skip(&mut self, n: usize, field: &'static str) -> NatNetResult<()> {
         self.take(n, field).map(|_| ())
     }
 }
@@ -350,341 +350,5 @@ impl ServerInfo {
     }
 }
 
-/// A rigid body as the model definitions describe it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RigidBodyDescription {
-    /// Its name in Motive.
-    pub name: String,
-    /// Its streaming id.
-    pub id: i32,
-    /// Parent id (-1: none).
-    pub parent_id: i32,
-    /// Offset from the parent, metres.
-    pub offset_m: [f32; 3],
-    /// Marker positions in the body frame, metres.
-    pub markers_m: Vec<[f32; 3]>,
-}
-
-fn rigid_body_description(r: &mut Reader<'_>, v: Version) -> NatNetResult<RigidBodyDescription> {
-    let name = r.cstr("rigid body name")?;
-    let id = r.i32("rigid body id")?;
-    let parent_id = r.i32("rigid body parent id")?;
-    let offset_m = [
-        r.f32("rigid body offset")?,
-        r.f32("rigid body offset")?,
-        r.f32("rigid body offset")?,
-    ];
-    if v.at_least(4, 2) {
-        r.skip(16, "rigid body rotation offset")?;
-    }
-    let n = r.count("rigid body marker count", 16)?;
-    let mut markers_m = Vec::with_capacity(n);
-    for _ in 0..n {
-        markers_m.push([
-            r.f32("marker position")?,
-            r.f32("marker position")?,
-            r.f32("marker position")?,
-        ]);
-    }
-    r.skip(4 * n, "marker required labels")?;
-    if v.at_least(4, 0) {
-        for _ in 0..n {
-            r.cstr("marker name")?;
-        }
-    }
-    Ok(RigidBodyDescription {
-        name,
-        id,
-        parent_id,
-        offset_m,
-        markers_m,
-    })
-}
-
-/// The rigid bodies of a model-definitions payload (other datasets are skipped: by their size
-/// from 4.1, by their layout before for marker sets; any other dataset before 4.1 is refused).
-pub fn decode_model_definitions(payload: &[u8], v: Version) -> NatNetResult<Vec<RigidBodyDescription>> {
-    v.check()?;
-    let mut r = Reader::new(payload);
-    let n = r.count("dataset count", 4)?;
-    let mut bodies = Vec::new();
-    for _ in 0..n {
-        let kind = r.i32("dataset type")?;
-        let size = r.section_size(v, "dataset size")?;
-        match (kind, size) {
-            (1, Some(size)) => {
-                let body = r.take(size, "rigid body description")?;
-                bodies.push(rigid_body_description(&mut Reader::new(body), v)?);
-            }
-            (1, None) => bodies.push(rigid_body_description(&mut r, v)?),
-            (_, Some(size)) => r.skip(size, "dataset description")?,
-            (0, None) => {
-                r.cstr("marker set name")?;
-                let m = r.count("marker set marker count", 1)?;
-                for _ in 0..m {
-                    r.cstr("marker name")?;
-                }
-            }
-            (other, None) => {
-                return Err(NatNetError::Malformed {
-                    field: "dataset type",
-                    reason: format!(
-                        "dataset type {other} cannot be skipped before bitstream 4.1: stream rigid bodies only"
-                    ),
-                });
-            }
-        }
-    }
-    Ok(bodies)
-}
-
-/// Model definitions with rigid bodies only, as a datagram (the twin's answer).
-pub fn encode_model_definitions(bodies: &[RigidBodyDescription], v: Version) -> NatNetResult<Vec<u8>> {
-    v.check()?;
-    let mut p = Vec::new();
-    p.extend_from_slice(&(bodies.len() as i32).to_le_bytes());
-    for b in bodies {
-        let mut d = Vec::new();
-        d.extend_from_slice(b.name.as_bytes());
-        d.push(0);
-        d.extend_from_slice(&b.id.to_le_bytes());
-        d.extend_from_slice(&b.parent_id.to_le_bytes());
-        b.offset_m
-            .iter()
-            .for_each(|x| d.extend_from_slice(&x.to_le_bytes()));
-        if v.at_least(4, 2) {
-            [0.0f32, 0.0, 0.0, 1.0]
-                .iter()
-                .for_each(|x| d.extend_from_slice(&x.to_le_bytes()));
-        }
-        d.extend_from_slice(&(b.markers_m.len() as i32).to_le_bytes());
-        b.markers_m
-            .iter()
-            .flatten()
-            .for_each(|x| d.extend_from_slice(&x.to_le_bytes()));
-        b.markers_m
-            .iter()
-            .for_each(|_| d.extend_from_slice(&0i32.to_le_bytes()));
-        if v.at_least(4, 0) {
-            for k in 0..b.markers_m.len() {
-                d.extend_from_slice(format!("Marker{}", k + 1).as_bytes());
-                d.push(0);
-            }
-        }
-        p.extend_from_slice(&1i32.to_le_bytes());
-        if v.has_sizes() {
-            p.extend_from_slice(&(d.len() as i32).to_le_bytes());
-        }
-        p.extend_from_slice(&d);
-    }
-    message(id::MODELDEF, &p)
-}
-
-/// One rigid body of a frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RigidBodyData {
-    /// Streaming id.
-    pub id: i32,
-    /// Position, metres (Motive's frame).
-    pub position_m: [f32; 3],
-    /// Orientation `[qx, qy, qz, qw]`.
-    pub orientation_xyzw: [f32; 4],
-    /// Mean marker error, metres.
-    pub mean_error_m: f32,
-    /// Whether Motive tracked it in this frame (params bit 0).
-    pub tracking_valid: bool,
-}
-
-/// What a frame carries that the bench uses.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FrameOfData {
-    /// Motive's frame number.
-    pub frame_number: i32,
-    /// Rigid bodies.
-    pub rigid_bodies: Vec<RigidBodyData>,
-    /// Motive's timestamp, seconds.
-    pub timestamp_secs: f64,
-}
-
-fn rigid_body(r: &mut Reader<'_>) -> NatNetResult<RigidBodyData> {
-    let id = r.i32("rigid body id")?;
-    let mut position_m = [0.0f32; 3];
-    for x in &mut position_m {
-        *x = r.f32("rigid body position")?;
-    }
-    let mut orientation_xyzw = [0.0f32; 4];
-    for x in &mut orientation_xyzw {
-        *x = r.f32("rigid body orientation")?;
-    }
-    let mean_error_m = r.f32("rigid body mean marker error")?;
-    let params = r.i16("rigid body params")?;
-    Ok(RigidBodyData {
-        id,
-        position_m,
-        orientation_xyzw,
-        mean_error_m,
-        tracking_valid: params & 0x01 != 0,
-    })
-}
-
-/// Bytes of one rigid body in a 3.x / 4.x frame.
-const RIGID_BODY_BYTES: usize = 4 + 12 + 16 + 4 + 2;
-
-/// Decode a frame-of-data payload of bitstream `v`.
-pub fn decode_frame(payload: &[u8], v: Version) -> NatNetResult<FrameOfData> {
-    v.check()?;
-    let mut r = Reader::new(payload);
-    let frame_number = r.i32("frame number")?;
-    // Marker sets.
-    let n = r.count("marker set count", 5)?;
-    match r.section_size(v, "marker sets size")? {
-        Some(size) => r.skip(size, "marker sets")?,
-        None => {
-            for _ in 0..n {
-                r.cstr("marker set name")?;
-                let m = r.count("marker set marker count", 12)?;
-                r.skip(12 * m, "marker set markers")?;
-            }
-        }
-    }
-    // Legacy unlabeled markers.
-    let n = r.count("legacy marker count", 12)?;
-    match r.section_size(v, "legacy markers size")? {
-        Some(size) => r.skip(size, "legacy markers")?,
-        None => r.skip(12 * n, "legacy markers")?,
-    }
-    // Rigid bodies: read whole whatever the version.
-    let n = r.count("rigid body count", RIGID_BODY_BYTES)?;
-    let size = r.section_size(v, "rigid bodies size")?;
-    if let Some(size) = size
-        && size != n * RIGID_BODY_BYTES
-    {
-        return Err(NatNetError::Malformed {
-            field: "rigid bodies size",
-            reason: format!("{size} bytes for {n} rigid bodies of {RIGID_BODY_BYTES}"),
-        });
-    }
-    let mut rigid_bodies = Vec::with_capacity(n);
-    for _ in 0..n {
-        rigid_bodies.push(rigid_body(&mut r)?);
-    }
-    // Skeletons.
-    let n = r.count("skeleton count", 8)?;
-    match r.section_size(v, "skeletons size")? {
-        Some(size) => r.skip(size, "skeletons")?,
-        None => {
-            for _ in 0..n {
-                r.i32("skeleton id")?;
-                let bones = r.count("skeleton bone count", RIGID_BODY_BYTES)?;
-                r.skip(bones * RIGID_BODY_BYTES, "skeleton bones")?;
-            }
-        }
-    }
-    // Assets (4.1+, always sized).
-    if v.has_sizes() {
-        r.count("asset count", 0)?;
-        let size = r.section_size(v, "assets size")?.unwrap_or(0);
-        r.skip(size, "assets")?;
-    }
-    // Labeled markers: id, position, size, params, residual.
-    let n = r.count("labeled marker count", 26)?;
-    match r.section_size(v, "labeled markers size")? {
-        Some(size) => r.skip(size, "labeled markers")?,
-        None => r.skip(26 * n, "labeled markers")?,
-    }
-    // Force plates and devices: id, channels, frames per channel.
-    for (count, size_field, what) in [
-        ("force plate count", "force plates size", "force plate"),
-        ("device count", "devices size", "device"),
-    ] {
-        let n = r.count(count, 8)?;
-        match r.section_size(v, size_field)? {
-            Some(size) => r.skip(size, what)?,
-            None => {
-                for _ in 0..n {
-                    r.i32("plate or device id")?;
-                    let channels = r.count("channel count", 4)?;
-                    for _ in 0..channels {
-                        let frames = r.count("channel frame count", 4)?;
-                        r.skip(4 * frames, "channel data")?;
-                    }
-                }
-            }
-        }
-    }
-    r.u32("timecode")?;
-    r.u32("timecode subframe")?;
-    let timestamp_secs = r.f64("timestamp")?;
-    r.u64("camera mid-exposure timestamp")?;
-    r.u64("camera data received timestamp")?;
-    r.u64("transmit timestamp")?;
-    if v.has_sizes() {
-        r.u32("precision timestamp seconds")?;
-        r.u32("precision timestamp fraction")?;
-    }
-    r.i16("frame params")?;
-    r.i32("end of data")?;
-    if !timestamp_secs.is_finite() {
-        return Err(NatNetError::Malformed {
-            field: "timestamp",
-            reason: format!("{timestamp_secs}"),
-        });
-    }
-    Ok(FrameOfData {
-        frame_number,
-        rigid_bodies,
-        timestamp_secs,
-    })
-}
-
-/// A frame with rigid bodies only (no markers, skeletons, plates or devices), as a datagram.
-pub fn encode_frame(frame: &FrameOfData, v: Version) -> NatNetResult<Vec<u8>> {
-    v.check()?;
-    let sized = v.has_sizes();
-    let mut p = Vec::new();
-    let put_i32 = |p: &mut Vec<u8>, x: i32| p.extend_from_slice(&x.to_le_bytes());
-    put_i32(&mut p, frame.frame_number);
-    let empty = |p: &mut Vec<u8>| {
-        put_i32(p, 0);
-        if sized {
-            put_i32(p, 0);
-        }
-    };
-    empty(&mut p); // marker sets
-    empty(&mut p); // legacy markers
-    put_i32(&mut p, frame.rigid_bodies.len() as i32);
-    if sized {
-        put_i32(&mut p, (frame.rigid_bodies.len() * RIGID_BODY_BYTES) as i32);
-    }
-    for b in &frame.rigid_bodies {
-        put_i32(&mut p, b.id);
-        b.position_m
-            .iter()
-            .for_each(|x| p.extend_from_slice(&x.to_le_bytes()));
-        b.orientation_xyzw
-            .iter()
-            .for_each(|x| p.extend_from_slice(&x.to_le_bytes()));
-        p.extend_from_slice(&b.mean_error_m.to_le_bytes());
-        p.extend_from_slice(&i16::from(b.tracking_valid).to_le_bytes());
-    }
-    empty(&mut p); // skeletons
-    if sized {
-        empty(&mut p); // assets
-    }
-    empty(&mut p); // labeled markers
-    empty(&mut p); // force plates
-    empty(&mut p); // devices
-    p.extend_from_slice(&0u32.to_le_bytes());
-    p.extend_from_slice(&0u32.to_le_bytes());
-    p.extend_from_slice(&frame.timestamp_secs.to_le_bytes());
-    for _ in 0..3 {
-        p.extend_from_slice(&0u64.to_le_bytes());
-    }
-    if sized {
-        p.extend_from_slice(&0u32.to_le_bytes());
-        p.extend_from_slice(&0u32.to_le_bytes());
-    }
-    p.extend_from_slice(&0i16.to_le_bytes());
-    put_i32(&mut p, 0);
-    message(id::FRAMEOFDATA, &p)
-}
+pub use super::frame::{FrameOfData, RigidBodyData, decode_frame, encode_frame};
+pub use super::models::{RigidBodyDescription, decode_model_definitions, encode_model_definitions};

@@ -6,6 +6,8 @@
 pub mod client;
 pub mod codec;
 pub mod config;
+mod frame;
+mod models;
 pub mod twin;
 
 pub use client::{NatNetClient, TrackingStatus};
