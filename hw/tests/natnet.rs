@@ -232,3 +232,41 @@ proptest! {
         let _ = decode_frame(&p, v);
     }
 }
+
+#[test]
+fn frames_arrive_over_multicast_too() {
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .expect("probe")
+        .local_addr()
+        .expect("addr")
+        .port();
+    let group: std::net::SocketAddr = format!("239.255.42.99:{port}").parse().expect("group");
+    let mut bench = BenchConfig::default_sim();
+    let mut twin = NatNetTwin::start(NatNetTwinOptions {
+        command_port: 0,
+        version: Version::new(4, 1),
+        bodies: ["interface".into(), "pipette".into()],
+        rate_hz: 120.0,
+        base_from_mocap: BaseFromMocap::IDENTITY,
+        centre_in_base_m: bench.workspace.centre_in_base_m,
+        multicast: Some(group),
+    })
+    .expect("twin");
+    let n = &mut bench.mocap.natnet;
+    n.command_port = twin.address().port();
+    n.multicast = true;
+    n.local_address = "127.0.0.1".into();
+    let mut client = NatNetClient::connect(&bench).expect("connect");
+    assert_eq!(client.server_info().multicast, Some(true));
+    assert_eq!(client.server_info().data_port, Some(port));
+    let frame = TrackerFrame {
+        time_secs: 2.5,
+        interface: Some(fabco_hw::Pose::IDENTITY),
+        pipette: None,
+        gripper_opening_m: None,
+    };
+    twin.send_frame(&frame).expect("send");
+    let got = client.next_frame().expect("frame").expect("live");
+    assert!((got.time_secs - 2.5).abs() < 1e-12);
+    assert!(got.interface.is_some() && got.pipette.is_none());
+}
