@@ -167,7 +167,7 @@ fn damaged_and_unknown_datagrams_are_skipped_and_a_missing_body_is_named() {
 
 #[test]
 fn unsupported_bitstreams_are_refused_by_name() {
-    for v in [Version::new(2, 9), Version::new(5, 0)] {
+    for v in [Version::new(2, 9), Version::new(4, 3), Version::new(5, 0)] {
         let e = decode_frame(&[0; 64], v).expect_err("refused");
         assert_eq!(e, NatNetError::UnsupportedVersion(v));
         assert!(e.to_string().contains("4.1"), "{e}");

@@ -38,10 +38,15 @@ struct Bench {
 
 /// The app on a fresh store in a folder named after the test (`name`).
 fn bench_app(name: &str, bench: BenchConfig) -> Bench {
+    bench_app_sized(name, bench, [960.0, 600.0])
+}
+
+/// [`bench_app`] in a window of `size` points.
+fn bench_app_sized(name: &str, bench: BenchConfig, size: [f32; 2]) -> Bench {
     let dir = FixedDir::new(&format!("fabco-app-bench-{name}"));
     let options = app_common::options(dir.path(), bench, vec![models_dir().to_path_buf()]);
     let state = AppState::new(options).expect("app state");
-    let harness = app_common::harness(state, [960.0, 600.0], true);
+    let harness = app_common::harness(state, size, true);
     Bench { harness, _dir: dir }
 }
 
@@ -532,9 +537,16 @@ fn the_calibrate_step_shows_residuals_and_takes_the_fit_or_refuses_it() {
             std::thread::sleep(Duration::from_millis(5));
         }
     });
-    let mut b = bench_app("calibrate", bench);
+    // Tall enough for the whole bench form and the residuals.
+    let mut b = bench_app_sized("calibrate", bench, [960.0, 1200.0]);
     let h = &mut b.harness;
     h.run_steps(3);
+    assert!(
+        h.query_by_label_contains("UR5e at 127.0.0.1, OptiTrack at 127.0.0.1")
+            .is_some(),
+        "the bench in one line"
+    );
+    click(h, "Arm, motion capture, gripper, encoder");
     let calibrate = |h: &mut Harness<'static, FabcoApp>| {
         h.get_by_label("Calibrate (the arm carries the pipette to 9 poses)")
             .click();

@@ -471,6 +471,8 @@ fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
     let twin_bench = twin.bench_config(&bench);
     h.state_mut().show_screen(ScreenId::Setup);
     h.run_steps(3);
+    h.get_by_label("Arm, motion capture, gripper, encoder").click();
+    h.run_steps(2);
     h.get_by_label("Arm").click();
     h.run_steps(2);
     h.get_by_label("UR5e over RTDE (or its twin: fabco twin)").click();

@@ -81,13 +81,38 @@ fn rearm(state: &AppState) -> anyhow::Result<String> {
 impl BenchSelector {
     /// The selector; disabled while a job runs on the arm.
     pub fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        use fabco_hw::config::TrackerKind;
         ui.heading("Bench");
-        self.arm_ui(ui, state);
-        let busy = state
-            .training
-            .as_ref()
-            .is_some_and(crate::training::TrainingJob::is_running);
-        self.sensing_ui(ui, state, busy);
+        let b = &state.bench;
+        let mut parts = vec![
+            match b.robot.kind {
+                RobotKind::Simulated => "simulated UR5e".to_owned(),
+                RobotKind::Ur5e => format!("UR5e at {}", b.robot.ur5e.host),
+            },
+            match b.mocap.tracker {
+                TrackerKind::Simulated => "simulated motion capture".to_owned(),
+                TrackerKind::Natnet => format!("OptiTrack at {}", b.mocap.natnet.server),
+            },
+        ];
+        if b.gripper.enabled {
+            parts.push("gripper".into());
+        }
+        if b.encoder.enabled {
+            parts.push("finger encoder".into());
+        }
+        ui.label(parts.join(", "));
+        // Folded by default: the form is for setting up the bench, not for every session.
+        egui::CollapsingHeader::new("Arm, motion capture, gripper, encoder")
+            .id_salt("bench-parts")
+            .default_open(false)
+            .show(ui, |ui| {
+                self.arm_ui(ui, state);
+                let busy = state
+                    .training
+                    .as_ref()
+                    .is_some_and(crate::training::TrainingJob::is_running);
+                self.sensing_ui(ui, state, busy);
+            });
     }
 
     fn arm_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {

@@ -101,9 +101,10 @@ impl Version {
         self.at_least(4, 1)
     }
 
-    /// Refuse what this codec does not read.
+    /// Refuse what this codec does not read: before 3.0, and after 4.2 (layouts not checked
+    /// against the SDK here).
     pub fn check(self) -> NatNetResult<()> {
-        if self.0[0] == 3 || self.0[0] == 4 {
+        if self.at_least(3, 0) && !self.at_least(4, 3) {
             Ok(())
         } else {
             Err(NatNetError::UnsupportedVersion(self))
