@@ -371,6 +371,10 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
     bench.mocap.tracker = fabco_hw::config::TrackerKind::Natnet;
     bench.mocap.natnet.command_port = twin.address().port();
     bench.mocap.natnet.base_from_mocap = calibration;
+    // The interface's finger encoder, streaming a fixed opening of 12.3 mm.
+    let mut encoder = fabco_hw::encoder::EncoderTwin::start().expect("encoder twin");
+    bench.encoder.enabled = true;
+    bench.encoder.port = encoder.port().display().to_string();
     // A slow demonstration streamed in real time, over and over, first with the pipette hidden.
     let stop = Arc::new(AtomicBool::new(false));
     let hide_pipette = Arc::new(AtomicBool::new(true));
@@ -400,6 +404,13 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
                     f.pipette = None;
                 }
                 twin.send_frame(&f).expect("send");
+                let reading = fabco_hw::encoder::EncoderReading {
+                    seq: (f.time_secs * cfg.rate_hz) as u32,
+                    device_time_secs: f.time_secs,
+                    raw: 1234,
+                    opening_m: 0.0123,
+                };
+                encoder.send(&reading).expect("encoder");
                 std::thread::sleep(Duration::from_secs_f64(1.0 / cfg.rate_hz));
             }
             t_offset += last + 1.0;
@@ -473,6 +484,19 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
     );
     assert!(rows[0].frames > 30, "{} frames from the twin", rows[0].frames);
     assert!(rows[0].steps > 5, "{} resampled steps", rows[0].steps);
+    let stored = h
+        .state()
+        .state
+        .store
+        .load_demonstration(rows[0].id)
+        .expect("load");
+    assert!(
+        stored
+            .steps
+            .iter()
+            .all(|st| (st.gripper_opening_m - 0.0123).abs() < 1e-6),
+        "every step carries the encoder's opening"
+    );
 }
 
 /// The Calibrate step of the bench setup against the twins: the UR twin's arm carries the

@@ -1,6 +1,8 @@
 //! Demonstrations from the real motion capture (OptiTrack over NatNet): a named thread reads
 //! frames continuously, so the window shows which bodies are tracked before a take starts;
-//! during a take the frames go to the recording with their times rebased to its start.
+//! during a take the frames go to the recording with their times rebased to its start. When
+//! the bench has the interface's finger encoder, a second thread reads it and every frame
+//! carries its newest opening.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, TrySendError, sync_channel};
@@ -40,6 +42,28 @@ impl MocapSource {
     /// Connect to Motive as the bench configuration says and start reading.
     pub fn connect(bench: &BenchConfig) -> Result<Self, SourceError> {
         let mut client = NatNetClient::connect(bench)?;
+        let opening = Arc::new(Mutex::new(None::<f64>));
+        if bench.encoder.enabled {
+            let mut encoder = fabco_hw::encoder::FingerEncoder::open(&bench.encoder)?;
+            let latest = Arc::clone(&opening);
+            std::thread::Builder::new()
+                .name("encoder-reader".into())
+                .spawn(move || {
+                    loop {
+                        let r = encoder.next_reading();
+                        let Ok(mut o) = latest.lock() else { return };
+                        match r {
+                            Ok(r) => *o = Some(r.opening_m),
+                            // No encoder line for a while: no opening rather than a stale one.
+                            Err(e) => {
+                                log::warn!("finger encoder: {e}");
+                                *o = None;
+                            }
+                        }
+                    }
+                })
+                .map_err(|e| SourceError::Unavailable(format!("starting the encoder reader: {e}")))?;
+        }
         let name = client.name().to_owned();
         let rate_hz = client.rate_hz();
         let (tx, rx) = sync_channel(QUEUE_FRAMES);
@@ -47,6 +71,7 @@ impl MocapSource {
         let stop = Arc::new(AtomicBool::new(false));
         let tracking = Arc::new(Mutex::new(LiveTracking::default()));
         let (r, s, t) = (Arc::clone(&recording), Arc::clone(&stop), Arc::clone(&tracking));
+        let o = Arc::clone(&opening);
         std::thread::Builder::new()
             .name("natnet-reader".into())
             .spawn(move || {
@@ -54,7 +79,8 @@ impl MocapSource {
                     let frame = client.next_frame();
                     let mut live = t.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                     match frame {
-                        Ok(Some(f)) => {
+                        Ok(Some(mut f)) => {
+                            f.gripper_opening_m = o.lock().ok().and_then(|v| *v);
                             let st = client.status();
                             live.seen = st.seen;
                             live.frames = st.frames;
