@@ -1,8 +1,9 @@
-//! `fabco twin` and a bench that names the UR5e: `fabco collect` through the real driver
-//! against the twin gives the simulator's data.
+//! `fabco twin` and a bench that names the twins: `fabco collect` through the real UR driver
+//! gives the simulator's data, and `fabco check-bench` reaches every twin through its driver.
 
 mod support;
 
+use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
@@ -15,7 +16,37 @@ impl Drop for KillOnDrop {
     }
 }
 
-fn read_csv(path: &std::path::Path) -> Vec<Vec<f64>> {
+/// `fabco twin` on free ports with `extra` arguments, as a child; returns it and the bench
+/// file it wrote (waited for).
+fn start_twins(dir: &Path, extra: &[&str]) -> (KillOnDrop, PathBuf) {
+    let bench = dir.join("twins.toml");
+    let child = support::fabco_command(dir)
+        .args([
+            "twin",
+            "--rtde-port",
+            "0",
+            "--script-port",
+            "0",
+            "--dashboard-port",
+            "0",
+        ])
+        .args(extra)
+        .arg("--write-bench")
+        .arg(&bench)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start the twins");
+    let twins = KillOnDrop(child);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !bench.exists() {
+        assert!(Instant::now() < deadline, "the twin wrote no bench file");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    (twins, bench)
+}
+
+fn read_csv(path: &Path) -> Vec<Vec<f64>> {
     std::fs::read_to_string(path)
         .expect("csv")
         .lines()
@@ -31,59 +62,18 @@ fn read_csv(path: &std::path::Path) -> Vec<Vec<f64>> {
 #[test]
 fn collect_through_the_twin_equals_the_simulator() {
     let dir = tempfile::tempdir().expect("tmp");
-    let bench = dir.path().join("twin.toml");
-    let child = support::fabco_command(dir.path())
-        .args([
-            "twin",
-            "--rtde-port",
-            "0",
-            "--script-port",
-            "0",
-            "--dashboard-port",
-            "0",
-            "--stepped",
-            "--write-bench",
-        ])
-        .arg(&bench)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("start the twin");
-    let _twin = KillOnDrop(child);
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while !bench.exists() {
-        assert!(Instant::now() < deadline, "the twin wrote no bench file");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let (_twin, bench) = start_twins(dir.path(), &["--stepped"]);
     let text = std::fs::read_to_string(&bench).expect("bench");
     assert!(text.contains("kind = \"ur5e\""), "{text}");
-    let out = support::fabco_ok(
-        dir.path(),
-        &[
-            "--bench",
-            "twin.toml",
-            "collect",
-            "--trajectories",
-            "3",
-            "--seed",
-            "4",
-            "--out",
-            "ur.csv",
-        ],
-    );
+    let collect = ["collect", "--trajectories", "3", "--seed", "4", "--out"];
+    let mut through_ur = vec!["--bench", "twins.toml"];
+    through_ur.extend(collect);
+    through_ur.push("ur.csv");
+    let out = support::fabco_ok(dir.path(), &through_ur);
     assert!(out.contains("UR5e at 127.0.0.1"), "{out}");
-    support::fabco_ok(
-        dir.path(),
-        &[
-            "collect",
-            "--trajectories",
-            "3",
-            "--seed",
-            "4",
-            "--out",
-            "sim.csv",
-        ],
-    );
+    let mut on_sim = collect.to_vec();
+    on_sim.push("sim.csv");
+    support::fabco_ok(dir.path(), &on_sim);
     let ur = read_csv(&dir.path().join("ur.csv"));
     let sim = read_csv(&dir.path().join("sim.csv"));
     assert_eq!(ur.len(), sim.len());
@@ -103,36 +93,10 @@ fn collect_through_the_twin_equals_the_simulator() {
 #[test]
 fn check_bench_reaches_every_twin_through_the_real_drivers() {
     let dir = tempfile::tempdir().expect("tmp");
-    let bench = dir.path().join("all.toml");
-    let child = support::fabco_command(dir.path())
-        .args([
-            "twin",
-            "--rtde-port",
-            "0",
-            "--script-port",
-            "0",
-            "--dashboard-port",
-            "0",
-            "--natnet-port",
-            "0",
-            "--gripper",
-            "--encoder",
-            "--write-bench",
-        ])
-        .arg(&bench)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("start the twins");
-    let _twin = KillOnDrop(child);
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while !bench.exists() {
-        assert!(Instant::now() < deadline, "the twin wrote no bench file");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let (_twins, _bench) = start_twins(dir.path(), &["--natnet-port", "0", "--gripper", "--encoder"]);
     let out = support::fabco_ok(
         dir.path(),
-        &["--bench", "all.toml", "check-bench", "--seconds", "0.5"],
+        &["--bench", "twins.toml", "check-bench", "--seconds", "0.5"],
     );
     for want in [
         "ok    arm: UR5e at 127.0.0.1",

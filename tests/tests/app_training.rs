@@ -582,7 +582,7 @@ fn replay_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
     });
     h.run_steps(2);
     let run = h.state().state.replay.as_ref().expect("replay");
-    let on_twin = run.result.clone().expect("ended").expect("replayed");
+    let on_twin = run.result().cloned().expect("ended").expect("replayed");
     assert_eq!(
         run.actions,
         ReplayActions::Idm,

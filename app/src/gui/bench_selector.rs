@@ -346,7 +346,7 @@ impl BenchSelector {
             .clicked()
         {
             let ctx = ui.ctx().clone();
-            match crate::training::calibration::CalibrationRun::spawn(
+            match crate::training::calibration::spawn(
                 state.bench.clone(),
                 std::sync::Arc::clone(&state.operator),
                 move || ctx.request_repaint(),

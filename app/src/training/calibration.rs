@@ -3,16 +3,15 @@
 //! Motive's frame at each, and the rigid fit maps Motive's frame to the robot base.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, Sender, channel};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use fabco_hw::calibration::{RigidFit, calibration_poses, collect_pairs, fit_rigid};
 use fabco_hw::natnet::NatNetClient;
 use fabco_hw::{BenchConfig, GraspOffset, RobotKind, TaskScene, TaskStart, open_bench};
 use fabco_learning::TrialGate;
 use glam::DVec3;
 
+use super::arm_run::{ArmRun, RunContext};
 use super::operator::{GateContext, OperatorPanel};
 
 /// Frames averaged at each pose.
@@ -20,47 +19,11 @@ pub const FRAMES_PER_POSE: usize = 20;
 /// The marker points must spread at least this far across their line, metres.
 pub const MIN_SPREAD_M: f64 = 0.02;
 
-enum Event {
-    Stage(String),
-    Done(Result<RigidFit, String>),
-}
+/// A calibration running (or done): the fit (not yet checked against the bound), or why
+/// there is none.
+pub type CalibrationRun = ArmRun<RigidFit>;
 
-struct Ctx {
-    tx: Sender<Event>,
-    cancel: Arc<AtomicBool>,
-    repaint: Arc<dyn Fn() + Send + Sync>,
-}
-
-impl GateContext for Ctx {
-    fn cancelled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed)
-    }
-
-    fn stage(&self, text: String) {
-        let _ = self.tx.send(Event::Stage(text));
-        (self.repaint)();
-    }
-}
-
-/// A calibration running (or done).
-pub struct CalibrationRun {
-    rx: Receiver<Event>,
-    cancel: Arc<AtomicBool>,
-    /// What it does now.
-    pub stage: String,
-    /// The fit (not yet checked against the bound), or why there is none.
-    pub result: Option<Result<RigidFit, String>>,
-}
-
-impl std::fmt::Debug for CalibrationRun {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("CalibrationRun")
-            .field("stage", &self.stage)
-            .finish_non_exhaustive()
-    }
-}
-
-fn run(bench: &BenchConfig, ctx: &Ctx, operator: &OperatorPanel) -> Result<RigidFit> {
+fn run(bench: &BenchConfig, ctx: &RunContext<RigidFit>, operator: &OperatorPanel) -> Result<RigidFit> {
     ctx.stage("connecting to the arm and the motion capture".into());
     let mut arm = open_bench(bench)?;
     let mut tracker = NatNetClient::connect(bench)?;
@@ -104,53 +67,13 @@ fn run(bench: &BenchConfig, ctx: &Ctx, operator: &OperatorPanel) -> Result<Rigid
     Ok(fit_rigid(&pairs, MIN_SPREAD_M)?)
 }
 
-impl CalibrationRun {
-    /// Start calibrating with the arm and the tracker `bench` names.
-    pub fn spawn(
-        bench: BenchConfig,
-        operator: Arc<OperatorPanel>,
-        repaint: impl Fn() + Send + Sync + 'static,
-    ) -> Result<Self> {
-        let (tx, rx) = channel();
-        let cancel = Arc::new(AtomicBool::new(false));
-        let ctx = Ctx {
-            tx,
-            cancel: Arc::clone(&cancel),
-            repaint: Arc::new(repaint),
-        };
-        std::thread::Builder::new()
-            .name("fabco-calibration".into())
-            .spawn(move || {
-                let result = run(&bench, &ctx, &operator).map_err(|e| format!("{e:#}"));
-                let _ = ctx.tx.send(Event::Done(result));
-                (ctx.repaint)();
-            })
-            .context("starting the calibration thread")?;
-        Ok(Self {
-            rx,
-            cancel,
-            stage: "starting".into(),
-            result: None,
-        })
-    }
-
-    /// Take what arrived.
-    pub fn poll(&mut self) {
-        while let Ok(e) = self.rx.try_recv() {
-            match e {
-                Event::Stage(s) => self.stage = s,
-                Event::Done(r) => self.result = Some(r),
-            }
-        }
-    }
-
-    /// True until it ended.
-    pub fn is_running(&self) -> bool {
-        self.result.is_none()
-    }
-
-    /// Ask it to stop before the next pose.
-    pub fn cancel(&self) {
-        self.cancel.store(true, Ordering::Relaxed);
-    }
+/// Start calibrating with the arm and the tracker `bench` names.
+pub fn spawn(
+    bench: BenchConfig,
+    operator: Arc<OperatorPanel>,
+    repaint: impl Fn() + Send + Sync + 'static,
+) -> Result<CalibrationRun> {
+    ArmRun::spawn("fabco-calibration", repaint, move |ctx| {
+        run(&bench, ctx, &operator)
+    })
 }

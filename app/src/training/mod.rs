@@ -9,6 +9,7 @@
 //! methods per participant from the store's demonstrations) and [`evaluation`] (their paired
 //! rollouts on the bench).
 
+pub mod arm_run;
 pub mod calibration;
 pub mod dynamics;
 pub mod evaluation;

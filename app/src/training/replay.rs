@@ -3,37 +3,14 @@
 //! named thread; the window shows how far the arm stayed from the demonstration.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, Sender, channel};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use fabco_hw::{BenchConfig, Pose, RobotKind, Twist, open_bench};
 use fabco_learning::{Replay, Unattended, replay_on_arm};
 
+use super::arm_run::ArmRun;
 use super::operator::{GateContext, OperatorPanel};
 use crate::store::StoredDemonstration;
-
-enum ReplayEvent {
-    Stage(String),
-    Done(Result<Replay, String>),
-}
-
-struct Ctx {
-    tx: Sender<ReplayEvent>,
-    cancel: Arc<AtomicBool>,
-    repaint: Arc<dyn Fn() + Send + Sync>,
-}
-
-impl GateContext for Ctx {
-    fn cancelled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed)
-    }
-
-    fn stage(&self, text: String) {
-        let _ = self.tx.send(ReplayEvent::Stage(text));
-        (self.repaint)();
-    }
-}
 
 /// Which actions are played.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,26 +22,13 @@ pub enum ReplayActions {
 }
 
 /// A replay running (or done).
+#[derive(Debug)]
 pub struct ReplayRun {
-    rx: Receiver<ReplayEvent>,
-    cancel: Arc<AtomicBool>,
+    run: ArmRun<Replay>,
     /// The demonstration's store id.
     pub demonstration_id: i64,
     /// Which actions are played.
     pub actions: ReplayActions,
-    /// What it does now.
-    pub stage: String,
-    /// How it ended.
-    pub result: Option<Result<Replay, String>>,
-}
-
-impl std::fmt::Debug for ReplayRun {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ReplayRun")
-            .field("demonstration_id", &self.demonstration_id)
-            .field("stage", &self.stage)
-            .finish_non_exhaustive()
-    }
 }
 
 /// What a replay plays: the demonstration's poses and one action per transition.
@@ -119,62 +83,42 @@ impl ReplayRun {
         repaint: impl Fn() + Send + Sync + 'static,
     ) -> Result<Self> {
         let RecordedMotion { poses, actions, kind } = motion_of(demo, bench.arm.control_period_secs)?;
-        let (tx, rx) = channel();
-        let cancel = Arc::new(AtomicBool::new(false));
-        let ctx = Ctx {
-            tx,
-            cancel: Arc::clone(&cancel),
-            repaint: Arc::new(repaint),
-        };
         let id = demo.row.id;
-        std::thread::Builder::new()
-            .name("fabco-replay".into())
-            .spawn(move || {
-                let result = (|| -> Result<Replay> {
-                    ctx.stage(format!("opening the arm for demonstration {id}"));
-                    let mut arm = open_bench(&bench)?;
-                    let replay = if bench.robot.kind == RobotKind::Simulated {
-                        replay_on_arm(&mut arm, &poses, &actions, &mut Unattended)?
-                    } else {
-                        let mut gate = operator.gate(&ctx, format!("replay of demonstration {id}"));
-                        replay_on_arm(&mut arm, &poses, &actions, &mut gate)?
-                    };
-                    Ok(replay)
-                })();
-                let _ = ctx
-                    .tx
-                    .send(ReplayEvent::Done(result.map_err(|e| format!("{e:#}"))));
-                (ctx.repaint)();
+        let run = ArmRun::spawn("fabco-replay", repaint, move |ctx| {
+            ctx.stage(format!("opening the arm for demonstration {id}"));
+            let mut arm = open_bench(&bench)?;
+            Ok(if bench.robot.kind == RobotKind::Simulated {
+                replay_on_arm(&mut arm, &poses, &actions, &mut Unattended)?
+            } else {
+                let mut gate = operator.gate(ctx, format!("replay of demonstration {id}"));
+                replay_on_arm(&mut arm, &poses, &actions, &mut gate)?
             })
-            .context("starting the replay thread")?;
+        })?;
         Ok(Self {
-            rx,
-            cancel,
+            run,
             demonstration_id: id,
             actions: kind,
-            stage: "starting".into(),
-            result: None,
         })
     }
 
     /// Take what arrived.
     pub fn poll(&mut self) {
-        while let Ok(e) = self.rx.try_recv() {
-            match e {
-                ReplayEvent::Stage(s) => self.stage = s,
-                ReplayEvent::Done(r) => self.result = Some(r),
-            }
-        }
+        self.run.poll();
     }
 
     /// True until it ended.
     pub fn is_running(&self) -> bool {
-        self.result.is_none()
+        self.run.is_running()
     }
 
-    /// Ask it to end (at the operator's prompt or within a step).
+    /// Ask it to end.
     pub fn cancel(&self) {
-        self.cancel.store(true, Ordering::Relaxed);
+        self.run.cancel();
+    }
+
+    /// How it ended.
+    pub fn result(&self) -> Option<&Result<Replay, String>> {
+        self.run.result.as_ref()
     }
 
     /// One line for the window.
@@ -183,8 +127,8 @@ impl ReplayRun {
             ReplayActions::Idm => "the IDM's actions",
             ReplayActions::FiniteDifference => "the demonstrated velocity",
         };
-        match &self.result {
-            None => self.stage.clone(),
+        match &self.run.result {
+            None => self.run.stage.clone(),
             Some(Err(e)) => format!("replay of demonstration {} failed: {e}", self.demonstration_id),
             Some(Ok(r)) if r.stopped && r.tcp.len() <= 1 => {
                 format!("replay of demonstration {} not run", self.demonstration_id)
