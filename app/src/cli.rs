@@ -56,6 +56,9 @@ pub enum Command {
     /// server, backed by the simulated arm, until interrupted. A bench TOML with
     /// `[robot] kind = "ur5e"` and its ports drives it through the real driver.
     Twin(TwinArgs),
+    /// Export to the ecosystem: `model` writes an IDM, FDM or policy as safetensors in
+    /// PyTorch's layout with its metadata.
+    Export(ExportArgs),
     /// Connect to every part of the bench the configuration names (arm, motion capture,
     /// gripper, finger encoder), read for a while and report each; non-zero when one fails.
     CheckBench(CheckBenchArgs),
@@ -67,6 +70,32 @@ pub enum Command {
     /// between them (the durability test kills it mid-questionnaire).
     #[command(hide = true)]
     TlxSoak(TlxSoakArgs),
+}
+
+/// `fabco export`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// What to export.
+    #[command(subcommand)]
+    pub what: ExportWhat,
+}
+
+/// What `fabco export` writes.
+#[derive(clap::Subcommand, Debug)]
+pub enum ExportWhat {
+    /// A model (idm.bpk, fdm.bpk or policy.bpk, with its .json beside) as safetensors.
+    Model(ExportModelArgs),
+}
+
+/// `fabco export model`.
+#[derive(Args, Debug)]
+pub struct ExportModelArgs {
+    /// The model's record: `<dir>/idm.bpk`, `<dir>/fdm.bpk` or `<dir>/policy.bpk`.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The safetensors file to write.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// `fabco check-bench`.

@@ -330,3 +330,48 @@ fn smoke_study_writes_all_four_outputs() {
         "{transition}"
     );
 }
+
+#[test]
+fn export_model_writes_safetensors_with_its_metadata_and_refuses_other_files() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let models = support::smoke_models(dir.path());
+    for kind in ["idm", "fdm"] {
+        let record = models.join(format!("{kind}.bpk"));
+        let out = dir.path().join(format!("{kind}.safetensors"));
+        let text = fabco(
+            &[
+                "export",
+                "model",
+                "--model",
+                record.to_str().expect("utf8"),
+                "--out",
+                out.to_str().expect("utf8"),
+            ],
+            dir.path(),
+        );
+        assert!(text.contains("PyTorch layout"), "{text}");
+        let bytes = std::fs::read(&out).expect("written");
+        // The safetensors header: an 8-byte length, then JSON with the tensors and metadata.
+        let n = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes")) as usize;
+        let header = std::str::from_utf8(&bytes[8..8 + n]).expect("json header");
+        assert!(
+            header.contains("\"layers.0.weight\"") && header.contains("fabco.meta"),
+            "{header}"
+        );
+        assert!(header.contains(&format!("\"fabco.kind\":\"{kind}\"")), "{header}");
+    }
+    let out = support::fabco_command(dir.path())
+        .args([
+            "export",
+            "model",
+            "--model",
+            "robot.csv",
+            "--out",
+            "x.safetensors",
+        ])
+        .output()
+        .expect("run");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("metadata") || err.contains("idm.bpk"), "{err}");
+}

@@ -195,6 +195,11 @@ pub fn model_paths(dir: &Path, kind: DynamicsKind) -> (PathBuf, PathBuf) {
 }
 
 impl DynamicsModel {
+    /// The network (for export).
+    pub fn network(&self) -> &Mlp {
+        &self.net
+    }
+
     /// Train a model on the given split.
     pub fn train(
         kind: DynamicsKind,

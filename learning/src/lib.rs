@@ -10,6 +10,7 @@ pub mod data;
 pub mod dynamics;
 pub mod error;
 pub mod evaluate;
+pub mod export;
 pub mod feasibility;
 pub mod fused_adam;
 pub mod idm_input;

@@ -246,6 +246,11 @@ pub struct Policy {
 }
 
 impl Policy {
+    /// The network (for export).
+    pub fn network(&self) -> &Mlp {
+        &self.net
+    }
+
     /// Train on `data` (split by demonstration). `action_norm` is the IDM's action range.
     pub fn train(
         data: &PolicyData,

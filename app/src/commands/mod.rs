@@ -5,6 +5,7 @@ pub mod check_bench;
 pub mod collect;
 pub mod demo;
 pub mod eval_dynamics;
+pub mod export;
 pub mod render;
 pub mod report;
 pub mod store_soak;
