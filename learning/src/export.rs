@@ -18,7 +18,7 @@ pub const KIND_KEY: &str = "fabco.kind";
 pub const LAYOUT_KEY: &str = "fabco.layout";
 /// How to run the network from the tensors.
 pub const LAYOUT: &str = "y = x; for each i: y = y @ layers.{i}.weight.T + layers.{i}.bias, ReLU between layers; \
-sigmoid on the output when network.sigmoid_output; inputs and outputs normalised as in fabco.meta";
+sigmoid on the output when mlp.sigmoid_output; inputs and outputs normalised as in fabco.meta";
 
 /// Write `net` to `out` (written whole, then renamed).
 pub fn export_safetensors(net: &Mlp, kind: &str, meta_json: &str, out: &Path) -> LearningResult<()> {

@@ -31,8 +31,7 @@ fn the_exported_network_reproduces_the_rust_prediction() {
     let net = cfg.init(&cpu.device);
     let dir = tempfile::tempdir().expect("tmp");
     let out = dir.path().join("idm.safetensors");
-    let meta =
-        r#"{"network": {"input_dim": 12, "hidden": [16, 8], "output_dim": 6, "sigmoid_output": true}}"#;
+    let meta = r#"{"mlp": {"input_dim": 12, "hidden": [16, 8], "output_dim": 6, "sigmoid_output": true}}"#;
     export_safetensors(&net, "idm", meta, &out).expect("export");
     let bytes = std::fs::read(&out).expect("read");
     let (_, header) = SafeTensors::read_metadata(&bytes).expect("header");
