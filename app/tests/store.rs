@@ -271,3 +271,28 @@ fn an_accepted_attempt_without_steps_or_a_rejection_without_reason_is_refused() 
         "nothing half-written"
     );
 }
+
+/// Several processes (here threads with their own connections) opening a new store at the same
+/// moment: each migration is applied once, every open succeeds.
+#[test]
+fn concurrent_opens_of_a_new_store_all_succeed() {
+    for round in 0..20 {
+        let dir = tempfile::tempdir().expect("tmp");
+        let path = dir.path().join("new.sqlite3");
+        let barrier = std::sync::Arc::new(std::sync::Barrier::new(4));
+        let handles: Vec<_> = (0..4)
+            .map(|_| {
+                let (p, b) = (path.clone(), std::sync::Arc::clone(&barrier));
+                std::thread::spawn(move || {
+                    b.wait();
+                    Store::open(&p).map(|_| ())
+                })
+            })
+            .collect();
+        for h in handles {
+            h.join()
+                .expect("thread")
+                .unwrap_or_else(|e| panic!("round {round}: {e}"));
+        }
+    }
+}

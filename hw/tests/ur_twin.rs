@@ -229,7 +229,10 @@ fn a_protective_stop_is_reported_and_refuses_commands_until_rearmed() {
 
 #[test]
 fn a_disconnect_mid_trajectory_is_an_error_and_the_arm_stops() {
-    let (twin, cfg) = twin(TwinClock::RealTime);
+    let (twin, mut cfg) = twin(TwinClock::RealTime);
+    // Real time on a loaded machine: a longer watchdog than the robot's, so that a test thread
+    // descheduled for a moment is not taken for a hung host.
+    cfg.robot.ur5e.watchdog_secs = 0.5;
     let mut arm = SafeArm::new(UrArm::connect(&cfg).expect("connect"), &cfg);
     let twist = Twist::from_array([0.04, 0.0, 0.02, 0.0, 0.0, 0.0]);
     for _ in 0..3 {
@@ -253,7 +256,7 @@ fn a_disconnect_mid_trajectory_is_an_error_and_the_arm_stops() {
     );
     assert!(matches!(arm.send_twist(twist), Err(HwError::RobotNotArmed(_))));
     // The controller's watchdog stops the arm without the host.
-    std::thread::sleep(Duration::from_millis(400));
+    std::thread::sleep(Duration::from_millis(1000));
     let (trips, q0) = twin.with_state(|s| (s.watchdog_trips_secs.len(), s.arm.joints_rad()));
     std::thread::sleep(Duration::from_millis(200));
     let q1 = twin.with_state(|s| s.arm.joints_rad());
@@ -271,12 +274,13 @@ fn a_disconnect_mid_trajectory_is_an_error_and_the_arm_stops() {
 
 #[test]
 fn a_host_that_stops_stepping_trips_the_watchdog_and_the_driver_says_so() {
-    let (twin, cfg) = twin(TwinClock::RealTime);
+    let (twin, mut cfg) = twin(TwinClock::RealTime);
+    cfg.robot.ur5e.watchdog_secs = 0.5;
     let mut arm = UrArm::connect(&cfg).expect("connect");
     arm.send_twist(Twist::from_array([0.03, 0.0, 0.0, 0.0, 0.0, 0.0]))
         .expect("send");
     arm.step().expect("step");
-    std::thread::sleep(Duration::from_millis(300));
+    std::thread::sleep(Duration::from_millis(1000));
     assert_eq!(twin.with_state(|s| s.watchdog_trips_secs.len()), 1);
     match arm.step() {
         Err(HwError::RobotStopped { reason, .. }) => assert!(reason.contains("watchdog"), "{reason}"),

@@ -221,26 +221,29 @@ fn migrations() -> Vec<String> {
     vec![migration_1(), migration_2(), migration_3(), migration_4()]
 }
 
-/// Bring the store at `conn` to [`SCHEMA_VERSION`], one transaction per migration.
+/// Bring the store at `conn` to [`SCHEMA_VERSION`], one transaction per migration. The version
+/// is read inside each write transaction, so two processes opening a new store at once do not
+/// both apply the same migration (the second waits for the first, then sees it done).
 pub(crate) fn migrate(conn: &Connection, path: &str) -> StoreResult<()> {
     let err = |e| classify(path, e);
-    let current: i64 = conn
-        .query_row("PRAGMA user_version", [], |r| r.get(0))
-        .map_err(err)?;
     for (i, sql) in migrations().iter().enumerate() {
         let version = i as i64 + 1;
-        if version <= current {
-            continue;
-        }
-        conn.execute_batch(&format!(
-            "BEGIN IMMEDIATE;\n{sql}\nPRAGMA user_version = {version};\nCOMMIT;"
-        ))
-        .map_err(|e| {
+        conn.execute_batch("BEGIN IMMEDIATE").map_err(err)?;
+        let applied = conn
+            .query_row("PRAGMA user_version", [], |r| r.get::<_, i64>(0))
+            .map(|current| version <= current);
+        let result = match applied {
+            Ok(true) => conn.execute_batch("COMMIT"),
+            Ok(false) => conn
+                .execute_batch(&format!("{sql}\nPRAGMA user_version = {version};\nCOMMIT;"))
+                .inspect(|()| log::info!("store {path}: schema migrated to version {version}")),
+            Err(e) => Err(e),
+        };
+        result.map_err(|e| {
             // Leave no half-applied migration behind (a failed batch keeps its transaction).
             let _ = conn.execute_batch("ROLLBACK");
             err(e)
         })?;
-        log::info!("store {path}: schema migrated to version {version}");
     }
     Ok(())
 }
