@@ -288,12 +288,43 @@ impl UrArm {
         }
     }
 
+    /// Take the newest state waiting on the socket (after the host fell behind) and check it.
+    fn catch_up(&mut self) -> HwResult<()> {
+        if self.disarmed.is_some() {
+            return Ok(());
+        }
+        let Some(c) = self.rtde.as_mut() else {
+            return Ok(());
+        };
+        match c.newest_waiting_outputs() {
+            Ok(Some(v)) => {
+                let s = RobotState::from_values(&v)?;
+                self.latest = Some(s);
+                self.check(s)
+            }
+            Ok(None) => Ok(()),
+            Err(e) => {
+                if let Some(c) = self.rtde.take() {
+                    c.shutdown();
+                }
+                let reason = format!("connection lost: {e}");
+                self.disarm(reason.clone());
+                Err(HwError::RobotConnection(reason))
+            }
+        }
+    }
+
     /// One cycle while armed: stops of any kind disarm and are errors.
     fn exchange(&mut self, mode: i32, values: [f64; 6]) -> HwResult<RobotState> {
         if let Some(reason) = &self.disarmed {
             return Err(HwError::RobotNotArmed(reason.clone()));
         }
         let s = self.exchange_raw(mode, values)?;
+        self.check(s).map(|()| s)
+    }
+
+    /// A state that stops the arm disarms the driver and is an error.
+    fn check(&mut self, s: RobotState) -> HwResult<()> {
         let stopped = |reason: &str| HwError::RobotStopped {
             reason: reason.to_owned(),
             safety_mode: s.safety_mode,
@@ -320,7 +351,7 @@ impl UrArm {
                 self.disarm(e.to_string());
                 Err(e)
             }
-            None => Ok(s),
+            None => Ok(()),
         }
     }
 }
@@ -354,6 +385,7 @@ impl RobotArm for UrArm {
     }
 
     fn step(&mut self) -> HwResult<()> {
+        self.catch_up()?;
         let start = self
             .latest
             .map(|s| s.timestamp_secs)

@@ -1,6 +1,6 @@
 //! An RTDE client over TCP: version negotiation, recipes, start / pause, data packages.
 
-use std::io::{BufReader, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
 use std::time::Duration;
 
@@ -212,6 +212,42 @@ impl RtdeClient {
                 expected: "data package",
                 got: format!("{other:?}"),
             }),
+        }
+    }
+
+    /// Read every output package already waiting and return the newest (`None`: none was
+    /// waiting). A host that fell behind acts on the controller's present state, not on a
+    /// queue of old ones.
+    pub fn newest_waiting_outputs(&mut self) -> RtdeResult<Option<Vec<Value>>> {
+        let mut newest = None;
+        loop {
+            if self.reader.buffer().is_empty() {
+                self.writer
+                    .set_nonblocking(true)
+                    .map_err(io("polling the socket"))?;
+                let filled = self.reader.fill_buf().map(|b| b.len());
+                self.writer
+                    .set_nonblocking(false)
+                    .map_err(io("polling the socket"))?;
+                match filled {
+                    Ok(0) => {
+                        return Err(RtdeError::Io {
+                            context: "reading",
+                            source: std::io::Error::from(std::io::ErrorKind::UnexpectedEof),
+                        });
+                    }
+                    Ok(_) => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => return Ok(newest),
+                    Err(e) => {
+                        return Err(RtdeError::Io {
+                            context: "reading",
+                            source: e,
+                        });
+                    }
+                }
+            }
+            // A frame has begun: the rest follows at once.
+            newest = Some(self.receive_outputs()?);
         }
     }
 
