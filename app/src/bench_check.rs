@@ -8,11 +8,11 @@ use anyhow::Result;
 use fabco_hw::encoder::FingerEncoder;
 use fabco_hw::gripper::{Gripper, RhP12Rn};
 use fabco_hw::natnet::NatNetClient;
-use fabco_hw::{BenchConfig, PoseTracker, RobotArm, RobotKind, open_bench};
+use fabco_hw::{BenchConfig, PoseTracker, RobotArm, open_bench};
 
 /// The arm the bench names: its name, TCP and (UR5e) modes.
 pub fn arm(bench: &BenchConfig) -> Result<String> {
-    let arm = open_bench(bench)?;
+    let mut arm = open_bench(bench)?;
     let pose = arm.tcp_pose()?;
     let p = pose.position_m * 1000.0;
     let mut line = format!(
@@ -22,16 +22,11 @@ pub fn arm(bench: &BenchConfig) -> Result<String> {
         p.y,
         p.z
     );
-    if bench.robot.kind == RobotKind::Ur5e {
-        let mut arm = arm;
-        if let Some(ur) = arm.inner_mut().ur()
-            && let Some(s) = ur.robot_state()
-        {
-            line.push_str(&format!(
-                ", robot mode {}, safety mode {}",
-                s.robot_mode, s.safety_mode
-            ));
-        }
+    if let Some(s) = arm.inner_mut().ur().and_then(|ur| ur.robot_state()) {
+        line.push_str(&format!(
+            ", robot mode {}, safety mode {}",
+            s.robot_mode, s.safety_mode
+        ));
     }
     Ok(line)
 }

@@ -85,37 +85,14 @@ pub fn evaluate_policy_observed(
     let scene = TaskScene::new(bench);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let noise = PoseNoise::new(&bench.mocap)?;
-    let observe = |tcp: &Pose, start: &TaskStart, rng: &mut rand::rngs::StdRng| {
-        noise.apply(&scene.pipette_pose(tcp, &start.grasp), rng)
-    };
-    struct Trial {
-        arm: fabco_hw::SafeArm<fabco_hw::SimArm>,
-        monitor: fabco_hw::InsertionMonitor,
-        rollout: Rollout,
-        done: bool,
-    }
     let mut trials = Vec::with_capacity(starts.len());
     for (i, start) in starts.iter().enumerate() {
         let mut arm = sim_bench(bench)?;
-        arm.move_to(&start.pose)?;
-        let tcp = arm.tcp_pose()?;
-        let pipette = observe(&tcp, start, &mut rng);
-        trials.push(Trial {
-            arm,
-            monitor: scene.monitor(),
-            rollout: Rollout {
-                trial: i,
-                tcp: vec![tcp.to_pose6()],
-                pipette: vec![pipette.to_pose6()],
-                requested: Vec::new(),
-                sent: Vec::new(),
-                outcome: Outcome::Timeout { max_depth_m: 0.0 },
-            },
-            done: false,
-        });
+        let trial = Trial::begin(&mut arm, i, start, &scene, &noise, &mut rng)?;
+        trials.push((arm, trial));
     }
     for step in 0..bench.task.episode_steps {
-        let active: Vec<usize> = (0..trials.len()).filter(|&i| !trials[i].done).collect();
+        let active: Vec<usize> = (0..trials.len()).filter(|&i| !trials[i].1.done).collect();
         on_step(EvalProgress {
             trials_done: trials.len() - active.len(),
             trials: trials.len(),
@@ -125,58 +102,107 @@ pub fn evaluate_policy_observed(
         if active.is_empty() {
             break;
         }
-        let states: Vec<[f64; STATE_DIM]> = active
-            .iter()
-            .map(|&i| {
-                let r = &trials[i].rollout;
-                let mut s = [0.0; STATE_DIM];
-                s[..6].copy_from_slice(r.tcp.last().expect("has the start"));
-                s[6..].copy_from_slice(r.pipette.last().expect("has the start"));
-                s
-            })
-            .collect();
+        let states: Vec<[f64; STATE_DIM]> = active.iter().map(|&i| trials[i].1.state()).collect();
         let actions = policy.act(&states)?;
         for (&i, a) in active.iter().zip(&actions) {
-            let t = &mut trials[i];
-            t.rollout.requested.push(*a);
-            let sent = match t.arm.send_twist(Twist::from_array(*a)) {
-                Ok(s) => s,
-                Err(e) => {
-                    // The safety layer stopped the arm (a non-finite command): a failed trial
-                    // with its own reason.
-                    log::warn!("trial {i}: {e}");
-                    t.rollout.outcome = Outcome::SafetyStop {
-                        step: t.rollout.sent.len(),
-                    };
-                    t.done = true;
-                    continue;
-                }
-            };
-            t.rollout.sent.push(sent.to_array());
-            t.arm.step()?;
-            let tcp = t.arm.tcp_pose()?;
-            let pipette = observe(&tcp, &starts[i], &mut rng);
-            t.rollout.tcp.push(tcp.to_pose6());
-            t.rollout.pipette.push(pipette.to_pose6());
-            // The success test uses the true pipette pose, not the observed one.
-            let truth = scene.pipette_pose(&tcp, &starts[i].grasp);
-            if let Some(o) = t.monitor.update(&truth) {
-                t.rollout.outcome = o.clone();
-                t.done = true;
-                t.arm.stop()?;
+            let (arm, trial) = &mut trials[i];
+            trial.advance(arm, *a, &starts[i], &scene, &noise, &mut rng)?;
+        }
+    }
+    Ok(trials.into_iter().map(|(_, t)| t.finish()).collect())
+}
+
+/// One rollout under way: what it recorded so far, and the monitor that decides it.
+struct Trial {
+    rollout: Rollout,
+    monitor: fabco_hw::InsertionMonitor,
+    done: bool,
+}
+
+impl Trial {
+    /// Move the arm to `start` and take the first observation.
+    fn begin(
+        arm: &mut impl RobotArm,
+        trial: usize,
+        start: &TaskStart,
+        scene: &TaskScene,
+        noise: &PoseNoise,
+        rng: &mut rand::rngs::StdRng,
+    ) -> LearningResult<Self> {
+        arm.move_to(&start.pose)?;
+        let tcp = arm.tcp_pose()?;
+        let pipette = noise.apply(&scene.pipette_pose(&tcp, &start.grasp), rng);
+        Ok(Self {
+            rollout: Rollout {
+                trial,
+                tcp: vec![tcp.to_pose6()],
+                pipette: vec![pipette.to_pose6()],
+                requested: Vec::new(),
+                sent: Vec::new(),
+                outcome: Outcome::Timeout { max_depth_m: 0.0 },
+            },
+            monitor: scene.monitor(),
+            done: false,
+        })
+    }
+
+    /// The policy's input: the newest TCP and observed pipette poses.
+    fn state(&self) -> [f64; STATE_DIM] {
+        let mut s = [0.0; STATE_DIM];
+        s[..6].copy_from_slice(self.rollout.tcp.last().expect("has the start"));
+        s[6..].copy_from_slice(self.rollout.pipette.last().expect("has the start"));
+        s
+    }
+
+    /// One control step with `action`. A non-finite command (the safety layer stops the arm)
+    /// ends the trial with its own reason; an outcome of the monitor ends it and stops the arm.
+    fn advance(
+        &mut self,
+        arm: &mut impl RobotArm,
+        action: [f64; 6],
+        start: &TaskStart,
+        scene: &TaskScene,
+        noise: &PoseNoise,
+        rng: &mut rand::rngs::StdRng,
+    ) -> LearningResult<()> {
+        let r = &mut self.rollout;
+        r.requested.push(action);
+        let sent = match arm.send_twist(Twist::from_array(action)) {
+            Ok(s) => s,
+            Err(e @ fabco_hw::HwError::NonFinite { .. }) => {
+                log::warn!("trial {}: {e}", r.trial);
+                r.outcome = Outcome::SafetyStop { step: r.sent.len() };
+                self.done = true;
+                return Ok(());
             }
+            Err(e) => return Err(e.into()),
+        };
+        r.sent.push(sent.to_array());
+        arm.step()?;
+        let tcp = arm.tcp_pose()?;
+        // The success test uses the true pipette pose, not the observed one.
+        let truth = scene.pipette_pose(&tcp, &start.grasp);
+        r.tcp.push(tcp.to_pose6());
+        r.pipette.push(noise.apply(&truth, rng).to_pose6());
+        if let Some(o) = self.monitor.update(&truth) {
+            r.outcome = o.clone();
+            self.done = true;
+            arm.stop()?;
         }
+        Ok(())
     }
-    for t in &mut trials {
-        if !t.done
-            && let Some(o) = t.monitor.outcome()
+
+    /// The rollout: a trial still running at the end takes the monitor's verdict.
+    fn finish(mut self) -> Rollout {
+        if !self.done
+            && let Some(o) = self.monitor.outcome()
         {
-            t.rollout.outcome = o.clone();
+            self.rollout.outcome = o.clone();
         }
-        fabco_hw::unwrap_angles(&mut t.rollout.tcp);
-        fabco_hw::unwrap_angles(&mut t.rollout.pipette);
+        fabco_hw::unwrap_angles(&mut self.rollout.tcp);
+        fabco_hw::unwrap_angles(&mut self.rollout.pipette);
+        self.rollout
     }
-    Ok(trials.into_iter().map(|t| t.rollout).collect())
 }
 
 /// The operator of a real arm: confirms each trial before it starts, may stop one at any time.
@@ -221,20 +247,7 @@ pub fn evaluate_policy_on_arm<A: RobotArm>(
         if !gate.confirm(i, starts.len(), start) {
             break;
         }
-        arm.move_to(&start.pose)?;
-        let tcp = arm.tcp_pose()?;
-        let observe = |tcp: &Pose, rng: &mut rand::rngs::StdRng| {
-            noise.apply(&scene.pipette_pose(tcp, &start.grasp), rng)
-        };
-        let mut rollout = Rollout {
-            trial: i,
-            tcp: vec![tcp.to_pose6()],
-            pipette: vec![observe(&tcp, &mut rng).to_pose6()],
-            requested: Vec::new(),
-            sent: Vec::new(),
-            outcome: Outcome::Timeout { max_depth_m: 0.0 },
-        };
-        let mut monitor = scene.monitor();
+        let mut trial = Trial::begin(arm, i, start, &scene, &noise, &mut rng)?;
         let mut stopped = false;
         for step in 0..bench.task.episode_steps {
             on_step(EvalProgress {
@@ -245,43 +258,19 @@ pub fn evaluate_policy_on_arm<A: RobotArm>(
             });
             if gate.stop_requested() {
                 arm.stop()?;
-                rollout.outcome = Outcome::SafetyStop { step };
+                trial.rollout.outcome = Outcome::SafetyStop { step };
+                trial.done = true;
                 stopped = true;
                 break;
             }
-            let mut state = [0.0; STATE_DIM];
-            state[..6].copy_from_slice(rollout.tcp.last().expect("has the start"));
-            state[6..].copy_from_slice(rollout.pipette.last().expect("has the start"));
-            let action = policy.act(&[state])?[0];
-            rollout.requested.push(action);
-            let sent = match arm.send_twist(Twist::from_array(action)) {
-                Ok(s) => s,
-                Err(fabco_hw::HwError::NonFinite { .. }) => {
-                    rollout.outcome = Outcome::SafetyStop { step };
-                    break;
-                }
-                Err(e) => return Err(e.into()),
-            };
-            rollout.sent.push(sent.to_array());
-            arm.step()?;
-            let tcp = arm.tcp_pose()?;
-            rollout.tcp.push(tcp.to_pose6());
-            rollout.pipette.push(observe(&tcp, &mut rng).to_pose6());
-            if let Some(o) = monitor.update(&scene.pipette_pose(&tcp, &start.grasp)) {
-                rollout.outcome = o.clone();
-                arm.stop()?;
+            let action = policy.act(&[trial.state()])?[0];
+            trial.advance(arm, action, start, &scene, &noise, &mut rng)?;
+            if trial.done {
                 break;
             }
         }
-        if matches!(rollout.outcome, Outcome::Timeout { .. })
-            && let Some(o) = monitor.outcome()
-        {
-            rollout.outcome = o.clone();
-        }
         arm.stop()?;
-        fabco_hw::unwrap_angles(&mut rollout.tcp);
-        fabco_hw::unwrap_angles(&mut rollout.pipette);
-        rollouts.push(rollout);
+        rollouts.push(trial.finish());
         if stopped {
             break;
         }

@@ -249,6 +249,16 @@ impl UrArm {
         self.start_program()
     }
 
+    /// The socket failed: close it, disarm, and say so.
+    fn lose_connection(&mut self, e: &dyn std::fmt::Display) -> HwError {
+        if let Some(c) = self.rtde.take() {
+            c.shutdown();
+        }
+        let reason = format!("connection lost: {e}");
+        self.disarm(reason.clone());
+        HwError::RobotConnection(reason)
+    }
+
     fn disarm(&mut self, reason: String) {
         log::warn!("{}: {reason}", self.name);
         self.disarmed = Some(reason);
@@ -277,14 +287,7 @@ impl UrArm {
                 self.latest = Some(s);
                 Ok(s)
             }
-            Err(e) => {
-                if let Some(c) = self.rtde.take() {
-                    c.shutdown();
-                }
-                let reason = format!("connection lost: {e}");
-                self.disarm(reason.clone());
-                Err(HwError::RobotConnection(reason))
-            }
+            Err(e) => Err(self.lose_connection(&e)),
         }
     }
 
@@ -303,14 +306,7 @@ impl UrArm {
                 self.check(s)
             }
             Ok(None) => Ok(()),
-            Err(e) => {
-                if let Some(c) = self.rtde.take() {
-                    c.shutdown();
-                }
-                let reason = format!("connection lost: {e}");
-                self.disarm(reason.clone());
-                Err(HwError::RobotConnection(reason))
-            }
+            Err(e) => Err(self.lose_connection(&e)),
         }
     }
 

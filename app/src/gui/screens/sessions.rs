@@ -29,6 +29,11 @@ impl Screen for SessionsScreen {
                 return None;
             }
         };
+        // Each session's attempts, read once a frame for the table and the replay picker.
+        let attempts: Vec<Vec<crate::store::DemonstrationRow>> = sessions
+            .iter()
+            .map(|s| state.store.demonstrations(s.id).unwrap_or_default())
+            .collect();
         if sessions.is_empty() {
             ui.label("No sessions yet: start one in Setup.");
         }
@@ -49,11 +54,10 @@ impl Screen for SessionsScreen {
                     ui.label(egui::RichText::new(h).strong());
                 }
                 ui.end_row();
-                for s in &sessions {
+                for (s, demos) in sessions.iter().zip(&attempts) {
                     let Some(p) = participants.iter().find(|p| p.id == s.participant_id) else {
                         continue;
                     };
-                    let demos = state.store.demonstrations(s.id).unwrap_or_default();
                     let accepted: Vec<_> = demos
                         .iter()
                         .filter(|d| d.status == AttemptStatus::Accepted)
@@ -92,7 +96,7 @@ impl Screen for SessionsScreen {
                 }
             });
         ui.separator();
-        self.replay_ui(ui, state, &sessions, &participants);
+        self.replay_ui(ui, state, &sessions, &attempts, &participants);
         if let Some(request) = tlx {
             state.tlx_request = Some(request);
             return Some(ScreenId::Questionnaire);
@@ -119,15 +123,16 @@ impl SessionsScreen {
         ui: &mut egui::Ui,
         state: &mut AppState,
         sessions: &[crate::store::SessionRow],
+        attempts: &[Vec<crate::store::DemonstrationRow>],
         participants: &[crate::store::ParticipantRow],
     ) {
         ui.heading("Replay a demonstration on the arm");
         let mut choices: Vec<(i64, String)> = Vec::new();
-        for s in sessions {
+        for (s, demos) in sessions.iter().zip(attempts) {
             let Some(p) = participants.iter().find(|p| p.id == s.participant_id) else {
                 continue;
             };
-            for d in state.store.demonstrations(s.id).unwrap_or_default() {
+            for d in demos {
                 if let (AttemptStatus::Accepted, Some(i)) = (d.status, d.accepted_index) {
                     choices.push((d.id, format!("{} {} #{i}", p.code, s.condition.label())));
                 }
