@@ -81,6 +81,16 @@ impl Default for TwinOptions {
     }
 }
 
+impl TwinOptions {
+    /// Loopback, free ports, the real-time clock (what a benchmark of timing needs).
+    pub fn default_real_time() -> Self {
+        Self {
+            clock: TwinClock::RealTime,
+            ..Self::default()
+        }
+    }
+}
+
 /// The addresses the twin listens on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TwinAddresses {
