@@ -56,9 +56,13 @@ pub enum Command {
     /// server, backed by the simulated arm, until interrupted. A bench TOML with
     /// `[robot] kind = "ur5e"` and its ports drives it through the real driver.
     Twin(TwinArgs),
-    /// Export to the ecosystem: `model` writes an IDM, FDM or policy as safetensors in
-    /// PyTorch's layout with its metadata.
+    /// Export to the ecosystem: `lerobot` writes the store's demonstrations as a LeRobot v3
+    /// dataset with per-frame feasibility; `model` writes an IDM, FDM or policy as safetensors
+    /// in PyTorch's layout with its metadata.
     Export(ExportArgs),
+    /// Import from the ecosystem: `lerobot` reads a LeRobot v3 dataset into the store (the
+    /// global --store), keeping its w or scoring it with the given IDM/FDM.
+    Import(ImportArgs),
     /// Connect to every part of the bench the configuration names (arm, motion capture,
     /// gripper, finger encoder), read for a while and report each; non-zero when one fails.
     CheckBench(CheckBenchArgs),
@@ -85,6 +89,72 @@ pub struct ExportArgs {
 pub enum ExportWhat {
     /// A model (idm.bpk, fdm.bpk or policy.bpk, with its .json beside) as safetensors.
     Model(ExportModelArgs),
+    /// The store's demonstrations (the global --store) as a LeRobot v3 dataset: one episode per
+    /// accepted or redone demonstration, one frame per control step with the 12-D state, the
+    /// IDM's action, w, the per-axis residual and the tracking flag.
+    Lerobot(ExportLerobotArgs),
+}
+
+/// `fabco export lerobot`.
+#[derive(Args, Debug)]
+pub struct ExportLerobotArgs {
+    /// The dataset folder to create (must not exist, or be empty).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Only these participants (codes; repeat for several). Default: all.
+    #[arg(long = "participant")]
+    pub participants: Vec<String>,
+    /// Only this condition.
+    #[arg(long, value_enum)]
+    pub condition: Option<ConditionArg>,
+    /// Leave out the demonstrations the demonstrator chose to redo.
+    #[arg(long)]
+    pub accepted_only: bool,
+}
+
+/// A study condition on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ConditionArg {
+    /// Feasibility shown after each demonstration.
+    WithFeedback,
+    /// No feasibility shown.
+    WithoutFeedback,
+}
+
+/// `fabco import`.
+#[derive(Args, Debug)]
+pub struct ImportArgs {
+    /// What to import.
+    #[command(subcommand)]
+    pub what: ImportWhat,
+}
+
+/// What `fabco import` reads.
+#[derive(clap::Subcommand, Debug)]
+pub enum ImportWhat {
+    /// A LeRobot v3 dataset folder (ours, or any with a 12-D observation.state: interface pose
+    /// then pipette pose).
+    Lerobot(ImportLerobotArgs),
+}
+
+/// `fabco import lerobot`.
+#[derive(Args, Debug)]
+pub struct ImportLerobotArgs {
+    /// The dataset folder.
+    pub dir: PathBuf,
+    /// Put this in front of every participant code (e.g. "lab2-").
+    #[arg(long, default_value = "")]
+    pub code_prefix: String,
+    /// Participant code for episodes that carry none (datasets recorded elsewhere).
+    #[arg(long, default_value = "imported")]
+    pub participant: String,
+    /// Score every episode with the IDM/FDM in this folder (idm.bpk, fdm.bpk) instead of
+    /// keeping the dataset's w (needed when it has none).
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// sigma_w for that scoring.
+    #[arg(long, default_value_t = fabco_learning::FeasibilitySettings::default().sigma_w)]
+    pub sigma_w: f64,
 }
 
 /// `fabco export model`.
@@ -96,6 +166,10 @@ pub struct ExportModelArgs {
     /// The safetensors file to write.
     #[arg(long)]
     pub out: PathBuf,
+    /// Also write the network's outputs on fixed inputs to this JSON file (`inputs`, `rows`,
+    /// `outputs`, normalised units), to check a reader against.
+    #[arg(long)]
+    pub probe: Option<PathBuf>,
 }
 
 /// `fabco check-bench`.

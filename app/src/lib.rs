@@ -12,6 +12,7 @@ pub mod dynamics_models;
 pub mod feedback_scene;
 pub mod figure_font;
 pub mod gui;
+pub mod lerobot;
 pub mod operator_gate;
 pub mod path_file;
 pub mod results;

@@ -375,3 +375,107 @@ fn export_model_writes_safetensors_with_its_metadata_and_refuses_other_files() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("metadata") || err.contains("idm.bpk"), "{err}");
 }
+
+#[test]
+fn a_smoke_study_goes_out_as_a_lerobot_dataset_and_comes_back_rescored() {
+    let dir = tempfile::tempdir().expect("tmp");
+    fabco(
+        &[
+            "study",
+            "--preset",
+            "smoke",
+            "--seed",
+            "2",
+            "--out",
+            "study",
+            "--write-store",
+            "--store",
+            "s.sqlite3",
+        ],
+        dir.path(),
+    );
+    let out = fabco(
+        &["--store", "s.sqlite3", "export", "lerobot", "--out", "ds"],
+        dir.path(),
+    );
+    // 4 participants x 2 conditions x 6 demonstrations.
+    assert!(out.contains("48 episodes"), "{out}");
+    let out = fabco(
+        &[
+            "--store",
+            "s.sqlite3",
+            "export",
+            "lerobot",
+            "--out",
+            "p1",
+            "--participant",
+            "smoke-seed2-P1",
+            "--condition",
+            "with-feedback",
+        ],
+        dir.path(),
+    );
+    assert!(out.contains("6 episodes"), "{out}");
+    // Back into a new store with the dataset's w, and into another scored by the study's models.
+    let out = fabco(
+        &["--store", "back.sqlite3", "import", "lerobot", "ds"],
+        dir.path(),
+    );
+    assert!(
+        out.contains("imported 48 episodes") && out.contains("4 participants, 8 sessions, 48 accepted"),
+        "{out}"
+    );
+    let out = fabco(
+        &[
+            "--store",
+            "rescored.sqlite3",
+            "import",
+            "lerobot",
+            "ds",
+            "--models",
+            "study/dynamics",
+            "--code-prefix",
+            "lab2-",
+        ],
+        dir.path(),
+    );
+    assert!(out.contains("scored with the given IDM/FDM"), "{out}");
+    let w = |store: &str, code: &str| -> Vec<f64> {
+        let s = fabco::store::Store::open(&dir.path().join(store)).expect("open");
+        let p = s.participant_by_code(code).expect("query").expect(code);
+        s.accepted_demonstrations(p.id)
+            .expect("demos")
+            .iter()
+            .flat_map(|(_, d)| s.load_demonstration(d.id).expect("load").steps)
+            .map(|st| st.w.expect("w"))
+            .collect()
+    };
+    let (original, back, rescored) = (
+        w("s.sqlite3", "smoke-seed2-P1"),
+        w("back.sqlite3", "smoke-seed2-P1"),
+        w("rescored.sqlite3", "lab2-smoke-seed2-P1"),
+    );
+    assert_eq!(original.len(), back.len());
+    assert!(
+        original
+            .iter()
+            .zip(&back)
+            .all(|(a, b)| (*a as f32).to_bits() == (*b as f32).to_bits())
+    );
+    // The same models score the float32-rounded poses: the same w up to that rounding.
+    let worst = original
+        .iter()
+        .zip(&rescored)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "rescored w differs by {worst}");
+    // A folder that is not a dataset is a clear error, and the store stays as it was.
+    std::fs::create_dir_all(dir.path().join("empty")).expect("mkdir");
+    let out = support::fabco_command(dir.path())
+        .args(["--store", "back.sqlite3", "import", "lerobot", "empty"])
+        .output()
+        .expect("run");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("meta/info.json"));
+    assert_eq!(w("back.sqlite3", "smoke-seed2-P1").len(), back.len());
+}

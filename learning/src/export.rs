@@ -6,6 +6,8 @@
 use std::path::Path;
 
 use burn::store::{BurnToPyTorchAdapter, ModuleSnapshot, SafetensorsStore};
+use burn::tensor::{Device, Tensor, TensorData};
+use serde::Serialize;
 
 use crate::error::{LearningError, LearningResult};
 use crate::mlp::Mlp;
@@ -34,4 +36,39 @@ pub fn export_safetensors(net: &Mlp, kind: &str, meta_json: &str, out: &Path) ->
         reason: format!("writing safetensors: {e}"),
     })?;
     std::fs::rename(&partial, out).map_err(crate::error::io_err(out))
+}
+
+/// A network's outputs on fixed inputs, to check a reader of the exported file against.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Probe {
+    /// Rows of input.
+    pub rows: usize,
+    /// The inputs, `rows x input_dim`, row after row, in the normalised units the network takes.
+    pub inputs: Vec<f32>,
+    /// The network's outputs, `rows x output_dim`, row after row.
+    pub outputs: Vec<f32>,
+}
+
+/// Run `net` on `rows` fixed inputs spread over [0, 1] (the normalised range).
+pub fn probe(net: &Mlp, rows: usize, device: &Device) -> LearningResult<Probe> {
+    let width = net.input_dim();
+    let inputs: Vec<f32> = (0..rows * width)
+        .map(|k| ((k * 37 % 101) as f32) / 100.0)
+        .collect();
+    let outputs = net
+        .forward(Tensor::<2>::from_data(
+            TensorData::new(inputs.clone(), [rows, width]),
+            device,
+        ))
+        .into_data()
+        .try_into_vec::<f32>()
+        .map_err(|e| LearningError::Model {
+            path: "probe".into(),
+            reason: format!("reading the outputs: {e:?}"),
+        })?;
+    Ok(Probe {
+        rows,
+        inputs,
+        outputs,
+    })
 }

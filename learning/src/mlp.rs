@@ -53,6 +53,11 @@ pub struct Mlp {
 }
 
 impl Mlp {
+    /// Width of the input.
+    pub fn input_dim(&self) -> usize {
+        self.layers.first().map_or(0, |l| l.weight.dims()[0])
+    }
+
     /// Forward pass on a `[batch, input_dim]` tensor.
     pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
         let last = self.layers.len().saturating_sub(1);

@@ -452,6 +452,38 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
     assert_eq!(table.cells.len(), 4);
     snapshot(&mut h, "app_results_table1");
     evaluate_on_the_ur_twin(&mut h, &store);
+    export_the_demonstrations_as_a_lerobot_dataset(&mut h, &store);
+}
+
+/// The Results screen's LeRobot button writes the store's demonstrations as a dataset into a
+/// new folder inside the export folder, each time a new one.
+fn export_the_demonstrations_as_a_lerobot_dataset(h: &mut Harness<'static, FabcoApp>, store: &Store) {
+    let out = store.path().with_file_name("report");
+    h.state_mut().show_screen(ScreenId::Results);
+    h.run_steps(3);
+    let field = h.get_by_role(egui::accesskit::Role::TextInput);
+    field.focus();
+    h.run_steps(2);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::A);
+    h.get_by_role(egui::accesskit::Role::TextInput)
+        .type_text(&out.display().to_string());
+    h.run_steps(2);
+    for folder in ["lerobot", "lerobot-2"] {
+        h.get_by_label("Export demonstrations (LeRobot v3)").click();
+        h.run_steps(3);
+        let dataset = fabco::lerobot::import::read_dataset(&out.join(folder)).expect("a dataset");
+        let accepted = store
+            .all_demonstrations()
+            .expect("demos")
+            .iter()
+            .filter(|d| d.status != fabco::store::AttemptStatus::Rejected)
+            .count();
+        assert_eq!(
+            dataset.episodes.len(),
+            accepted,
+            "{folder}: one episode per accepted or redone demonstration"
+        );
+    }
 }
 
 /// The Setup screen's bench selector points the app at a UR5e twin and checks the connection;

@@ -6,6 +6,7 @@ pub mod collect;
 pub mod demo;
 pub mod eval_dynamics;
 pub mod export;
+pub mod import;
 pub mod render;
 pub mod report;
 pub mod store_soak;

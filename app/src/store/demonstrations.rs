@@ -152,6 +152,14 @@ pub struct DemonstrationRow {
     pub steps: usize,
     /// The transform from Motive's frame that mapped its poses (real motion capture only).
     pub base_from_mocap: Option<fabco_hw::calibration::BaseFromMocap>,
+    /// Control period of the resampled steps, s (absent when tracking rejected it).
+    pub control_period_s: Option<f64>,
+    /// sigma_w of the feasibility that scored it.
+    pub sigma_w: Option<f64>,
+    /// Residual norm of that feasibility ("l1" or "l2").
+    pub residual_norm: Option<String>,
+    /// The insertion monitor's verdict.
+    pub insertion_outcome: Option<String>,
 }
 
 /// One resampled step as stored.
@@ -320,7 +328,8 @@ impl Store {
                         d.idm_model_id, d.fdm_model_id,
                         (SELECT count(*) FROM tracker_frames f WHERE f.demonstration_id = d.id),
                         (SELECT count(*) FROM demonstration_steps s WHERE s.demonstration_id = d.id),
-                        d.base_from_mocap_json
+                        d.base_from_mocap_json, d.control_period_s, d.sigma_w, d.residual_norm,
+                        d.insertion_outcome
                  FROM demonstrations d WHERE d.session_id = ?1 ORDER BY d.attempt",
             )
             .map_err(|e| self.err(e))?;
@@ -359,6 +368,10 @@ impl Store {
                         })
                     })
                     .transpose()?,
+                control_period_s: r.get(15)?,
+                sigma_w: r.get(16)?,
+                residual_norm: r.get(17)?,
+                insertion_outcome: r.get(18)?,
             })
         })
         .map_err(|e| self.err(e))?
@@ -445,7 +458,7 @@ impl Store {
                     time_s: f(0)?,
                     interface: six(1)?,
                     pipette: six(7)?,
-                    gripper_opening_m: f(13)?,
+                    gripper_opening_m: r.get::<_, Option<f64>>(13)?.unwrap_or(f64::NAN),
                     tracked: r.get(14)?,
                     w: r.get(15)?,
                     valid: r.get(16)?,

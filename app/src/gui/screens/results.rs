@@ -7,6 +7,7 @@
 
 use super::{Screen, ScreenId};
 use crate::gui::state::AppState;
+use crate::lerobot::export::{ExportFilter, export_dataset};
 use crate::results::figures::{TransitionPoint, transition};
 use crate::results::{
     FeasibilityRow, TableOne, failures_text, feasibility_rows, success_text, table_one, write_study_tables,
@@ -146,6 +147,7 @@ impl ResultsScreen {
             .map(|c| c.questionnaires.clone())
             .unwrap_or_default();
         let mut export = false;
+        let mut dataset = false;
         ui.horizontal(|ui| {
             if self.export_dir.is_empty() {
                 self.export_dir = "runs/report".into();
@@ -153,7 +155,26 @@ impl ResultsScreen {
             ui.label("Export to");
             ui.text_edit_singleline(&mut self.export_dir);
             export = ui.button("Export (Markdown, PNG, CSV)").clicked();
+            dataset = ui
+                .button("Export demonstrations (LeRobot v3)")
+                .on_hover_text("every accepted and redone demonstration as a LeRobot dataset with per-frame feasibility, in a new folder lerobot[-N] inside the export folder")
+                .clicked();
         });
+        if dataset {
+            let dir = next_free(&std::path::Path::new(&self.export_dir).join("lerobot"));
+            match export_dataset(&state.store, &ExportFilter::default(), &dir) {
+                Ok(s) => state.notify(
+                    false,
+                    format!(
+                        "wrote {} (LeRobot v3.0): {} episodes, {} frames",
+                        s.dir.display(),
+                        s.episodes,
+                        s.frames
+                    ),
+                ),
+                Err(e) => state.notify(true, e.to_string()),
+            }
+        }
         if export {
             let dir = std::path::Path::new(&self.export_dir);
             let written =
@@ -180,6 +201,20 @@ impl ResultsScreen {
             }
         }
     }
+}
+
+/// `base`, or `base-2`, `base-3`, ... : the first that does not exist.
+fn next_free(base: &std::path::Path) -> std::path::PathBuf {
+    (1..)
+        .map(|k| {
+            if k == 1 {
+                base.to_path_buf()
+            } else {
+                std::path::PathBuf::from(format!("{}-{k}", base.display()))
+            }
+        })
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| base.to_path_buf())
 }
 
 fn table_one_ui(ui: &mut egui::Ui, t: Option<&TableOne>) {
