@@ -170,6 +170,17 @@ impl FabcoApp {
 }
 
 impl eframe::App for FabcoApp {
+    /// The panel colour in the real window, so the form screens' central panel need not fill
+    /// the whole window again: on a software rasteriser (lavapipe) one full-window fill costs
+    /// about 25 ms a frame at 1280x720, a clear almost nothing.
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        if self.state.window_clears_background {
+            visuals.panel_fill.to_normalized_gamma_f32()
+        } else {
+            egui::Color32::from_rgba_unmultiplied(12, 12, 12, 180).to_normalized_gamma_f32()
+        }
+    }
+
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
         // The training job's events are taken every frame, whatever the screen, so a job never
         // waits on a full channel and its models are selected when it finishes.
@@ -239,14 +250,20 @@ impl eframe::App for FabcoApp {
     }
 }
 
-/// A form screen on a central panel (the root ui has no background of its own).
+/// A form screen on a central panel (the root ui has no background of its own). Where the
+/// window already cleared to the panel colour the panel paints no fill of its own.
 fn form_screen(
     ui: &mut egui::Ui,
     frame: &eframe::Frame,
     screen: &mut dyn Screen,
     state: &mut AppState,
 ) -> Option<ScreenId> {
+    let mut panel = egui::Frame::central_panel(ui.style());
+    if state.window_clears_background {
+        panel = panel.fill(egui::Color32::TRANSPARENT);
+    }
     egui::CentralPanel::default()
+        .frame(panel)
         .show(ui, |ui| screen.ui(ui, frame, state))
         .inner
 }

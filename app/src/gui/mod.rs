@@ -42,7 +42,8 @@ pub fn run(options: AppOptions) -> Result<ExitCode> {
     }
     // Open the store and find the models before the window: a store that cannot be opened is
     // reported here, in the terminal, and left untouched.
-    let state = AppState::new(options)?;
+    let mut state = AppState::new(options)?;
+    state.window_clears_background = true;
     let outcome: Arc<Mutex<Option<Result<(), String>>>> = Arc::new(Mutex::new(None));
     let outcome_in_app = Arc::clone(&outcome);
     let native = eframe::NativeOptions {

@@ -96,6 +96,10 @@ pub struct AppState {
     pub script: Option<super::script::Script>,
     /// Print frame-time statistics.
     pub frame_stats: bool,
+    /// The window clears its background to the panel colour (the real window; see
+    /// `FabcoApp::clear_color`), so full-screen panels need not paint it again. Off in tests,
+    /// whose renderer clears to transparent.
+    pub window_clears_background: bool,
     /// A screen asked for the NASA-TLX questionnaire of (participant id, condition).
     pub tlx_request: Option<(i64, Condition)>,
     /// The operator's go / stop for rollouts on a real arm.
@@ -142,6 +146,7 @@ impl AppState {
             feasibility: FeasibilitySettings::default(),
             script: o.script,
             frame_stats: o.frame_stats,
+            window_clears_background: false,
             tlx_request: None,
             operator: std::sync::Arc::default(),
             replay: None,
