@@ -211,13 +211,7 @@ fn the_results_screen_shows_the_workload_table_and_exports_it() {
     assert_eq!(h.query_all_by_label_contains("42.50 ± 3.54 (n 2)").count(), 7);
     let out = dir.path().join("export");
     h.state_mut().show_screen(ScreenId::Results);
-    let field = h.get_by_role(egui::accesskit::Role::TextInput);
-    field.focus();
-    h.run_steps(2);
-    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::A);
-    h.get_by_role(egui::accesskit::Role::TextInput)
-        .type_text(&out.display().to_string());
-    h.run_steps(2);
+    app_common::retype_the_text_field(&mut h, &out.display().to_string());
     h.get_by_label("Export (Markdown, PNG, CSV)").click();
     h.run_steps(3);
     for f in ["workload.md", "workload.png", "tlx_answers.csv"] {

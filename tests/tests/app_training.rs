@@ -461,13 +461,7 @@ fn export_the_demonstrations_as_a_lerobot_dataset(h: &mut Harness<'static, Fabco
     let out = store.path().with_file_name("report");
     h.state_mut().show_screen(ScreenId::Results);
     h.run_steps(3);
-    let field = h.get_by_role(egui::accesskit::Role::TextInput);
-    field.focus();
-    h.run_steps(2);
-    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::A);
-    h.get_by_role(egui::accesskit::Role::TextInput)
-        .type_text(&out.display().to_string());
-    h.run_steps(2);
+    app_common::retype_the_text_field(h, &out.display().to_string());
     for folder in ["lerobot", "lerobot-2"] {
         h.get_by_label("Export demonstrations (LeRobot v3)").click();
         h.run_steps(3);

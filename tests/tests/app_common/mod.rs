@@ -81,3 +81,14 @@ pub fn snapshot(h: &mut Harness<'static, FabcoApp>, name: &str) {
         },
     );
 }
+
+/// Replace the text of the screen's (only) text field with `text`, as a person does: focus,
+/// select all, type.
+pub fn retype_the_text_field(h: &mut Harness<'static, FabcoApp>, text: &str) {
+    use egui_kittest::kittest::Queryable;
+    h.get_by_role(egui::accesskit::Role::TextInput).focus();
+    h.run_steps(2);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_role(egui::accesskit::Role::TextInput).type_text(text);
+    h.run_steps(2);
+}
