@@ -305,6 +305,7 @@ fn transition_ui(ui: &mut egui::Ui, points: &[TransitionPoint]) {
     }
     ui.strong("Feasibility over the demonstrations (mean over participants, ± SD band)");
     egui_plot::Plot::new("transition")
+        .show_background(crate::gui::loss_plot::PLOT_BACKGROUND)
         .height(220.0)
         .legend(egui_plot::Legend::default())
         .x_axis_label("accepted demonstration")
@@ -355,6 +356,7 @@ fn workload_plot_ui(ui: &mut egui::Ui, rows: &[WorkloadRow], scale: TlxScale) {
     }
     let names: Vec<String> = rows.iter().map(|r| r.measure.clone()).collect();
     egui_plot::Plot::new("workload-plot")
+        .show_background(crate::gui::loss_plot::PLOT_BACKGROUND)
         .height(300.0)
         .legend(egui_plot::Legend::default())
         .y_axis_label(format!("rating ({})", scale.name()))
