@@ -5,9 +5,11 @@
 #      in-app IDM epochs/s and the frame times;
 #   2. `fabco app --script train-quick` without frame statistics: the screen repaints on the
 #      job's events and twice a second, as for a user; prints the in-app IDM epochs/s;
-#   3. `fabco train-dynamics --preset quick --epochs 12` on the same robot data: the CLI's rate.
-# Rounds alternate so that drift of the machine shows. Needs xvfb-run and a built fabco
-# (FABCO=path/to/fabco, default: the release binary, else the debug one).
+#   3. `fabco train-dynamics --preset quick --epochs $CLI_EPOCHS` (default 12) on the same robot
+#      data: the CLI's rate.
+# Rounds alternate so that drift of the machine shows; CONTINUOUS=0 leaves out the first run.
+# Needs xvfb-run and a built fabco (FABCO=path/to/fabco, default: the release binary, else the
+# debug one).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 TARGET="${CARGO_TARGET_DIR:-$HOME/.cache/fabco-target}"
@@ -15,6 +17,8 @@ FABCO="${FABCO:-$( [ -x "$TARGET/release/fabco" ] && echo "$TARGET/release/fabco
 WORK="$(mktemp -d)"
 ROUNDS="${ROUNDS:-2}"
 HOLD_S="${HOLD_S:-75}"
+CONTINUOUS="${CONTINUOUS:-1}"
+CLI_EPOCHS="${CLI_EPOCHS:-12}"
 export FABCO_BACKEND=cpu RUST_LOG=warn XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$WORK}"
 echo "binary: $FABCO; work: $WORK"
 "$FABCO" collect --preset quick --out "$WORK/q.csv" > /dev/null
@@ -24,11 +28,13 @@ app() {
     app --script train-quick --hold-feedback-secs "$HOLD_S" --msaa 1 "$@" 2>&1 | grep -E "script: training|Training screen" || true
 }
 for round in $(seq "$ROUNDS"); do
-  echo "== round $round: app, repainting continuously"
-  app --frame-stats
+  if [ "$CONTINUOUS" != 0 ]; then
+    echo "== round $round: app, repainting continuously"
+    app --frame-stats
+  fi
   echo "== round $round: app, repainting on events"
   app
   echo "== round $round: CLI"
   rm -rf "$WORK/m"
-  "$FABCO" train-dynamics --preset quick --data "$WORK/q.csv" --epochs 12 --out "$WORK/m" 2>&1 | grep -E "^idm:" || true
+  "$FABCO" train-dynamics --preset quick --data "$WORK/q.csv" --epochs "$CLI_EPOCHS" --out "$WORK/m" 2>&1 | grep -E "^idm:" || true
 done

@@ -114,8 +114,15 @@ impl Optimizer for FusedAdam {
         let step = lr as f32 * bc2_sqrt / bc1;
         let eps = self.epsilon * bc2_sqrt;
         for i in 0..p.len().min(g.len()).min(m.len()).min(v.len()) {
-            m[i] = b1 * m[i] + (1.0 - b1) * g[i];
-            v[i] = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
+            // Moments below the smallest normal float are flushed to zero: a parameter whose
+            // gradient is zero (a dead ReLU) has its first moment decay by beta_1 every step into
+            // subnormal numbers within a few hundred steps, and arithmetic on subnormals takes a
+            // slow microcode path on x86 (it made the Adam step a third of an IDM epoch). The
+            // flushed values are below 1.2e-38: the update is unchanged to f32 precision.
+            let mi = b1 * m[i] + (1.0 - b1) * g[i];
+            let vi = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
+            m[i] = if mi.abs() < f32::MIN_POSITIVE { 0.0 } else { mi };
+            v[i] = if vi < f32::MIN_POSITIVE { 0.0 } else { vi };
             p[i] -= step * m[i] / (v[i].sqrt() + eps);
         }
         let make = |x: Vec<f32>| Tensor::<D>::from_data(TensorData::new(x, shape.clone()), &device);

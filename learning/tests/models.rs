@@ -321,3 +321,34 @@ fn an_epoch_callback_that_stops_ends_the_fit_after_that_epoch_with_no_model() {
         "{e}"
     );
 }
+
+#[test]
+fn the_fused_adam_flushes_decaying_moments_to_zero_instead_of_subnormals() {
+    use burn::optim::{AdamConfig, Optimizer};
+    use burn::tensor::{Tensor, TensorData};
+    use fabco_learning::fused_adam::FusedAdam;
+    let adam = FusedAdam::from_config(&AdamConfig::new()).expect("plain Adam");
+    let device = Device::flex();
+    let t = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [2]), &device);
+    let read = |x: Tensor<1>| x.into_data().try_into_vec::<f32>().expect("f32");
+    // Parameter 0 has a zero gradient (a dead unit) after one real step; parameter 1 a steady one.
+    let (mut p, mut state) = adam.step(1e-3, t(vec![0.5, 0.5]), t(vec![1e-3, 0.2]), None);
+    let mut reached_zero = false;
+    for _ in 0..2000 {
+        let (q, s) = adam.step(1e-3, p, t(vec![0.0, 0.2]), state);
+        let s = s.expect("state");
+        let (m, v) = (read(s.moment_1.clone()), read(s.moment_2.clone()));
+        for x in m.iter().chain(&v) {
+            assert!(*x == 0.0 || x.is_normal(), "a moment went subnormal: {x:e}");
+        }
+        reached_zero |= m[0] == 0.0;
+        assert!(m[1].is_normal() && v[1].is_normal());
+        p = q;
+        state = Some(s);
+    }
+    assert!(
+        reached_zero,
+        "the dead unit's first moment decays to exactly zero"
+    );
+    assert!(read(p).iter().all(|x| x.is_finite()));
+}
