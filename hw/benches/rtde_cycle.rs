@@ -13,7 +13,7 @@ use std::time::Instant;
 use fabco_hw::ur::program;
 use fabco_hw::ur::rtde::codec::recipe_from_reply;
 use fabco_hw::ur::rtde::{ServerPacket, Value};
-use fabco_hw::ur::{TwinClock, TwinOptions, UrArm, UrTwin};
+use fabco_hw::ur::{TwinOptions, UrArm, UrTwin};
 use fabco_hw::{BenchConfig, RobotArm, Twist};
 
 /// A real-time twin at 500 Hz: the client answers every output package with its inputs, as
@@ -92,14 +92,7 @@ fn real_time_500_hz(secs: f64) {
 
 fn main() {
     let bench = BenchConfig::default_sim();
-    let twin = UrTwin::start(
-        &bench,
-        &TwinOptions {
-            clock: TwinClock::Stepped,
-            ..TwinOptions::default()
-        },
-    )
-    .expect("twin");
+    let twin = UrTwin::start(&bench, &TwinOptions::default()).expect("twin");
     let cfg = twin.bench_config(&bench);
     let mut arm = UrArm::connect(&cfg).expect("connect");
     let steps = 2000;

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use fabco_hw::calibration::{BaseFromMocap, calibration_poses, collect_pairs, fit_rigid};
 use fabco_hw::natnet::{NatNetClient, NatNetTwin, NatNetTwinOptions, Version};
-use fabco_hw::ur::{TwinClock, TwinOptions, UrTwin};
+use fabco_hw::ur::{TwinOptions, UrTwin};
 use fabco_hw::{BenchConfig, GraspOffset, RobotArm, TaskScene, TrackerFrame, open_bench};
 use glam::{DQuat, DVec3};
 
@@ -19,16 +19,7 @@ fn the_fit_recovers_motives_frame_through_both_drivers() {
         rotation_xyzw: DQuat::from_euler(glam::EulerRot::ZYX, 2.1, 0.05, -0.03).to_array(),
         translation_m: [1.2, -0.6, -0.9],
     };
-    let ur = Arc::new(
-        UrTwin::start(
-            &bench,
-            &TwinOptions {
-                clock: TwinClock::Stepped,
-                ..TwinOptions::default()
-            },
-        )
-        .expect("UR twin"),
-    );
+    let ur = Arc::new(UrTwin::start(&bench, &TwinOptions::default()).expect("UR twin"));
     let mut cfg = ur.bench_config(&bench);
     let mut natnet = NatNetTwin::start(NatNetTwinOptions {
         command_port: 0,

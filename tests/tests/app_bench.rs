@@ -513,23 +513,14 @@ fn the_calibrate_step_shows_residuals_and_takes_the_fit_or_refuses_it() {
     use fabco_hw::RobotArm;
     use fabco_hw::calibration::BaseFromMocap;
     use fabco_hw::natnet::{NatNetTwin, NatNetTwinOptions, Version};
-    use fabco_hw::ur::{TwinClock, TwinOptions, UrTwin};
+    use fabco_hw::ur::{TwinOptions, UrTwin};
 
     let sim = BenchConfig::default_sim();
     let truth = BaseFromMocap {
         rotation_xyzw: glam::DQuat::from_rotation_z(-1.1).to_array(),
         translation_m: [0.9, 0.3, -0.7],
     };
-    let ur = Arc::new(
-        UrTwin::start(
-            &sim,
-            &TwinOptions {
-                clock: TwinClock::Stepped,
-                ..TwinOptions::default()
-            },
-        )
-        .expect("UR twin"),
-    );
+    let ur = Arc::new(UrTwin::start(&sim, &TwinOptions::default()).expect("UR twin"));
     let mut bench = ur.bench_config(&sim);
     let mut natnet = NatNetTwin::start(NatNetTwinOptions {
         command_port: 0,

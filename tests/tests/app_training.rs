@@ -484,16 +484,9 @@ fn export_the_demonstrations_as_a_lerobot_dataset(h: &mut Harness<'static, Fabco
 /// the evaluation then runs trial by trial on it, each trial after the operator's go (the
 /// button or Enter) in the operator window.
 fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
-    use fabco_hw::ur::{TwinClock, TwinOptions, UrTwin};
+    use fabco_hw::ur::{TwinOptions, UrTwin};
     let bench = BenchConfig::default_sim();
-    let twin = UrTwin::start(
-        &bench,
-        &TwinOptions {
-            clock: TwinClock::Stepped,
-            ..TwinOptions::default()
-        },
-    )
-    .expect("twin");
+    let twin = UrTwin::start(&bench, &TwinOptions::default()).expect("twin");
     let twin_bench = twin.bench_config(&bench);
     h.state_mut().show_screen(ScreenId::Setup);
     h.run_steps(3);

@@ -407,17 +407,10 @@ fn finite_difference_labels_are_the_demonstrated_velocity() {
 /// simulator directly: the same motion; the operator's gate ends an evaluation and stops a
 /// trial; a UR5e bench without a gate is refused.
 fn rollouts_on_the_ur_twin_match_the_simulator(policy: &Policy, bench: &BenchConfig, starts: &[TaskStart]) {
-    use fabco_hw::ur::{TwinClock, TwinOptions, UrTwin};
+    use fabco_hw::ur::{TwinOptions, UrTwin};
     use fabco_learning::{TrialGate, Unattended, evaluate_policy_on_arm, evaluate_policy_on_bench};
 
-    let twin = UrTwin::start(
-        bench,
-        &TwinOptions {
-            clock: TwinClock::Stepped,
-            ..TwinOptions::default()
-        },
-    )
-    .expect("twin");
+    let twin = UrTwin::start(bench, &TwinOptions::default()).expect("twin");
     let ur_bench = twin.bench_config(bench);
     let on_twin = evaluate_policy_on_bench(policy, &ur_bench, starts, 0, Some(&mut Unattended), &mut |_| {})
         .expect("twin rollouts");

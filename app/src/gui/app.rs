@@ -170,15 +170,12 @@ impl FabcoApp {
 }
 
 impl eframe::App for FabcoApp {
-    /// The panel colour in the real window, so the form screens' central panel need not fill
-    /// the whole window again: on a software rasteriser (lavapipe) one full-window fill costs
-    /// about 25 ms a frame at 1280x720, a clear almost nothing.
+    /// The panel colour, so the form screens' central panel need not fill the whole window
+    /// again (`AppState::window_clears_background`): on a software rasteriser (lavapipe) one
+    /// full-window fill costs about 25 ms a frame at 1280x720, a clear almost nothing. Only the
+    /// real window calls this; kittest clears to transparent.
     fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
-        if self.state.window_clears_background {
-            visuals.panel_fill.to_normalized_gamma_f32()
-        } else {
-            egui::Color32::from_rgba_unmultiplied(12, 12, 12, 180).to_normalized_gamma_f32()
-        }
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {

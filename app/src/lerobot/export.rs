@@ -105,13 +105,15 @@ fn collect_episodes(store: &Store, filter: &ExportFilter) -> LeRobotResult<(Vec<
                 if !keep {
                     continue;
                 }
-                let demo = store.load_demonstration(d.id)?;
+                let steps = store.demonstration_steps(d.id)?;
+                let demo = StoredDemonstration { row: d, steps };
                 let scored = demo.steps.len() >= 2 && demo.steps.iter().all(|st| st.w.is_some());
                 if !scored {
                     skipped += 1;
                     continue;
                 }
-                let period_s = d
+                let period_s = demo
+                    .row
                     .control_period_s
                     .unwrap_or(demo.steps[1].time_s - demo.steps[0].time_s);
                 out.push(Episode {

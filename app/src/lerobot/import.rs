@@ -248,11 +248,23 @@ fn read_episode_rows(dir: &Path) -> LeRobotResult<EpisodeRows> {
     Ok(e)
 }
 
-/// The frames of one data file, grouped by episode, each sorted by frame index.
+/// The frames of one data file, grouped by episode (each sorted by frame index), with every
+/// column the import uses decoded once.
 struct DataFile {
-    table: Table,
     rows_of: BTreeMap<i64, Vec<usize>>,
     frame_index: Vec<i64>,
+    state: Vec<f64>,
+    tracked: Option<Vec<bool>>,
+    gripper: Option<Vec<f64>>,
+    /// w, and with it the labels (required then), residuals and validity.
+    feasibility: Option<FeasibilityColumns>,
+}
+
+struct FeasibilityColumns {
+    w: Vec<f64>,
+    residual: Option<Vec<f64>>,
+    action: Vec<f64>,
+    valid: Option<Vec<bool>>,
 }
 
 fn read_data_file(path: &Path) -> LeRobotResult<DataFile> {
@@ -266,8 +278,26 @@ fn read_data_file(path: &Path) -> LeRobotResult<DataFile> {
     for rows in rows_of.values_mut() {
         rows.sort_by_key(|r| frame_index[*r]);
     }
+    let has = |name: &str| table.has(name);
+    let feasibility = if has(f::FEASIBILITY) {
+        Some(FeasibilityColumns {
+            w: table.f64(f::FEASIBILITY)?,
+            residual: has(f::RESIDUAL)
+                .then(|| table.vectors(f::RESIDUAL, 6))
+                .transpose()?,
+            action: table.vectors(f::ACTION, 6)?,
+            valid: has(f::FEASIBILITY_VALID)
+                .then(|| table.bool(f::FEASIBILITY_VALID))
+                .transpose()?,
+        })
+    } else {
+        None
+    };
     Ok(DataFile {
-        table,
+        state: table.vectors(f::STATE, 12)?,
+        tracked: has(f::TRACKED).then(|| table.bool(f::TRACKED)).transpose()?,
+        gripper: has(f::GRIPPER).then(|| table.f64(f::GRIPPER)).transpose()?,
+        feasibility,
         rows_of,
         frame_index,
     })
@@ -329,21 +359,10 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
         if frames.iter().enumerate().any(|(i, fi)| *fi != i as i64) {
             return Err(where_("frame_index is not 0, 1, 2, ... without gaps".into()));
         }
-        let t = &file.table;
-        let state = pick_vectors(&t.vectors(f::STATE, 12)?, r, 12);
+        let state = pick_vectors(&file.state, r, 12);
         if let Some(i) = state.iter().position(|s| s.iter().any(|x| !x.is_finite())) {
             return Err(where_(format!("frame {i}: the state is not finite")));
         }
-        let tracked = if t.has(f::TRACKED) {
-            pick(&t.bool(f::TRACKED)?, r)
-        } else {
-            vec![true; n]
-        };
-        let gripper = if t.has(f::GRIPPER) {
-            pick(&t.f64(f::GRIPPER)?, r)
-        } else {
-            vec![0.0; n]
-        };
         let period = rows.control_period_s[k].unwrap_or(1.0 / f64::from(info.fps));
         let t0 = rows.first_step_time_s[k].unwrap_or(0.0);
         let demonstration = Demonstration {
@@ -351,39 +370,38 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
             time_secs: (0..n).map(|i| t0 + i as f64 * period).collect(),
             interface: state.iter().map(|s| six(&s[..6])).collect(),
             pipette: state.iter().map(|s| six(&s[6..])).collect(),
-            gripper_opening_m: gripper,
-            tracked,
-            stats: TrackingStats {
-                invalid_steps: 0,
-                ..TrackingStats::default()
-            },
+            gripper_opening_m: file.gripper.as_ref().map_or_else(|| vec![0.0; n], |g| pick(g, r)),
+            tracked: file
+                .tracked
+                .as_ref()
+                .map_or_else(|| vec![true; n], |t| pick(t, r)),
+            stats: TrackingStats::default(),
         };
         demonstration.validate().map_err(|err| where_(err.to_string()))?;
-        let feasibility = if t.has(f::FEASIBILITY) {
-            let w = pick(&t.f64(f::FEASIBILITY)?, r);
-            if let Some(i) = w.iter().position(|x| !(0.0..=1.0).contains(x)) {
-                return Err(where_(format!("frame {i}: w = {} is outside [0, 1]", w[i])));
+        let feasibility = match &file.feasibility {
+            Some(c) => {
+                let w = pick(&c.w, r);
+                if let Some(i) = w.iter().position(|x| !(0.0..=1.0).contains(x)) {
+                    return Err(where_(format!("frame {i}: w = {} is outside [0, 1]", w[i])));
+                }
+                let residual = c
+                    .residual
+                    .as_ref()
+                    .map_or_else(|| vec![vec![0.0; 6]; n], |v| pick_vectors(v, r, 6));
+                let action = pick_vectors(&c.action, r, 6);
+                let valid = c
+                    .valid
+                    .as_ref()
+                    .map_or_else(|| w.iter().map(|x| *x > 0.0).collect(), |v| pick(v, r));
+                Some(FeasibilityReport {
+                    transition_w: w[..n - 1].to_vec(),
+                    residual: residual[..n - 1].iter().map(|v| six(v)).collect(),
+                    idm_actions: action[..n - 1].iter().map(|v| six(v)).collect(),
+                    valid: valid[..n - 1].to_vec(),
+                    pose_w: w,
+                })
             }
-            let residual = if t.has(f::RESIDUAL) {
-                pick_vectors(&t.vectors(f::RESIDUAL, 6)?, r, 6)
-            } else {
-                vec![vec![0.0; 6]; n]
-            };
-            let action = pick_vectors(&t.vectors(f::ACTION, 6)?, r, 6);
-            let valid = if t.has(f::FEASIBILITY_VALID) {
-                pick(&t.bool(f::FEASIBILITY_VALID)?, r)
-            } else {
-                w.iter().map(|x| *x > 0.0).collect()
-            };
-            Some(FeasibilityReport {
-                transition_w: w[..n - 1].to_vec(),
-                residual: residual[..n - 1].iter().map(|v| six(v)).collect(),
-                idm_actions: action[..n - 1].iter().map(|v| six(v)).collect(),
-                valid: valid[..n - 1].to_vec(),
-                pose_w: w,
-            })
-        } else {
-            None
+            None => None,
         };
         let condition = match rows.condition[k].as_deref() {
             None => None,
@@ -458,18 +476,27 @@ pub fn import_dataset(
             ));
         }
     }
-    // The feasibility of every episode, decided before writing.
+    // The feasibility of every episode, decided before writing: one batched pass of the
+    // IDM and one of the FDM over all episodes when rescoring.
     let rescored: Vec<Option<FeasibilityReport>> = match opts.rescore {
-        Some(m) => dataset
-            .episodes
-            .iter()
-            .map(|e| {
-                m.scorer
-                    .score(&e.demonstration.interface, Some(&e.demonstration.tracked))
-                    .map(Some)
-                    .map_err(|err| invalid(&dataset.dir, format!("episode {}: {err}", e.episode_index)))
-            })
-            .collect::<LeRobotResult<_>>()?,
+        Some(m) => {
+            let seqs: Vec<(&[fabco_hw::Pose6], Option<&[bool]>)> = dataset
+                .episodes
+                .iter()
+                .map(|e| {
+                    (
+                        e.demonstration.interface.as_slice(),
+                        Some(e.demonstration.tracked.as_slice()),
+                    )
+                })
+                .collect();
+            m.scorer
+                .score_many(&seqs)
+                .map_err(|err| invalid(&dataset.dir, format!("scoring the episodes: {err}")))?
+                .into_iter()
+                .map(Some)
+                .collect()
+        }
         None => vec![None; dataset.episodes.len()],
     };
     if opts.rescore.is_none()

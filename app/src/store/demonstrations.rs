@@ -427,6 +427,12 @@ impl Store {
             .into_iter()
             .find(|d| d.id == id)
             .ok_or_else(|| StoreError::NotFound(format!("demonstration {id}")))?;
+        let steps = self.demonstration_steps(id)?;
+        Ok(StoredDemonstration { row, steps })
+    }
+
+    /// The resampled steps of attempt `id`, in order (none for a rejected take).
+    pub fn demonstration_steps(&self, id: i64) -> StoreResult<Vec<StepRow>> {
         let cols = step_columns();
         let mut stmt = self
             .conn
@@ -469,7 +475,7 @@ impl Store {
             .map_err(|e| self.err(e))?
             .collect::<Result<_, _>>()
             .map_err(|e| self.err(e))?;
-        Ok(StoredDemonstration { row, steps })
+        Ok(steps)
     }
 }
 

@@ -57,7 +57,7 @@ pub struct TwinOptions {
     pub script_port: u16,
     /// Dashboard port; 0 picks a free one.
     pub dashboard_port: u16,
-    /// The clock.
+    /// The clock (default: stepped, deterministic).
     pub clock: TwinClock,
     /// The version the twin reports.
     pub controller_version: ControllerVersion,
