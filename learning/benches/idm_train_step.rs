@@ -118,10 +118,15 @@ fn main() {
             v
         }
     };
+    #[cfg(target_arch = "x86_64")]
+    let avx512 = std::arch::is_x86_feature_detected!("avx512f");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx512 = false;
     println!(
-        "burn features: simd {}, rayon {}",
+        "burn features: simd {}, rayon {}, x86-v4 {} (this CPU has AVX-512F: {avx512})",
         cfg!(feature = "simd"),
-        cfg!(feature = "rayon")
+        cfg!(feature = "rayon"),
+        cfg!(feature = "x86-v4"),
     );
     for model in &models {
         let (input_dim, widths) = match model.as_str() {
