@@ -378,7 +378,11 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
     // A slow demonstration streamed in real time, over and over, first with the pipette hidden.
     let stop = Arc::new(AtomicBool::new(false));
     let hide_pipette = Arc::new(AtomicBool::new(true));
+    // Where the stream is in the looped demonstration, in ms from its start: the take starts
+    // just after a loop begins, so it never straddles the jump to the next loop.
+    let position_ms = Arc::new(std::sync::atomic::AtomicU64::new(u64::MAX));
     let (s, hide, b) = (Arc::clone(&stop), Arc::clone(&hide_pipette), bench.clone());
+    let position = Arc::clone(&position_ms);
     let streamer = std::thread::spawn(move || {
         let scene = fabco_hw::TaskScene::new(&b);
         let mut rng = rand::rngs::StdRng::seed_from_u64(3);
@@ -399,6 +403,7 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
                     return;
                 }
                 last = f.time_secs;
+                position.store((last * 1e3) as u64, Ordering::Relaxed);
                 f.time_secs += t_offset;
                 if hide.load(Ordering::Relaxed) {
                     f.pipette = None;
@@ -452,6 +457,9 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
     wait(h, "both bodies tracked", &|h| {
         h.query_by_label_contains("interface tracked, pipette tracked")
             .is_some()
+    });
+    wait(h, "the streamed demonstration starting over", &|_| {
+        position_ms.load(Ordering::Relaxed) < 400
     });
     h.get_by_label("Start demonstration (Space)").click();
     h.run_steps(2);
