@@ -345,7 +345,7 @@ fn a_take_tracking_rejects_offers_only_redo() {
 #[test]
 fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transform() {
     use std::sync::Arc;
-    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
     use std::time::{Duration, Instant};
 
     use fabco_hw::PoseTracker;
@@ -380,7 +380,7 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
     let hide_pipette = Arc::new(AtomicBool::new(true));
     // Where the stream is in the looped demonstration, in ms from its start: the take starts
     // just after a loop begins, so it never straddles the jump to the next loop.
-    let position_ms = Arc::new(std::sync::atomic::AtomicU64::new(u64::MAX));
+    let position_ms = Arc::new(AtomicU64::new(u64::MAX));
     let (s, hide, b) = (Arc::clone(&stop), Arc::clone(&hide_pipette), bench.clone());
     let position = Arc::clone(&position_ms);
     let streamer = std::thread::spawn(move || {

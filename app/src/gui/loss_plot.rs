@@ -64,17 +64,20 @@ fn log_axis_label(mark: GridMark) -> String {
     }
 }
 
-/// Whether the app's plots paint a background of their own. They do not: the grid marks the
-/// plot area, and on a software rasteriser (lavapipe) the fill of a large plot costs more than
-/// the rest of the Training screen (measured: 44.8 vs 29.0 ms a frame beside a training).
-pub const PLOT_BACKGROUND: bool = false;
+/// An app plot `height` points high, with a legend and no background of its own: the grid
+/// marks the plot area, and on a software rasteriser (lavapipe) the fill of a large plot costs
+/// more than the rest of the Training screen (measured: 44.8 vs 29.0 ms a frame beside a
+/// training).
+pub fn app_plot(id: &str, height: f32) -> Plot<'static> {
+    Plot::new(id)
+        .show_background(false)
+        .height(height)
+        .legend(Legend::default())
+}
 
 /// Draw `curves` into `ui`, `height` points high.
 pub fn loss_plot(ui: &mut egui::Ui, id: &str, curves: &[Curve], height: f32) {
-    Plot::new(id)
-        .show_background(PLOT_BACKGROUND)
-        .height(height)
-        .legend(Legend::default())
+    app_plot(id, height)
         .x_axis_label("epoch")
         .y_axis_label("L1 loss (normalised units, log scale)")
         .y_grid_spacer(|input| log_axis_marks(&input))

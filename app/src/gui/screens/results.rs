@@ -304,10 +304,7 @@ fn transition_ui(ui: &mut egui::Ui, points: &[TransitionPoint]) {
         return;
     }
     ui.strong("Feasibility over the demonstrations (mean over participants, ± SD band)");
-    egui_plot::Plot::new("transition")
-        .show_background(crate::gui::loss_plot::PLOT_BACKGROUND)
-        .height(220.0)
-        .legend(egui_plot::Legend::default())
+    crate::gui::loss_plot::app_plot("transition", 220.0)
         .x_axis_label("accepted demonstration")
         .y_axis_label("mean w")
         .include_y(0.0)
@@ -355,10 +352,7 @@ fn workload_plot_ui(ui: &mut egui::Ui, rows: &[WorkloadRow], scale: TlxScale) {
         return;
     }
     let names: Vec<String> = rows.iter().map(|r| r.measure.clone()).collect();
-    egui_plot::Plot::new("workload-plot")
-        .show_background(crate::gui::loss_plot::PLOT_BACKGROUND)
-        .height(300.0)
-        .legend(egui_plot::Legend::default())
+    crate::gui::loss_plot::app_plot("workload-plot", 300.0)
         .y_axis_label(format!("rating ({})", scale.name()))
         .include_y(0.0)
         .include_y(scale.max_value())
