@@ -53,6 +53,39 @@ fn log_axis_marks(input: &GridInput) -> Vec<GridMark> {
     marks
 }
 
+/// Epoch-axis lines are at least this many times the plot's minimum grid spacing apart (8
+/// points by default, so 64).
+const EPOCH_GRID_SPACING_FACTOR: f64 = 8.0;
+
+/// Grid lines of the epoch axis: one level of lines at a round step (1, 2 or 5 times a power of
+/// ten, at least one epoch) that keeps them well apart. egui_plot's default spacer draws three
+/// levels, so every tenth epoch carries two or three lines on top of each other; on a software
+/// rasteriser each long line costs several triangles over every block it crosses, and the one
+/// level raised the Training screen from 21.4 to 25.8-26.1 fps beside a training (lavapipe,
+/// two rounds, README).
+fn epoch_axis_marks(input: &GridInput) -> Vec<GridMark> {
+    let (low, high) = input.bounds;
+    if !(low.is_finite() && high.is_finite() && input.base_step_size.is_finite()) || high <= low {
+        return Vec::new();
+    }
+    let wanted = (input.base_step_size * EPOCH_GRID_SPACING_FACTOR).max(1.0);
+    // 1, 2, 5, 10, 20, 50, ...
+    let mut k = 0u32;
+    let mut step = 1.0;
+    while step < wanted {
+        k += 1;
+        step = [1.0, 2.0, 5.0][(k % 3) as usize] * 10f64.powi((k / 3) as i32);
+    }
+    let first = (low / step).ceil() as i64;
+    let last = (high / step).floor() as i64;
+    (first..=last)
+        .map(|i| GridMark {
+            value: i as f64 * step,
+            step_size: step,
+        })
+        .collect()
+}
+
 /// The axis label of a mark: at 1, 2 and 5 times a decade (others stay unlabelled).
 fn log_axis_label(mark: GridMark) -> String {
     let loss = 10f64.powf(mark.value);
@@ -80,6 +113,7 @@ pub fn loss_plot(ui: &mut egui::Ui, id: &str, curves: &[Curve], height: f32) {
     app_plot(id, height)
         .x_axis_label("epoch")
         .y_axis_label("L1 loss (normalised units, log scale)")
+        .x_grid_spacer(|input| epoch_axis_marks(&input))
         .y_grid_spacer(|input| log_axis_marks(&input))
         .y_axis_formatter(|mark, _| log_axis_label(mark))
         .label_formatter(|hover| {
@@ -131,7 +165,7 @@ pub fn loss_plot(ui: &mut egui::Ui, id: &str, curves: &[Curve], height: f32) {
 
 #[cfg(test)]
 mod tests {
-    use super::{GridInput, format_loss, log_axis_label, log_axis_marks};
+    use super::{GridInput, epoch_axis_marks, format_loss, log_axis_label, log_axis_marks};
 
     #[test]
     fn losses_are_written_with_the_digits_they_need() {
@@ -139,6 +173,36 @@ mod tests {
         assert_eq!(format_loss(0.035), "0.04");
         assert_eq!(format_loss(2.0), "2");
         assert_eq!(format_loss(2e-4), "2e-4");
+    }
+
+    #[test]
+    fn the_epoch_axis_has_one_level_of_round_steps() {
+        let values = |bounds: (f64, f64), base_step_size: f64| -> (Vec<f64>, Vec<f64>) {
+            let marks = epoch_axis_marks(&GridInput {
+                bounds,
+                base_step_size,
+            });
+            (
+                marks.iter().map(|m| m.value).collect(),
+                marks.iter().map(|m| m.step_size).collect(),
+            )
+        };
+        // 15 epochs over ~1100 points: 8 points are 0.11 epochs, lines want 0.87 -> every epoch.
+        let (v, steps) = values((0.3, 15.4), 0.11);
+        assert_eq!(v, (1..=15).map(f64::from).collect::<Vec<_>>());
+        assert!(steps.iter().all(|s| (s - 1.0).abs() < 1e-12));
+        // 150 epochs: 1.1 epochs per 8 points, lines want 8.8 -> every 10th; 300: 20; 600: 50.
+        assert_eq!(values((0.0, 150.0), 1.1).0.len(), 16);
+        assert_eq!(
+            values((0.0, 150.0), 2.2).0,
+            [0.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0]
+        );
+        assert_eq!(values((-1.0, 151.0), 5.0).0, [0.0, 50.0, 100.0, 150.0]);
+        // No duplicates, nothing for an empty or broken range.
+        let (v, _) = values((0.0, 1000.0), 0.5);
+        assert!(v.windows(2).all(|w| w[1] > w[0]));
+        assert!(values((3.0, 3.0), 0.1).0.is_empty());
+        assert!(values((0.0, f64::NAN), 0.1).0.is_empty());
     }
 
     #[test]
