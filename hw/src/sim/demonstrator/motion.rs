@@ -1,0 +1,155 @@
+//! One demonstration as a motion of the hand: the phases, the planned path and its timing,
+//! the aim error's correction, sampled by the motion-capture simulator.
+
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::pose::Pose;
+use crate::sim::mocap::MotionSource;
+use crate::task::{GraspOffset, TaskScene, TaskStart};
+
+use super::config::Traits;
+
+/// What a person was doing at a moment of a demonstration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionPhase {
+    /// Waiting at the start.
+    Rest,
+    /// Snapping the pipette upright.
+    Snap,
+    /// Carrying it to the vial.
+    Transport,
+    /// Descending to the rim, correcting the aim.
+    Approach,
+    /// Inserting.
+    Insertion,
+    /// Holding still at the end.
+    Hold,
+}
+
+/// One sample of the planned (tremor-free) grip motion.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Knot {
+    pub(super) grip: Pose,
+    pub(super) phase: MotionPhase,
+}
+
+/// Visual servoing of the aim error near the vial: from `t0` on, the lateral offset goes
+/// from `e0` to `e_final` with time constant `tau` (a proportional correction, gain 1/tau),
+/// oscillating when `omega` > 0 (overshooting corrections).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LateralCorrection {
+    pub(super) t0: f64,
+    pub(super) tau: f64,
+    pub(super) omega: f64,
+    pub(super) e0: DVec3,
+    pub(super) e_final: DVec3,
+}
+
+impl LateralCorrection {
+    /// Offset to add to the planned path (which carries `e0`).
+    fn offset(&self, t: f64) -> DVec3 {
+        if t <= self.t0 {
+            return DVec3::ZERO;
+        }
+        let u = t - self.t0;
+        let remaining = (-u / self.tau).exp() * (self.omega * u).cos();
+        (self.e_final - self.e0) * (1.0 - remaining)
+    }
+}
+
+/// Time step of the planned motion table, seconds.
+pub(super) const KNOT_SECS: f64 = 0.002;
+
+/// One demonstration's hand motion as a continuous function of time.
+#[derive(Debug, Clone)]
+pub struct HandMotion {
+    pub(super) scene: TaskScene,
+    pub(super) grasp: GraspOffset,
+    pub(super) knots: Vec<Knot>,
+    pub(super) correction: Option<LateralCorrection>,
+    pub(super) tremor: Vec<(DVec3, DVec3, f64, f64)>,
+    pub(super) opening_m: f64,
+    /// The traits this demonstration was made with.
+    pub traits: Traits,
+    /// Where it started.
+    pub start: TaskStart,
+}
+
+pub(super) fn min_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+impl HandMotion {
+    fn knot_index(&self, t_secs: f64) -> (usize, f64) {
+        let x = (t_secs / KNOT_SECS).max(0.0);
+        let i = (x.floor() as usize).min(self.knots.len().saturating_sub(1));
+        (i, (x - i as f64).clamp(0.0, 1.0))
+    }
+
+    /// The phase at time `t_secs`.
+    pub fn phase_at(&self, t_secs: f64) -> MotionPhase {
+        let (i, _) = self.knot_index(t_secs);
+        self.knots.get(i).map_or(MotionPhase::Hold, |k| k.phase)
+    }
+
+    /// The grip pose without tremor.
+    fn grip(&self, t: f64) -> Pose {
+        let (i, s) = self.knot_index(t);
+        let a = self.knots[i].grip;
+        let mut pose = match self.knots.get(i + 1) {
+            Some(b) => a.lerp(&b.grip, s),
+            None => a,
+        };
+        if let Some(c) = &self.correction {
+            pose.position_m += c.offset(t);
+        }
+        pose
+    }
+}
+
+impl MotionSource for HandMotion {
+    fn duration_secs(&self) -> f64 {
+        self.knots.len().saturating_sub(1) as f64 * KNOT_SECS
+    }
+
+    fn sample(&self, t_secs: f64) -> (Pose, Pose, f64) {
+        let mut grip = self.grip(t_secs);
+        for (amp_pos, amp_rot, freq, phase) in &self.tremor {
+            let s = (std::f64::consts::TAU * freq * t_secs + phase).sin();
+            grip.position_m += *amp_pos * s;
+            grip.rotation = (DQuat::from_scaled_axis(*amp_rot * s) * grip.rotation).normalize();
+        }
+        let pipette = self.scene.pipette_pose(&grip, &self.grasp);
+        (grip, pipette, self.opening_m)
+    }
+}
+
+/// A point of the geometric path with its arc length and speed cap.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PathPoint {
+    pub(super) position_m: DVec3,
+    pub(super) arc_m: f64,
+    pub(super) cap_mps: f64,
+    pub(super) phase: MotionPhase,
+}
+
+pub(super) fn add_point(path: &mut Vec<PathPoint>, p: DVec3, cap_mps: f64, phase: MotionPhase) {
+    let arc_m = path.last().map_or(0.0, |l| l.arc_m + l.position_m.distance(p));
+    path.push(PathPoint {
+        position_m: p,
+        arc_m,
+        cap_mps,
+        phase,
+    });
+}
+
+/// Points every ~0.5 mm from `a` (excluded) to `b`.
+pub(super) fn add_line(path: &mut Vec<PathPoint>, a: DVec3, b: DVec3, cap_mps: f64, phase: MotionPhase) {
+    let n = ((a.distance(b) / 0.0005).ceil() as usize).max(1);
+    for k in 1..=n {
+        add_point(path, a.lerp(b, k as f64 / n as f64), cap_mps, phase);
+    }
+}
