@@ -465,7 +465,7 @@ fn export_the_demonstrations_as_a_lerobot_dataset(h: &mut Harness<'static, Fabco
     for folder in ["lerobot", "lerobot-2"] {
         h.get_by_label("Export demonstrations (LeRobot v3)").click();
         h.run_steps(3);
-        let dataset = fabco::lerobot::import::read_dataset(&out.join(folder)).expect("a dataset");
+        let dataset = fabco::lerobot::read::read_dataset(&out.join(folder)).expect("a dataset");
         let accepted = store
             .all_demonstrations()
             .expect("demos")

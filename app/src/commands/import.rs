@@ -10,7 +10,8 @@ use fabco_learning::backend::{self, BackendChoice};
 
 use crate::cli::{ImportArgs, ImportWhat};
 use crate::dynamics_models::{ModelSet, load_and_register};
-use crate::lerobot::import::{ImportOptions, import_dataset, read_dataset};
+use crate::lerobot::import::{ImportOptions, import_dataset};
+use crate::lerobot::read::read_dataset;
 use crate::store::Store;
 
 /// Run it.

@@ -12,7 +12,7 @@
 //! DIR/data/chunk-000/file-000.parquet        one row per control step (see `features`)
 //! ```
 //!
-//! [`export::export_dataset`] writes one; [`import::read_dataset`] reads and checks one whole
+//! [`export::export_dataset`] writes one; [`read::read_dataset`] reads and checks one whole
 //! (ours or one recorded elsewhere with a 12-D `observation.state`) before
 //! [`import::import_dataset`] writes anything into a store.
 
@@ -20,6 +20,7 @@ pub mod columns;
 pub mod export;
 pub mod features;
 pub mod import;
+pub mod read;
 pub mod stats;
 
 use std::collections::HashMap;
