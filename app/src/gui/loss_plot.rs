@@ -60,9 +60,9 @@ const EPOCH_GRID_SPACING_FACTOR: f64 = 8.0;
 /// Grid lines of the epoch axis: one level of lines at a round step (1, 2 or 5 times a power of
 /// ten, at least one epoch) that keeps them well apart. egui_plot's default spacer draws three
 /// levels, so every tenth epoch carries two or three lines on top of each other; on a software
-/// rasteriser each long line costs several triangles over every block it crosses, and the one
-/// level raised the Training screen from 21.4 to 25.8-26.1 fps beside a training (lavapipe,
-/// two rounds, README).
+/// rasteriser each long line costs six triangles over every block it crosses, and the one
+/// level raised the Training screen from 20.6-21.4 to 24.4-26.1 fps beside a training
+/// (lavapipe, six runs, README).
 fn epoch_axis_marks(input: &GridInput) -> Vec<GridMark> {
     let (low, high) = input.bounds;
     if !(low.is_finite() && high.is_finite() && input.base_step_size.is_finite()) || high <= low {

@@ -23,13 +23,6 @@ use parquet::file::properties::WriterProperties;
 
 use super::{LeRobotError, LeRobotResult};
 
-fn invalid(path: &Path, reason: impl Into<String>) -> LeRobotError {
-    LeRobotError::Invalid {
-        path: path.display().to_string(),
-        reason: reason.into(),
-    }
-}
-
 /// Columns of one parquet file being built.
 #[derive(Debug, Default)]
 pub struct Columns {
@@ -114,8 +107,8 @@ impl Columns {
     /// Write the columns as one row group to `path` (snappy), with `metadata` in the schema.
     pub fn write(self, path: &Path, metadata: HashMap<String, String>) -> LeRobotResult<()> {
         let schema = Arc::new(Schema::new_with_metadata(self.fields, metadata));
-        let batch =
-            RecordBatch::try_new(schema.clone(), self.arrays).map_err(|e| invalid(path, e.to_string()))?;
+        let batch = RecordBatch::try_new(schema.clone(), self.arrays)
+            .map_err(|e| LeRobotError::invalid(path, e.to_string()))?;
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| LeRobotError::io(dir, e))?;
         }
@@ -173,12 +166,17 @@ impl Table {
         let reader = builder.with_batch_size(rows.max(1)).build().map_err(parquet)?;
         let mut batches = Vec::new();
         for b in reader {
-            batches.push(b.map_err(|e| invalid(path, e.to_string()))?);
+            batches.push(b.map_err(|e| LeRobotError::invalid(path, e.to_string()))?);
         }
         let batch = match batches.len() {
             0 => RecordBatch::new_empty(schema),
             1 => batches.remove(0),
-            n => return Err(invalid(path, format!("read in {n} batches, expected one"))),
+            n => {
+                return Err(LeRobotError::invalid(
+                    path,
+                    format!("read in {n} batches, expected one"),
+                ));
+            }
         };
         Ok(Self {
             path: path.to_path_buf(),
@@ -210,12 +208,12 @@ impl Table {
     fn column(&self, name: &str) -> LeRobotResult<&ArrayRef> {
         self.batch
             .column_by_name(name)
-            .ok_or_else(|| invalid(&self.path, format!("has no column `{name}`")))
+            .ok_or_else(|| LeRobotError::invalid(&self.path, format!("has no column `{name}`")))
     }
 
     fn no_nulls(&self, name: &str, a: &dyn Array) -> LeRobotResult<()> {
         match (0..a.len()).find(|&i| a.is_null(i)) {
-            Some(i) => Err(invalid(
+            Some(i) => Err(LeRobotError::invalid(
                 &self.path,
                 format!("column `{name}` is empty in row {i}"),
             )),
@@ -228,7 +226,7 @@ impl Table {
         let a = self.column(name)?;
         self.no_nulls(name, a.as_ref())?;
         floats(a).ok_or_else(|| {
-            invalid(
+            LeRobotError::invalid(
                 &self.path,
                 format!("column `{name}` is {}, not a number", a.data_type()),
             )
@@ -247,7 +245,7 @@ impl Table {
                 .iter()
                 .map(|v| i64::from(*v))
                 .collect()),
-            other => Err(invalid(
+            other => Err(LeRobotError::invalid(
                 &self.path,
                 format!("column `{name}` is {other}, not an integer"),
             )),
@@ -259,7 +257,7 @@ impl Table {
         let a = self.column(name)?;
         match a.data_type() {
             DataType::Int64 => Ok(a.as_primitive::<Int64Type>().iter().collect()),
-            other => Err(invalid(
+            other => Err(LeRobotError::invalid(
                 &self.path,
                 format!("column `{name}` is {other}, not int64"),
             )),
@@ -272,7 +270,7 @@ impl Table {
         self.no_nulls(name, a.as_ref())?;
         match a.data_type() {
             DataType::Boolean => Ok(a.as_boolean().iter().map(|v| v.unwrap_or(false)).collect()),
-            other => Err(invalid(
+            other => Err(LeRobotError::invalid(
                 &self.path,
                 format!("column `{name}` is {other}, not bool"),
             )),
@@ -293,7 +291,7 @@ impl Table {
                 .iter()
                 .map(|s| s.map(str::to_owned))
                 .collect()),
-            other => Err(invalid(
+            other => Err(LeRobotError::invalid(
                 &self.path,
                 format!("column `{name}` is {other}, not a string"),
             )),
@@ -319,7 +317,7 @@ impl Table {
                 (0..l.len()).map(|i| l.value(i)).collect()
             }
             other => {
-                return Err(invalid(
+                return Err(LeRobotError::invalid(
                     &self.path,
                     format!("column `{name}` is {other}, not a list of {width} numbers"),
                 ));
@@ -328,13 +326,13 @@ impl Table {
         let mut out = Vec::with_capacity(rows.len() * width);
         for (i, r) in rows.iter().enumerate() {
             let v = floats(r).ok_or_else(|| {
-                invalid(
+                LeRobotError::invalid(
                     &self.path,
                     format!("column `{name}` holds {}, not numbers", r.data_type()),
                 )
             })?;
             if v.len() != width {
-                return Err(invalid(
+                return Err(LeRobotError::invalid(
                     &self.path,
                     format!("column `{name}` row {i} has {} values, expected {width}", v.len()),
                 ));

@@ -78,10 +78,10 @@ fn collect_episodes(store: &Store, filter: &ExportFilter) -> LeRobotResult<(Vec<
     participants.sort_by(|a, b| a.code.cmp(&b.code));
     for code in &filter.participants {
         if !participants.iter().any(|p| &p.code == code) {
-            return Err(LeRobotError::Invalid {
-                path: store.path().display().to_string(),
-                reason: format!("no participant `{code}` in the store"),
-            });
+            return Err(LeRobotError::invalid(
+                store.path(),
+                format!("no participant `{code}` in the store"),
+            ));
         }
     }
     let mut sessions = store.sessions()?;
@@ -335,10 +335,7 @@ fn pandas_index_metadata() -> HashMap<String, String> {
 }
 
 fn write_json(path: &Path, value: &impl Serialize) -> LeRobotResult<()> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| LeRobotError::Invalid {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    })?;
+    let text = serde_json::to_string_pretty(value).map_err(|e| LeRobotError::invalid(path, e.to_string()))?;
     std::fs::write(path, text + "\n").map_err(|e| LeRobotError::io(path, e))
 }
 
@@ -373,17 +370,17 @@ pub fn export_dataset(store: &Store, filter: &ExportFilter, out: &Path) -> LeRob
             .next()
             .is_some()
     {
-        return Err(LeRobotError::Invalid {
-            path: out.display().to_string(),
-            reason: "exists and is not empty; choose a new folder (nothing was written)".into(),
-        });
+        return Err(LeRobotError::invalid(
+            out,
+            "exists and is not empty; choose a new folder (nothing was written)",
+        ));
     }
     let (episodes, skipped) = collect_episodes(store, filter)?;
     if episodes.is_empty() {
-        return Err(LeRobotError::Invalid {
-            path: store.path().display().to_string(),
-            reason: "no scored demonstrations match (nothing was written)".into(),
-        });
+        return Err(LeRobotError::invalid(
+            store.path(),
+            "no scored demonstrations match (nothing was written)",
+        ));
     }
     let fps = common_fps(&episodes)?;
     let mut cols = frame_values(&episodes, fps);

@@ -9,9 +9,9 @@
 
 use fabco_learning::FeasibilityReport;
 
-use super::LeRobotResult;
 use super::features as f;
-use super::read::{Dataset, DatasetEpisode, DatasetModel, invalid};
+use super::read::{Dataset, DatasetEpisode, DatasetModel};
+use super::{LeRobotError, LeRobotResult};
 use crate::dynamics_models::LoadedModels;
 use crate::store::{
     AttemptStatus, Condition, ImportSummary, ModelKind, NewAttempt, NewModel, NewParticipant, ScoredBy,
@@ -52,7 +52,7 @@ pub fn import_dataset(
     }
     for code in &codes {
         if store.participant_by_code(code)?.is_some() {
-            return Err(invalid(
+            return Err(LeRobotError::invalid(
                 store.path(),
                 format!(
                     "participant `{code}` is already in the store (use --code-prefix); nothing was imported"
@@ -76,7 +76,7 @@ pub fn import_dataset(
                 .collect();
             m.scorer
                 .score_many(&seqs)
-                .map_err(|err| invalid(&dataset.dir, format!("scoring the episodes: {err}")))?
+                .map_err(|err| LeRobotError::invalid(&dataset.dir, format!("scoring the episodes: {err}")))?
                 .into_iter()
                 .map(Some)
                 .collect()
@@ -86,7 +86,7 @@ pub fn import_dataset(
     if opts.rescore.is_none()
         && let Some(e) = dataset.episodes.iter().find(|e| e.feasibility.is_none())
     {
-        return Err(invalid(
+        return Err(LeRobotError::invalid(
             &dataset.dir,
             format!(
                 "episode {} has no `{}`: score it with the store's models (--models DIR); nothing was imported",
@@ -137,7 +137,7 @@ pub fn import_dataset(
             summary.sessions += 1;
             for (k, e) in mine {
                 let report = rescored[k].as_ref().or(e.feasibility.as_ref()).ok_or_else(|| {
-                    invalid(
+                    LeRobotError::invalid(
                         &dataset.dir,
                         format!("episode {} has no feasibility", e.episode_index),
                     )

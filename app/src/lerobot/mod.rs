@@ -74,6 +74,14 @@ impl LeRobotError {
             source,
         }
     }
+
+    /// `path` does not hold what a dataset of this layout holds, or cannot be written as asked.
+    fn invalid(path: &Path, reason: impl Into<String>) -> Self {
+        Self::Invalid {
+            path: path.display().to_string(),
+            reason: reason.into(),
+        }
+    }
 }
 
 /// Result of this module.

@@ -74,18 +74,11 @@ pub struct Dataset {
     pub models: Vec<DatasetModel>,
 }
 
-pub(super) fn invalid(path: &Path, reason: impl Into<String>) -> LeRobotError {
-    LeRobotError::Invalid {
-        path: path.display().to_string(),
-        reason: reason.into(),
-    }
-}
-
 fn read_info(dir: &Path) -> LeRobotResult<Info> {
     let path = dir.join("meta/info.json");
     let text = std::fs::read_to_string(&path).map_err(|e| LeRobotError::io(&path, e))?;
-    let info: Info =
-        serde_json::from_str(&text).map_err(|e| invalid(&path, format!("not a LeRobot info.json: {e}")))?;
+    let info: Info = serde_json::from_str(&text)
+        .map_err(|e| LeRobotError::invalid(&path, format!("not a LeRobot info.json: {e}")))?;
     let major = info
         .codebase_version
         .trim_start_matches('v')
@@ -93,7 +86,7 @@ fn read_info(dir: &Path) -> LeRobotResult<Info> {
         .next()
         .unwrap_or("");
     if major != "3" {
-        return Err(invalid(
+        return Err(LeRobotError::invalid(
             &path,
             format!(
                 "codebase_version `{}`: this reads LeRobot's v3 layout (convert older datasets with lerobot's converter)",
@@ -102,12 +95,12 @@ fn read_info(dir: &Path) -> LeRobotResult<Info> {
         ));
     }
     if info.fps == 0 {
-        return Err(invalid(&path, "fps is 0"));
+        return Err(LeRobotError::invalid(&path, "fps is 0"));
     }
     match info.features.get(f::STATE) {
         Some(s) if s.shape == [12] => {}
         Some(s) => {
-            return Err(invalid(
+            return Err(LeRobotError::invalid(
                 &path,
                 format!(
                     "`{}` has shape {:?}; a FABCO bench needs 12 values (interface pose x y z rx ry rz, then pipette pose)",
@@ -116,7 +109,12 @@ fn read_info(dir: &Path) -> LeRobotResult<Info> {
                 ),
             ));
         }
-        None => return Err(invalid(&path, format!("has no `{}` feature", f::STATE))),
+        None => {
+            return Err(LeRobotError::invalid(
+                &path,
+                format!("has no `{}` feature", f::STATE),
+            ));
+        }
     }
     Ok(info)
 }
@@ -160,7 +158,7 @@ struct EpisodeRows {
 fn read_episode_rows(dir: &Path) -> LeRobotResult<EpisodeRows> {
     let files = parquet_files(&dir.join("meta/episodes"))?;
     if files.is_empty() {
-        return Err(invalid(
+        return Err(LeRobotError::invalid(
             &dir.join("meta/episodes"),
             "holds no episodes parquet file",
         ));
@@ -317,7 +315,7 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
     let models = match std::fs::read_to_string(&provenance_path) {
         Ok(text) => {
             serde_json::from_str::<Provenance>(&text)
-                .map_err(|e| invalid(&provenance_path, e.to_string()))?
+                .map_err(|e| LeRobotError::invalid(&provenance_path, e.to_string()))?
                 .models
         }
         Err(_) => Vec::new(),
@@ -333,7 +331,7 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
     for (k, &e) in rows.index.iter().enumerate() {
         let file = &files[&rows.file[k]];
         let path = dir.join(info.data_file(rows.file[k].0, rows.file[k].1));
-        let where_ = |what: String| invalid(&path, format!("episode {e}: {what}"));
+        let where_ = |what: String| LeRobotError::invalid(&path, format!("episode {e}: {what}"));
         let Some(r) = file.rows_of.get(&e) else {
             return Err(where_("has no frames".into()));
         };

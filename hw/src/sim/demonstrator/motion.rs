@@ -126,30 +126,3 @@ impl MotionSource for HandMotion {
         (grip, pipette, self.opening_m)
     }
 }
-
-/// A point of the geometric path with its arc length and speed cap.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct PathPoint {
-    pub(super) position_m: DVec3,
-    pub(super) arc_m: f64,
-    pub(super) cap_mps: f64,
-    pub(super) phase: MotionPhase,
-}
-
-pub(super) fn add_point(path: &mut Vec<PathPoint>, p: DVec3, cap_mps: f64, phase: MotionPhase) {
-    let arc_m = path.last().map_or(0.0, |l| l.arc_m + l.position_m.distance(p));
-    path.push(PathPoint {
-        position_m: p,
-        arc_m,
-        cap_mps,
-        phase,
-    });
-}
-
-/// Points every ~0.5 mm from `a` (excluded) to `b`.
-pub(super) fn add_line(path: &mut Vec<PathPoint>, a: DVec3, b: DVec3, cap_mps: f64, phase: MotionPhase) {
-    let n = ((a.distance(b) / 0.0005).ceil() as usize).max(1);
-    for k in 1..=n {
-        add_point(path, a.lerp(b, k as f64 / n as f64), cap_mps, phase);
-    }
-}

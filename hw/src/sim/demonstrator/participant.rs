@@ -11,9 +11,7 @@ use crate::pose::Pose;
 use crate::task::{TaskScene, TaskStart};
 
 use super::config::{ParticipantConfig, Traits};
-use super::motion::{
-    HandMotion, KNOT_SECS, Knot, LateralCorrection, MotionPhase, PathPoint, add_line, add_point, min_jerk,
-};
+use super::motion::{HandMotion, KNOT_SECS, Knot, LateralCorrection, MotionPhase, min_jerk};
 
 /// A synthetic participant with their current traits.
 #[derive(Debug, Clone)]
@@ -21,7 +19,7 @@ pub struct Participant {
     /// Their configuration.
     pub config: ParticipantConfig,
     pub(super) current: Traits,
-    pub(super) linear_limit_mps: f64,
+    linear_limit_mps: f64,
 }
 
 impl Participant {
@@ -245,5 +243,32 @@ impl Participant {
             traits: tr,
             start: *start,
         }
+    }
+}
+
+/// A point of the geometric path with its arc length and speed cap.
+#[derive(Debug, Clone, Copy)]
+struct PathPoint {
+    position_m: DVec3,
+    arc_m: f64,
+    cap_mps: f64,
+    phase: MotionPhase,
+}
+
+fn add_point(path: &mut Vec<PathPoint>, p: DVec3, cap_mps: f64, phase: MotionPhase) {
+    let arc_m = path.last().map_or(0.0, |l| l.arc_m + l.position_m.distance(p));
+    path.push(PathPoint {
+        position_m: p,
+        arc_m,
+        cap_mps,
+        phase,
+    });
+}
+
+/// Points every ~0.5 mm from `a` (excluded) to `b`.
+fn add_line(path: &mut Vec<PathPoint>, a: DVec3, b: DVec3, cap_mps: f64, phase: MotionPhase) {
+    let n = ((a.distance(b) / 0.0005).ceil() as usize).max(1);
+    for k in 1..=n {
+        add_point(path, a.lerp(b, k as f64 / n as f64), cap_mps, phase);
     }
 }
