@@ -12,7 +12,11 @@ use fabco_hw::BenchConfig;
 use fabco_learning::backend;
 
 fn main() -> Result<ExitCode> {
+    // Before any thread starts: training reuses freed tensor buffers instead of mapping fresh
+    // pages each step (see `fabco_learning::malloc`).
+    let malloc = fabco_learning::malloc::keep_freed_memory_for_reuse();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
+    log::debug!("allocator thresholds: {malloc:?}");
     let cli = Cli::parse();
     let bench = match &cli.bench {
         Some(p) => BenchConfig::load(p)?,

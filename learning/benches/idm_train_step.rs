@@ -4,10 +4,12 @@
 //! every available backend. It times the production training loop (`train::fit`), one epoch of
 //! N steps after a warm-up epoch (which absorbs wgpu autotuning).
 //!
-//! `cargo bench -p fabco-learning --bench idm_train_step [--features simd,rayon]`
+//! `cargo bench -p fabco-learning --bench idm_train_step [--features rayon]`
 //! Environment: `FABCO_BENCH_BACKENDS=cpu,wgpu` (default: cpu, plus wgpu when an adapter
 //! exists), `FABCO_BENCH_STEPS` (default 20 on cpu, 10 on wgpu), `FABCO_BENCH_HIDDEN=256,1024,...`
-//! (the IDM's widths), `FABCO_BENCH_MODELS=idm,policy,feasibility` (default: all three).
+//! (the IDM's widths), `FABCO_BENCH_MODELS=idm,policy,feasibility` (default: all three),
+//! `FABCO_BENCH_MALLOC=default` (glibc's own allocator thresholds instead of the app's, see
+//! `fabco_learning::malloc`), `FABCO_BENCH_POOL=N` (with `rayon`: run inside a rayon pool of N).
 //! Compare with `scripts/bench_idm_torch.py` (the same steps and pass in PyTorch).
 
 use fabco_learning::backend::{self, BackendChoice, BackendKind};
@@ -95,6 +97,30 @@ fn feasibility_pass_ms(hidden: &[usize], choice: BackendChoice, rows: usize) -> 
 }
 
 fn main() {
+    // The allocator settings the `fabco` binary uses; `FABCO_BENCH_MALLOC=default` keeps glibc's
+    // own, to measure what they give.
+    let malloc = if std::env::var("FABCO_BENCH_MALLOC").is_ok_and(|v| v == "default") {
+        "glibc defaults".to_owned()
+    } else {
+        format!("{:?}", fabco_learning::malloc::keep_freed_memory_for_reuse())
+    };
+    println!("allocator thresholds: {malloc}");
+    #[cfg(feature = "rayon")]
+    if let Some(threads) = std::env::var("FABCO_BENCH_POOL")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        println!("inside a rayon pool of {threads}");
+        return pool.install(main_body);
+    }
+    main_body();
+}
+
+fn main_body() {
     // `cargo bench` passes `--bench`; nothing else is parsed.
     let hidden: Vec<usize> = std::env::var("FABCO_BENCH_HIDDEN")
         .ok()

@@ -15,11 +15,13 @@ pub mod feasibility;
 pub mod fused_adam;
 pub mod idm_input;
 pub mod label_quality;
+pub mod malloc;
 pub mod mlp;
 pub mod policy;
 pub mod presets;
 pub mod stats;
 pub mod study;
+pub mod threads;
 pub mod train;
 
 pub use backend::{BackendChoice, BackendKind, SelectedBackend};

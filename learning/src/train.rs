@@ -259,6 +259,13 @@ pub fn fit_weighted(
         model
     };
     let mut optim = crate::fused_adam::adam_optimizer(adam, device);
+    let ad = &ad;
+    let threads = crate::threads::TrainThreads::for_model(config.num_params());
+    log::debug!(
+        "training {} parameters on {} CPU thread(s) of the backend",
+        config.num_params(),
+        threads.threads()
+    );
     let mut rng = rand::rngs::StdRng::seed_from_u64(settings.seed ^ 0x5EED);
     let mut order: Vec<usize> = (0..train.len()).collect();
     let mut history = TrainHistory {
@@ -271,32 +278,40 @@ pub fn fit_weighted(
             .lr_schedule
             .rate(settings.learning_rate, epoch, settings.epochs);
         order.shuffle(&mut rng);
-        let mut loss_sum: Option<Tensor<1>> = None;
-        let mut rows = 0usize;
-        for chunk in order.chunks(settings.batch_size) {
-            let (x, y) = train.gather(chunk);
-            let b = chunk.len();
-            let x = Tensor::<2>::from_data(TensorData::new(x, [b, train.input_dim]), &ad);
-            let y = Tensor::<2>::from_data(TensorData::new(y, [b, train.target_dim]), &ad);
-            let per_row = (model.forward(x) - y).abs().mean_dim(1); // [b, 1]
-            let loss = match train_weights {
-                Some(w) => {
-                    let w: Vec<f32> = chunk.iter().map(|&i| w[i]).collect();
-                    let w = Tensor::<2>::from_data(TensorData::new(w, [b, 1]), &ad);
-                    (per_row * w).mean()
-                }
-                None => per_row.mean(),
-            };
-            let detached = loss.clone().detach().mul_scalar(b as f32);
-            loss_sum = Some(match loss_sum {
-                Some(s) => s + detached,
-                None => detached,
-            });
-            rows += b;
-            let grads = GradientsParams::from_grads(loss.backward(), &model);
-            model = optim.step(learning_rate, model, grads);
-            history.steps += 1;
-        }
+        let (order, optim) = (&order, &mut optim);
+        let (trained, loss_sum, rows, steps) = threads.run(move || {
+            let mut model = model;
+            let mut loss_sum: Option<Tensor<1>> = None;
+            let mut rows = 0usize;
+            let mut steps = 0usize;
+            for chunk in order.chunks(settings.batch_size) {
+                let (x, y) = train.gather(chunk);
+                let b = chunk.len();
+                let x = Tensor::<2>::from_data(TensorData::new(x, [b, train.input_dim]), ad);
+                let y = Tensor::<2>::from_data(TensorData::new(y, [b, train.target_dim]), ad);
+                let per_row = (model.forward(x) - y).abs().mean_dim(1); // [b, 1]
+                let loss = match train_weights {
+                    Some(w) => {
+                        let w: Vec<f32> = chunk.iter().map(|&i| w[i]).collect();
+                        let w = Tensor::<2>::from_data(TensorData::new(w, [b, 1]), ad);
+                        (per_row * w).mean()
+                    }
+                    None => per_row.mean(),
+                };
+                let detached = loss.clone().detach().mul_scalar(b as f32);
+                loss_sum = Some(match loss_sum {
+                    Some(s) => s + detached,
+                    None => detached,
+                });
+                rows += b;
+                let grads = GradientsParams::from_grads(loss.backward(), &model);
+                model = optim.step(learning_rate, model, grads);
+                steps += 1;
+            }
+            (model, loss_sum, rows, steps)
+        });
+        model = trained;
+        history.steps += steps;
         let train_loss = loss_sum.map_or(0.0, |s| f64::from(s.into_scalar::<f32>())) / rows.max(1) as f64;
         let snapshot = model.valid();
         let val_loss = match val_weights {
