@@ -13,8 +13,13 @@ use fabco_learning::backend;
 
 fn main() -> Result<ExitCode> {
     // Before any thread starts: training reuses freed tensor buffers instead of mapping fresh
-    // pages each step (see `fabco_learning::malloc`).
-    let malloc = fabco_learning::malloc::keep_freed_memory_for_reuse();
+    // pages each step (see `fabco_learning::malloc`); `FABCO_MALLOC=default` keeps glibc's own
+    // thresholds (a smaller resident size after a training, slower CPU training).
+    let malloc = if std::env::var("FABCO_MALLOC").is_ok_and(|v| v == "default") {
+        None
+    } else {
+        Some(fabco_learning::malloc::keep_freed_memory_for_reuse())
+    };
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
     log::debug!("allocator thresholds: {malloc:?}");
     let cli = Cli::parse();
