@@ -4,7 +4,7 @@
 //! every available backend. It times the production training loop (`train::fit`), one epoch of
 //! N steps after a warm-up epoch (which absorbs wgpu autotuning).
 //!
-//! `cargo bench -p fabco-learning --bench idm_train_step [--features rayon]`
+//! `cargo bench -p fabco-learning --bench idm_train_step [--no-default-features]` (without rayon)
 //! Environment: `FABCO_BENCH_BACKENDS=cpu,wgpu` (default: cpu, plus wgpu when an adapter
 //! exists), `FABCO_BENCH_STEPS` (default 20 on cpu, 10 on wgpu), `FABCO_BENCH_HIDDEN=256,1024,...`
 //! (the IDM's widths), `FABCO_BENCH_MODELS=idm,policy,feasibility` (default: all three),

@@ -8,7 +8,7 @@
 //! inline, and a larger one on rayon's global pool. Without `rayon` everything runs on the calling
 //! thread and this is a no-op.
 //!
-//! Measured with `cargo bench -p fabco-learning --bench idm_train_step --features rayon`
+//! Measured with `cargo bench -p fabco-learning --bench idm_train_step` (rayon is a default feature)
 //! (`FABCO_BENCH_POOL=1` runs a model in the one-thread pool; see the README's speed table).
 
 /// Models with at least this many parameters train on all threads (with `rayon`).

@@ -314,10 +314,10 @@ pub fn fit_weighted(
         history.steps += steps;
         let train_loss = loss_sum.map_or(0.0, |s| f64::from(s.into_scalar::<f32>())) / rows.max(1) as f64;
         let snapshot = model.valid();
-        let val_loss = match val_weights {
-            Some(w) => weighted_l1(&snapshot, val, w, device)?,
-            None => mean_l1(&snapshot, val, device)?.iter().sum::<f64>() / val.target_dim as f64,
-        };
+        let val_loss = threads.run(|| match val_weights {
+            Some(w) => weighted_l1(&snapshot, val, w, device),
+            None => mean_l1(&snapshot, val, device).map(|l| l.iter().sum::<f64>() / val.target_dim as f64),
+        })?;
         let is_best = val_loss < history.best_val_loss;
         if is_best {
             history.best_val_loss = val_loss;
