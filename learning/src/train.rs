@@ -2,7 +2,7 @@
 //! seeded shuffling, validation after every epoch and the best-validation checkpoint.
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -260,10 +260,10 @@ pub fn fit_weighted(
     };
     let mut optim = crate::fused_adam::adam_optimizer(adam, device);
     let ad = &ad;
-    let threads = crate::threads::TrainThreads::for_model(config.num_params());
+    let num_params = config.num_params();
+    let threads = crate::threads::TrainThreads::for_model(num_params);
     log::debug!(
-        "training {} parameters on {} CPU thread(s) of the backend",
-        config.num_params(),
+        "training {num_params} parameters on {} CPU thread(s) of the backend",
         threads.threads()
     );
     let mut rng = rand::rngs::StdRng::seed_from_u64(settings.seed ^ 0x5EED);
@@ -279,40 +279,20 @@ pub fn fit_weighted(
             .rate(settings.learning_rate, epoch, settings.epochs);
         order.shuffle(&mut rng);
         let (order, optim) = (&order, &mut optim);
-        let (trained, loss_sum, rows, steps) = threads.run(move || {
-            let mut model = model;
-            let mut loss_sum: Option<Tensor<1>> = None;
-            let mut rows = 0usize;
-            let mut steps = 0usize;
-            for chunk in order.chunks(settings.batch_size) {
-                let (x, y) = train.gather(chunk);
-                let b = chunk.len();
-                let x = Tensor::<2>::from_data(TensorData::new(x, [b, train.input_dim]), ad);
-                let y = Tensor::<2>::from_data(TensorData::new(y, [b, train.target_dim]), ad);
-                let per_row = (model.forward(x) - y).abs().mean_dim(1); // [b, 1]
-                let loss = match train_weights {
-                    Some(w) => {
-                        let w: Vec<f32> = chunk.iter().map(|&i| w[i]).collect();
-                        let w = Tensor::<2>::from_data(TensorData::new(w, [b, 1]), ad);
-                        (per_row * w).mean()
-                    }
-                    None => per_row.mean(),
-                };
-                let detached = loss.clone().detach().mul_scalar(b as f32);
-                loss_sum = Some(match loss_sum {
-                    Some(s) => s + detached,
-                    None => detached,
-                });
-                rows += b;
-                let grads = GradientsParams::from_grads(loss.backward(), &model);
-                model = optim.step(learning_rate, model, grads);
-                steps += 1;
-            }
-            (model, loss_sum, rows, steps)
+        let (trained, train_loss, steps) = threads.run(move || {
+            train_epoch(
+                model,
+                optim,
+                order,
+                train,
+                train_weights,
+                settings.batch_size,
+                learning_rate,
+                ad,
+            )
         });
         model = trained;
         history.steps += steps;
-        let train_loss = loss_sum.map_or(0.0, |s| f64::from(s.into_scalar::<f32>())) / rows.max(1) as f64;
         let snapshot = model.valid();
         let val_loss = threads.run(|| match val_weights {
             Some(w) => weighted_l1(&snapshot, val, w, device),
@@ -342,6 +322,50 @@ pub fn fit_weighted(
     }
     history.wall_secs = start.elapsed().as_secs_f64();
     Ok((best, history))
+}
+
+/// One pass over the training rows in `order`, a step per batch: the model after it, the mean
+/// (weighted) L1 loss over the pass's rows and the number of steps.
+#[allow(clippy::too_many_arguments)]
+fn train_epoch(
+    mut model: Mlp,
+    optim: &mut ModuleOptimizer,
+    order: &[usize],
+    train: &Samples,
+    train_weights: Option<&[f32]>,
+    batch_size: usize,
+    learning_rate: f64,
+    ad: &Device,
+) -> (Mlp, f64, usize) {
+    let mut loss_sum: Option<Tensor<1>> = None;
+    let mut rows = 0usize;
+    let mut steps = 0usize;
+    for chunk in order.chunks(batch_size) {
+        let (x, y) = train.gather(chunk);
+        let b = chunk.len();
+        let x = Tensor::<2>::from_data(TensorData::new(x, [b, train.input_dim]), ad);
+        let y = Tensor::<2>::from_data(TensorData::new(y, [b, train.target_dim]), ad);
+        let per_row = (model.forward(x) - y).abs().mean_dim(1); // [b, 1]
+        let loss = match train_weights {
+            Some(w) => {
+                let w: Vec<f32> = chunk.iter().map(|&i| w[i]).collect();
+                let w = Tensor::<2>::from_data(TensorData::new(w, [b, 1]), ad);
+                (per_row * w).mean()
+            }
+            None => per_row.mean(),
+        };
+        let detached = loss.clone().detach().mul_scalar(b as f32);
+        loss_sum = Some(match loss_sum {
+            Some(s) => s + detached,
+            None => detached,
+        });
+        rows += b;
+        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        model = optim.step(learning_rate, model, grads);
+        steps += 1;
+    }
+    let train_loss = loss_sum.map_or(0.0, |s| f64::from(s.into_scalar::<f32>())) / rows.max(1) as f64;
+    (model, train_loss, steps)
 }
 
 fn check_dims(config: &MlpConfig, s: &Samples, what: &str) -> LearningResult<()> {
