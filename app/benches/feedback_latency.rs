@@ -12,8 +12,8 @@
 use std::time::Instant;
 
 use fabco::demonstrate::LiveRecording;
+use fabco::domain::StopReason;
 use fabco::feedback_scene::demonstration_scene;
-use fabco::store::StopReason;
 use fabco_hw::sim::{Participant, ParticipantConfig, SimTracker};
 use fabco_hw::{BenchConfig, PoseTracker, RandomMotion, TaskScene, sim_bench};
 use fabco_learning::backend::{self, BackendChoice};

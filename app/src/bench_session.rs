@@ -8,11 +8,9 @@ use fabco_hw::{BenchConfig, TaskScene};
 use rand::SeedableRng;
 
 use crate::demonstrate::{DemonstrationSource, FinishedTake, LiveRecording, ScoredTake, TeleopInput};
+use crate::domain::{AttemptStatus, BenchIdentity, Condition, StopReason};
 use crate::dynamics_models::LoadedModels;
-use crate::store::{
-    AttemptStatus, Condition, NewAttempt, ParticipantRow, ScoredBy, SessionProgress, SessionRow, StopReason,
-    Store, now_unix_s,
-};
+use crate::store::{NewAttempt, ParticipantRow, ScoredBy, SessionProgress, SessionRow, Store, now_unix_s};
 
 /// Default time limit of one demonstration, seconds.
 pub const DEFAULT_TIME_LIMIT_SECS: f64 = 20.0;
@@ -112,7 +110,7 @@ impl BenchSession {
             participant.id,
             condition,
             demonstrations_target,
-            "simulated",
+            &BenchIdentity::of(bench, source.tracker_name()),
             &source.label(),
         )?;
         let progress = store.session_progress(session.id)?;
@@ -292,10 +290,11 @@ impl BenchSession {
             frames: &take.frames,
             demonstration: demo,
             scored,
-            insertion_outcome: Some(take.insertion_outcome.clone()),
+            insertion_outcome: take.insertion_outcome,
             synthetic_state_json: self.source.state_json(),
             tracking,
             base_from_mocap: self.source.base_from_mocap(),
+            habit_tags: None,
         })?;
         self.progress = store.session_progress(self.session.id)?;
         let saved = Saved {

@@ -46,6 +46,11 @@ pub enum Command {
     /// participants' demonstrations with and without feedback, the four policies, 30 trials
     /// each; prints and writes Table I, the feasibility comparison, its transition and sigma_w.
     Study(StudyArgs),
+    /// The weighting experiment's parts. `detect`: how well w finds each injected habit (the
+    /// wrist past its limit, the hand out of the workspace, a jump, a flick above the
+    /// acceleration limit, a feasible pause) in one phase: mean w of the tagged and the clean
+    /// rows and the AUROC, on freshly trained IDM/FDM of a dynamics preset.
+    Experiment(ExperimentArgs),
     /// A short text session on the simulated bench (no window).
     Demo,
     /// The results of the study store (the global --store), headless: today the NASA-TLX
@@ -66,6 +71,10 @@ pub enum Command {
     /// Connect to every part of the bench the configuration names (arm, motion capture,
     /// gripper, finger encoder), read for a while and report each; non-zero when one fails.
     CheckBench(CheckBenchArgs),
+    /// Rewrite model-set folders of the older conventions (`provenance.json`, `split.json`,
+    /// `study_dynamics_key.json` beside the models) as one `model_set.json`. Older folders are
+    /// read as they are; this only tidies them.
+    UpgradeModels(UpgradeModelsArgs),
     /// Accept synthetic demonstrations into a store one by one, printing each acknowledged
     /// id (the durability test kills it).
     #[command(hide = true)]
@@ -74,6 +83,14 @@ pub enum Command {
     /// between them (the durability test kills it mid-questionnaire).
     #[command(hide = true)]
     TlxSoak(TlxSoakArgs),
+}
+
+/// `fabco upgrade-models`.
+#[derive(Args, Debug)]
+pub struct UpgradeModelsArgs {
+    /// Model-set folders (each holding idm.bpk and fdm.bpk).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
 }
 
 /// `fabco export`.
@@ -509,15 +526,76 @@ pub struct RenderArgs {
     pub msaa: u32,
 }
 
+/// `fabco experiment`.
+#[derive(Args, Debug)]
+pub struct ExperimentArgs {
+    /// Which part.
+    #[command(subcommand)]
+    pub what: ExperimentWhat,
+}
+
+/// The parts of `fabco experiment`.
+#[derive(clap::Subcommand, Debug)]
+pub enum ExperimentWhat {
+    /// The detection table of the injected habits.
+    Detect(DetectArgs),
+}
+
+/// `fabco experiment detect`.
+#[derive(Args, Debug)]
+pub struct DetectArgs {
+    #[command(flatten)]
+    pub preset: PresetArg,
+    /// The phase the habits are injected in.
+    #[arg(long, value_enum, default_value = "approach")]
+    pub phase: PhaseArg,
+    /// Demonstrations per participant and habit.
+    #[arg(long, default_value_t = 5)]
+    pub demonstrations: usize,
+    /// Seed of the robot motion, the split, the starts and the capture.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Participant files (TOML); the four shipped participants when omitted.
+    #[arg(long, num_args = 1..)]
+    pub participants: Vec<PathBuf>,
+}
+
+/// A phase of the motion (`fabco_hw::sim::InjectionPhase`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PhaseArg {
+    /// Carrying the pipette to the vial.
+    Transport,
+    /// The descent from 60 mm above the opening to the rim.
+    Approach,
+    /// Below the rim.
+    Insertion,
+}
+
+impl PhaseArg {
+    /// The library's phase.
+    pub fn value(self) -> fabco_hw::sim::InjectionPhase {
+        match self {
+            Self::Transport => fabco_hw::sim::InjectionPhase::Transport,
+            Self::Approach => fabco_hw::sim::InjectionPhase::Approach,
+            Self::Insertion => fabco_hw::sim::InjectionPhase::Insertion,
+        }
+    }
+}
+
 /// `fabco study`.
 #[derive(Args, Debug)]
 pub struct StudyArgs {
     /// paper (the paper's sizes, for a GPU), quick (~12 min on 2 CPU cores), smoke (seconds).
     #[arg(long, value_enum, default_value = "quick")]
     pub preset: StudyPresetArg,
-    /// Master seed.
+    /// Master seed (of the robot motion, the demonstrations, the policy initialisation, the
+    /// trial starts).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Run this many seeds (`seed`, `seed + 1`, ...), each into `<out>/seed<k>`, and write
+    /// Table I over seeds with hierarchical bootstrap intervals into `<out>`.
+    #[arg(long, default_value_t = 1)]
+    pub seeds: usize,
     /// Participant files (TOML); the four shipped participants when omitted.
     #[arg(long, num_args = 1..)]
     pub participants: Vec<PathBuf>,

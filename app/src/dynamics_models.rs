@@ -1,35 +1,17 @@
-//! The IDM/FDM pairs the app can score with: found on disk (made by `fabco train-dynamics`,
-//! `fabco study` or the app itself), each with the command that made it, loaded into a
+//! The IDM/FDM pairs the app can score with: model-set folders found on disk (made by `fabco
+//! train-dynamics`, `fabco study` or the app itself; their layout and manifest are
+//! `fabco_learning::pipeline::ModelSetDir`'s), each with the command that made it, loaded into a
 //! [`FeasibilityModel`] and registered in the store by content hash.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use fabco_learning::dynamics::model_paths;
-use fabco_learning::{DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, SelectedBackend};
-use serde::{Deserialize, Serialize};
+use fabco_learning::pipeline::ModelSetDir;
+use fabco_learning::{DynamicsKind, FeasibilityModel, FeasibilitySettings, SelectedBackend};
+use serde::Deserialize;
 use sha2::{Digest, Sha256};
 
 use crate::store::{ModelKind, NewModel, Store};
-
-/// File beside the models that says what made them.
-pub const PROVENANCE_FILE: &str = "provenance.json";
-
-/// What made a pair of models.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Provenance {
-    /// The command line (or the app's words) that made them.
-    pub made_by: String,
-}
-
-/// Write the provenance file into `dir`.
-pub fn write_provenance(dir: &Path, made_by: &str) -> Result<()> {
-    let path = dir.join(PROVENANCE_FILE);
-    let text = serde_json::to_string_pretty(&Provenance {
-        made_by: made_by.to_owned(),
-    })?;
-    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
-}
 
 /// A pair of models on disk.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,18 +48,12 @@ struct HistorySummary {
     best_epoch: usize,
 }
 
-fn is_model_dir(dir: &Path) -> bool {
-    [DynamicsKind::Idm, DynamicsKind::Fdm].into_iter().all(|k| {
-        let (record, meta) = model_paths(dir, k);
-        record.is_file() && meta.is_file()
-    })
-}
-
 fn describe(dir: &Path) -> Option<ModelSet> {
-    if !is_model_dir(dir) {
+    let set = ModelSetDir::new(dir);
+    if !set.has_models() {
         return None;
     }
-    let (_, meta) = model_paths(dir, DynamicsKind::Idm);
+    let (_, meta) = set.model_paths(DynamicsKind::Idm);
     let summary = std::fs::read_to_string(&meta)
         .ok()
         .and_then(|t| serde_json::from_str::<MetaSummary>(&t).ok())
@@ -97,34 +73,15 @@ fn describe(dir: &Path) -> Option<ModelSet> {
                 )
             },
         );
-    let made_by = std::fs::read_to_string(dir.join(PROVENANCE_FILE))
-        .ok()
-        .and_then(|t| serde_json::from_str::<Provenance>(&t).ok())
-        .map_or_else(|| guess_provenance(dir), |p| p.made_by);
+    let made_by = match set.read_manifest() {
+        Ok((m, _)) => m.made_by_or_unknown(),
+        Err(e) => format!("unreadable manifest ({e})"),
+    };
     Some(ModelSet {
         dir: dir.to_path_buf(),
         made_by,
         summary,
     })
-}
-
-/// Models from before provenance files: say what the folder name suggests.
-fn guess_provenance(dir: &Path) -> String {
-    let parent = dir
-        .parent()
-        .and_then(Path::file_name)
-        .and_then(|n| n.to_str())
-        .unwrap_or("");
-    let known = |p: &str| fabco_learning::presets::PRESET_NAMES.contains(&p);
-    match parent.strip_prefix("study-") {
-        Some(preset) if known(preset) => {
-            format!("fabco study --preset {preset} (no provenance file; inferred from the folder)")
-        }
-        None if known(parent) => format!(
-            "fabco collect --preset {parent} && fabco train-dynamics --preset {parent} (no provenance file; inferred from the folder)"
-        ),
-        _ => "not recorded (no provenance file beside the models)".into(),
-    }
 }
 
 /// Model folders under `roots` (each root and its sub-folders up to two levels down).
@@ -200,7 +157,7 @@ pub fn register(store: &mut Store, dir: &Path, made_by: &str) -> Result<(i64, i6
     .into_iter()
     .enumerate()
     {
-        let (record, meta) = model_paths(dir, kind);
+        let (record, meta) = ModelSetDir::new(dir).model_paths(kind);
         ids[i] = store.register_model(&NewModel {
             kind: store_kind,
             path: record.display().to_string(),
@@ -220,8 +177,7 @@ pub fn load_and_register(
     settings: FeasibilitySettings,
     store: &mut Store,
 ) -> Result<LoadedModels> {
-    let idm = DynamicsModel::load(&set.dir, DynamicsKind::Idm, &backend.device)?;
-    let fdm = DynamicsModel::load(&set.dir, DynamicsKind::Fdm, &backend.device)?;
+    let (idm, fdm) = ModelSetDir::new(&set.dir).load_models(&backend.device)?;
     let ids = register(store, &set.dir, &set.made_by)?;
     Ok(LoadedModels {
         set: set.clone(),

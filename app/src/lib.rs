@@ -8,6 +8,7 @@ pub mod bench_session;
 pub mod cli;
 pub mod commands;
 pub mod demonstrate;
+pub mod domain;
 pub mod dynamics_models;
 pub mod feedback_scene;
 pub mod figure_font;

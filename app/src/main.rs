@@ -47,6 +47,8 @@ fn main() -> Result<ExitCode> {
         Some(Command::Report(a)) => ok(commands::report::run(&bench, &a, &store)),
         Some(Command::Twin(a)) => ok(commands::twin::run(&bench, &a)),
         Some(Command::CheckBench(a)) => ok(commands::check_bench::run(&bench, &a)),
+        Some(Command::UpgradeModels(a)) => ok(commands::upgrade_models::run(&a)),
+        Some(Command::Experiment(a)) => ok(commands::experiment::run(&bench, &a, backend)),
         Some(Command::Export(a)) => ok(commands::export::run(&a, &store)),
         Some(Command::Import(a)) => ok(commands::import::run(&a, &store)),
     }

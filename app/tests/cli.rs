@@ -247,7 +247,7 @@ fn smoke_study_writes_all_four_outputs() {
     let demos = store.all_demonstrations().expect("demos");
     let accepted: Vec<_> = demos
         .iter()
-        .filter(|d| d.status == fabco::store::AttemptStatus::Accepted)
+        .filter(|d| d.status == fabco::domain::AttemptStatus::Accepted)
         .collect();
     assert_eq!(accepted.len(), 48);
     assert!(
@@ -268,7 +268,7 @@ fn smoke_study_writes_all_four_outputs() {
     let sessions = store.sessions().expect("sessions");
     let p1_fb = sessions
         .iter()
-        .find(|s| s.participant_id == ps[0].id && s.condition == fabco::store::Condition::WithFeedback)
+        .find(|s| s.participant_id == ps[0].id && s.condition == fabco::domain::Condition::WithFeedback)
         .expect("P1 with feedback");
     let ws: Vec<f64> = store
         .demonstrations(p1_fb.id)
@@ -478,4 +478,36 @@ fn a_smoke_study_goes_out_as_a_lerobot_dataset_and_comes_back_rescored() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("meta/info.json"));
     assert_eq!(w("back.sqlite3", "smoke-seed2-P1").len(), back.len());
+}
+
+#[test]
+fn a_study_over_two_seeds_writes_table_one_with_intervals_and_one_row_per_trial() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let args = [
+        "study", "--preset", "smoke", "--seed", "5", "--seeds", "2", "--trials", "2", "--out", "multi",
+    ];
+    let out = fabco(&args, dir.path());
+    assert!(out.contains("# Table I over 2 seeds"), "{out}");
+    assert!(out.contains("| all |") && out.contains("FABCO − BCO"), "{out}");
+    for seed in ["seed5", "seed6"] {
+        assert!(
+            dir.path().join("multi").join(seed).join("report.md").is_file(),
+            "{seed}"
+        );
+    }
+    let csv = std::fs::read_to_string(dir.path().join("multi/multi_seed_trials.csv")).expect("trials csv");
+    // 2 seeds x 4 participants x 4 methods x 2 trials, and a header.
+    assert_eq!(csv.lines().count(), 1 + 2 * 4 * 4 * 2, "{csv}");
+    assert!(
+        csv.starts_with("seed,participant,method,trial,success,outcome"),
+        "{csv}"
+    );
+    // Zero seeds is refused before anything runs.
+    let bad = support::fabco_command(dir.path())
+        .args(["study", "--preset", "smoke", "--seeds", "0", "--out", "none"])
+        .output()
+        .expect("run");
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--seeds must be at least 1"));
+    assert!(!dir.path().join("none").exists());
 }

@@ -4,13 +4,14 @@
 
 use std::path::Path;
 
+use fabco::domain::{AttemptStatus, Condition, StopReason};
 use fabco::lerobot::columns::Table;
 use fabco::lerobot::export::{ExportFilter, export_dataset};
 use fabco::lerobot::features::{self as f, FEATURES, Info};
 use fabco::lerobot::import::{ImportOptions, import_dataset};
 use fabco::lerobot::read::read_dataset;
 use fabco::lerobot::{EPISODES_FILE, TASKS_FILE};
-use fabco::store::{AttemptStatus, Condition, NewAttempt, NewParticipant, ScoredBy, StopReason, Store};
+use fabco::store::{NewAttempt, NewParticipant, ScoredBy, Store};
 use fabco_hw::sim::{Participant, ParticipantConfig, capture_take};
 use fabco_hw::{BenchConfig, TaskScene};
 use rand::SeedableRng;
@@ -75,7 +76,13 @@ fn filled_store(dir: &Path) -> Store {
             .expect("participant");
         for condition in Condition::BOTH {
             let session = s
-                .open_session(p.id, condition, 2, "simulated", "test")
+                .open_session(
+                    p.id,
+                    condition,
+                    2,
+                    &fabco::domain::BenchIdentity::simulated(),
+                    "test",
+                )
                 .expect("session");
             let mut statuses = vec![AttemptStatus::Accepted, AttemptStatus::Accepted];
             if code == "P1" {
@@ -103,10 +110,11 @@ fn filled_store(dir: &Path) -> Store {
                         sigma_w: 0.15,
                         residual_norm: "l1",
                     }),
-                    insertion_outcome: Some("success".into()),
+                    insertion_outcome: Some(fabco::domain::OutcomeKind::Success),
                     synthetic_state_json: None,
                     tracking: demo.stats,
                     base_from_mocap: None,
+                    habit_tags: None,
                 })
                 .expect("save");
             }

@@ -1,8 +1,8 @@
 //! The study store: schema, refusals that leave files untouched, locks, attempts round trip.
 
+use fabco::domain::{AttemptStatus, Condition, StopReason};
 use fabco::store::{
-    AttemptStatus, Condition, NewAttempt, NewParticipant, ParticipantRow, SCHEMA_VERSION, SessionRow,
-    StopReason, Store, StoreError,
+    NewAttempt, NewParticipant, ParticipantRow, SCHEMA_VERSION, SessionRow, Store, StoreError,
 };
 use fabco_hw::sim::{Participant, ParticipantConfig, capture_take};
 use fabco_hw::{BenchConfig, TaskScene};
@@ -14,7 +14,13 @@ fn store_with_session() -> (tempfile::TempDir, Store, ParticipantRow, SessionRow
     let mut s = Store::open(&dir.path().join("s.sqlite3")).expect("open");
     let p = s.create_participant(&participant("P1")).expect("p");
     let session = s
-        .open_session(p.id, Condition::WithFeedback, 2, "simulated", "test")
+        .open_session(
+            p.id,
+            Condition::WithFeedback,
+            2,
+            &fabco::domain::BenchIdentity::simulated(),
+            "test",
+        )
         .expect("session");
     (dir, s, p, session)
 }
@@ -71,10 +77,11 @@ fn attempt<'a>(
         frames,
         demonstration: Some(demo),
         scored: None,
-        insertion_outcome: Some("success".into()),
+        insertion_outcome: Some(fabco::domain::OutcomeKind::Success),
         synthetic_state_json: None,
         tracking: demo.stats,
         base_from_mocap: None,
+        habit_tags: None,
     }
 }
 
@@ -245,12 +252,24 @@ fn attempts_keep_frames_steps_and_decisions_and_redone_ones_are_not_accepted() {
     );
     // The other condition becomes session 2.
     let other = s
-        .open_session(p.id, Condition::WithoutFeedback, 2, "simulated", "test")
+        .open_session(
+            p.id,
+            Condition::WithoutFeedback,
+            2,
+            &fabco::domain::BenchIdentity::simulated(),
+            "test",
+        )
         .expect("second");
     assert_eq!(other.order_index, 2);
     // Reopening a session resumes it (its target stays).
     let again = s
-        .open_session(p.id, Condition::WithFeedback, 9, "simulated", "test")
+        .open_session(
+            p.id,
+            Condition::WithFeedback,
+            9,
+            &fabco::domain::BenchIdentity::simulated(),
+            "test",
+        )
         .expect("resume");
     assert_eq!((again.id, again.demonstrations_target), (session.id, 2));
 }
@@ -295,4 +314,61 @@ fn concurrent_opens_of_a_new_store_all_succeed() {
                 .unwrap_or_else(|e| panic!("round {round}: {e}"));
         }
     }
+}
+
+#[test]
+fn a_session_records_the_real_bench_it_ran_on() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("s.sqlite3");
+    let mut s = Store::open(&path).expect("open");
+    let p = s.create_participant(&participant("P1")).expect("p");
+    let mut bench = BenchConfig::default_sim();
+    bench.robot.kind = fabco_hw::RobotKind::Ur5e;
+    bench.robot.ur5e.host = "192.0.2.7".into();
+    let on_ur = fabco::domain::BenchIdentity::of(&bench, "motion capture (NatNet)");
+    let session = s
+        .open_session(
+            p.id,
+            Condition::WithFeedback,
+            2,
+            &on_ur,
+            "motion capture (NatNet)",
+        )
+        .expect("session");
+    assert_eq!(session.bench, on_ur);
+    drop(s);
+    let again = Store::open(&path).expect("reopen");
+    let back = again.session(session.id).expect("session");
+    assert_eq!(back.bench.kind, fabco::domain::BenchKind::Ur5e);
+    assert_eq!(back.bench.arm_address.as_deref(), Some("192.0.2.7:30004"));
+    assert_eq!(back.bench.tracker.as_deref(), Some("motion capture (NatNet)"));
+}
+
+#[test]
+fn habit_tags_are_kept_with_each_step_and_must_match_the_steps() {
+    use fabco_hw::sim::HabitKind;
+    let (_dir, mut s, _p, session) = store_with_session();
+    let (frames, demo) = take(4);
+    let mut tags = vec![None; demo.len()];
+    tags[2] = Some(HabitKind::Jump);
+    tags[3] = Some(HabitKind::Jump);
+    let mut a = attempt(session.id, AttemptStatus::Redone, &frames, &demo);
+    a.habit_tags = Some(&tags);
+    let id = s.save_attempt(&a).expect("saved");
+    let steps = s.demonstration_steps(id).expect("steps");
+    let back: Vec<Option<HabitKind>> = steps.iter().map(|st| st.habit).collect();
+    assert_eq!(back, tags);
+    let short = vec![None; demo.len() - 1];
+    a.habit_tags = Some(&short);
+    let e = s
+        .save_attempt(&a)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(e.contains("habit tags"), "{e}");
+    assert_eq!(
+        s.demonstrations(session.id).expect("rows").len(),
+        1,
+        "the refused attempt left nothing"
+    );
 }

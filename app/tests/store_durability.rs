@@ -9,7 +9,8 @@ use std::io::{BufRead, BufReader};
 use std::process::Stdio;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-use fabco::store::{AttemptStatus, Store};
+use fabco::domain::AttemptStatus;
+use fabco::store::Store;
 use rand::{Rng, SeedableRng};
 
 #[test]
@@ -91,7 +92,8 @@ fn acknowledged_demonstrations_survive_sigkill() {
 /// and its print), and a rerun finishes it.
 #[test]
 fn an_interrupted_questionnaire_survives_sigkill_and_resumes_at_the_next_item() {
-    use fabco::store::{Condition, NextItem};
+    use fabco::domain::Condition;
+    use fabco::store::NextItem;
     let dir = tempfile::tempdir().expect("tmp");
     let seed = SystemTime::now()
         .duration_since(UNIX_EPOCH)

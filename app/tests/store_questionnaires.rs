@@ -1,7 +1,8 @@
 //! NASA-TLX questionnaires in the study store: answers committed as given, resumed after the
 //! store is closed, finished ones never overwritten, revisions kept as versions.
 
-use fabco::store::{Condition, NewParticipant, NextItem, QuestionnaireSettings, Store};
+use fabco::domain::Condition;
+use fabco::store::{NewParticipant, NextItem, QuestionnaireSettings, Store};
 use fabco::tlx::{Subscale, TlxScale};
 
 fn store_with_participant() -> (tempfile::TempDir, std::path::PathBuf, Store, i64) {

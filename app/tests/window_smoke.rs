@@ -6,7 +6,8 @@ mod support;
 
 use std::process::Command;
 
-use fabco::store::{AttemptStatus, Store};
+use fabco::domain::AttemptStatus;
+use fabco::store::Store;
 
 /// `xvfb-run [prefix...] fabco` in `dir` with the CPU backend, a private data folder and quiet
 /// logs (the caller adds fabco's arguments). `prefix` runs the app through another program (the

@@ -36,7 +36,7 @@ pub use pose::{POSE_DIM, Pose, Pose6, unwrap_angles};
 pub use random_motion::{RandomMotion, RobotTrajectory, Timing};
 pub use safety::{SafeArm, SafetyReport};
 pub use sim::SimArm;
-pub use task::{GraspOffset, InsertionMonitor, Outcome, TaskScene, TaskStart};
+pub use task::{GraspOffset, InsertionMonitor, Outcome, OutcomeKind, TaskScene, TaskStart};
 pub use twist::Twist;
 
 /// The simulated bench as used everywhere: a [`SimArm`] behind the [`SafeArm`] layer.

@@ -221,16 +221,74 @@ impl Outcome {
         matches!(self, Self::Success { .. })
     }
 
-    /// A short label for tables.
-    pub fn label(&self) -> &'static str {
+    /// Which kind of outcome, without its numbers.
+    pub fn kind(&self) -> OutcomeKind {
         match self {
-            Self::Success { .. } => "success",
-            Self::MissedOpening { .. } => "missed_opening",
-            Self::TouchedWall { .. } => "touched_wall",
-            Self::TooTilted { .. } => "too_tilted",
-            Self::Timeout { .. } => "timeout",
-            Self::SafetyStop { .. } => "safety_stop",
+            Self::Success { .. } => OutcomeKind::Success,
+            Self::MissedOpening { .. } => OutcomeKind::MissedOpening,
+            Self::TouchedWall { .. } => OutcomeKind::TouchedWall,
+            Self::TooTilted { .. } => OutcomeKind::TooTilted,
+            Self::Timeout { .. } => OutcomeKind::Timeout,
+            Self::SafetyStop { .. } => OutcomeKind::SafetyStop,
         }
+    }
+
+    /// A short label for tables (its kind's id).
+    pub fn label(&self) -> &'static str {
+        self.kind().as_str()
+    }
+}
+
+/// The kind of an [`Outcome`]: what the store, the exports and the tables keep of an insertion
+/// verdict. Its id ([`OutcomeKind::as_str`]) is stable across files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OutcomeKind {
+    /// Inserted to depth, upright enough.
+    Success,
+    /// Crossed the rim plane outside the opening.
+    MissedOpening,
+    /// Touched the wall below the rim.
+    TouchedWall,
+    /// At depth but tilted.
+    TooTilted,
+    /// Ran out of steps.
+    Timeout,
+    /// Stopped by the safety layer.
+    SafetyStop,
+}
+
+impl OutcomeKind {
+    /// Every kind.
+    pub const ALL: [Self; 6] = [
+        Self::Success,
+        Self::MissedOpening,
+        Self::TouchedWall,
+        Self::TooTilted,
+        Self::Timeout,
+        Self::SafetyStop,
+    ];
+
+    /// The stable id ("success", "missed_opening", ...).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Success => "success",
+            Self::MissedOpening => "missed_opening",
+            Self::TouchedWall => "touched_wall",
+            Self::TooTilted => "too_tilted",
+            Self::Timeout => "timeout",
+            Self::SafetyStop => "safety_stop",
+        }
+    }
+
+    /// The kind of an id, `None` for an unknown one.
+    pub fn parse(id: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.as_str() == id)
+    }
+
+    /// True for a success.
+    pub fn is_success(self) -> bool {
+        self == Self::Success
     }
 }
 

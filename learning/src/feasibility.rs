@@ -155,6 +155,19 @@ impl FeasibilityReport {
         if n == 0 { f64::NAN } else { sum / n as f64 }
     }
 
+    /// Share of the valid transitions with w < 0.5 (NaN when none is valid).
+    pub fn share_below_half(&self) -> f64 {
+        let (below, n) = self
+            .transition_w
+            .iter()
+            .zip(&self.valid)
+            .filter(|(_, v)| **v)
+            .fold((0usize, 0usize), |(b, n), (w, _)| {
+                (b + usize::from(*w < 0.5), n + 1)
+            });
+        if n == 0 { f64::NAN } else { below as f64 / n as f64 }
+    }
+
     /// The pose axis with the largest residual in transition `t`.
     pub fn worst_axis(&self, t: usize) -> Option<usize> {
         let r = self.residual.get(t)?;

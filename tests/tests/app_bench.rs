@@ -12,8 +12,8 @@ use app_common::{FixedDir, snapshot};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use fabco::bench_session::Phase;
+use fabco::domain::{AttemptStatus, Condition};
 use fabco::gui::{AppState, FabcoApp};
-use fabco::store::{AttemptStatus, Condition};
 use fabco_hw::BenchConfig;
 use fabco_tests::dynamics::small_dynamics;
 

@@ -8,9 +8,10 @@ use app_common::{FixedDir, snapshot};
 use egui::Key;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
+use fabco::domain::Condition;
 use fabco::gui::screens::ScreenId;
 use fabco::gui::{AppState, FabcoApp};
-use fabco::store::{Condition, NewParticipant, QuestionnaireSettings, Store};
+use fabco::store::{NewParticipant, QuestionnaireSettings, Store};
 use fabco::tlx::Subscale;
 use fabco_hw::BenchConfig;
 

@@ -183,7 +183,7 @@ fn a_finished_training_is_selected_recorded_and_the_same_as_the_library_for_its_
         "the new models are selected"
     );
     assert!(models.join("idm.bpk").is_file() && models.join("fdm.json").is_file());
-    assert!(models.join("provenance.json").is_file());
+    assert!(models.join("model_set.json").is_file());
     let store = Store::open(&dir.path().join("study.sqlite3")).expect("store");
     let row = store.training_job(id).expect("row");
     assert_eq!(row.state, JobState::Finished);
@@ -312,6 +312,7 @@ fn study_store(dir: &Path) -> (PathBuf, PathBuf) {
         feasibility: FeasibilitySettings::default(),
         dynamics_cache: Some(dynamics.clone()),
         labels: LabelSource::Idm,
+        made_by: "the app_training test's smoke study".into(),
     };
     let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
     let results = run_study(&bench, &cfg, &cpu, None, &mut |_| {}).expect("study");
@@ -319,7 +320,14 @@ fn study_store(dir: &Path) -> (PathBuf, PathBuf) {
     let mut store = Store::open(&store_path).expect("store");
     let (idm, fdm) = fabco::dynamics_models::register(&mut store, &dynamics, "test").expect("register");
     store
-        .import_study(&results, idm, fdm, "smoke-", &profiles)
+        .import_study(
+            &results,
+            idm,
+            fdm,
+            "smoke-",
+            &profiles,
+            &fabco::domain::BenchIdentity::simulated(),
+        )
         .expect("import");
     (store_path, dynamics)
 }
@@ -470,7 +478,7 @@ fn export_the_demonstrations_as_a_lerobot_dataset(h: &mut Harness<'static, Fabco
             .all_demonstrations()
             .expect("demos")
             .iter()
-            .filter(|d| d.status != fabco::store::AttemptStatus::Rejected)
+            .filter(|d| d.status != fabco::domain::AttemptStatus::Rejected)
             .count();
         assert_eq!(
             dataset.episodes.len(),

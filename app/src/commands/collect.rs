@@ -1,11 +1,11 @@
-//! `fabco collect`: random-motion data on the simulated bench.
+//! `fabco collect`: random-motion data on the bench (the pipeline's collection).
 
 use anyhow::{Context, Result};
-use fabco_hw::{BenchConfig, RandomMotion, RobotArm, open_bench};
+use fabco_hw::BenchConfig;
 use fabco_learning::DynamicsPreset;
-use fabco_learning::collect::collect_random_motion;
+use fabco_learning::pipeline::collect_robot_motion;
 
-use super::{progress, run_dir};
+use super::{TerminalProgress, run_dir};
 use crate::cli::CollectArgs;
 
 /// Run it.
@@ -19,13 +19,8 @@ pub fn run(bench: &BenchConfig, a: &CollectArgs) -> Result<()> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let mut arm = open_bench(bench)?;
-    println!("collecting {n} random-motion trajectories on the {}", arm.name());
-    let bar = progress(n as u64, "collect");
-    let motion = RandomMotion::new(bench);
-    let data = collect_random_motion(&mut arm, &motion, n, a.seed, &mut |done| {
-        bar.set_position(done as u64)
-    })?;
+    let mut bar = TerminalProgress::default();
+    let data = collect_robot_motion(bench, n, a.seed, 1.0, &mut bar)?;
     bar.finish();
     data.save_csv(&out)?;
     let samples: usize = data.trajectories.iter().map(|t| t.poses.len()).sum();

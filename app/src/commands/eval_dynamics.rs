@@ -1,21 +1,30 @@
 //! `fabco eval-dynamics`: held-out errors of the IDM and FDM per dimension.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::pipeline::ModelSetDir;
 use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, RobotDataset};
 
-use super::{SplitInfo, dynamics_paths};
+use super::dynamics_paths;
 use crate::cli::EvalArgs;
 
 /// Run it.
 pub fn run(a: &EvalArgs, choice: BackendChoice) -> Result<()> {
     let preset = DynamicsPreset::by_name(a.preset.preset.name())?;
-    let (data_path, dir) = dynamics_paths(&preset, a.data.as_ref(), a.models.as_ref());
-    let split: SplitInfo = serde_json::from_str(
-        &std::fs::read_to_string(dir.join("split.json"))
-            .with_context(|| format!("reading {}/split.json", dir.display()))?,
-    )?;
-    let data = RobotDataset::load_csv(&data_path)?;
+    let (default_data, dir) = dynamics_paths(&preset, a.data.as_ref(), a.models.as_ref());
+    let set = ModelSetDir::new(&dir);
+    let (manifest, _) = set.read_manifest()?;
+    let Some(split) = manifest.split.clone() else {
+        bail!(
+            "{} does not record the split its models were trained on (made by `fabco train-dynamics` or `fabco study`?)",
+            dir.display()
+        );
+    };
+    // The data as given, else the data the manifest names, else the preset's default path.
+    let (data, data_path) = match (&a.data, &manifest.robot_motion) {
+        (None, Some(_)) => (set.load_robot_motion(&manifest)?, dir.clone()),
+        _ => (RobotDataset::load_csv(&default_data)?, default_data),
+    };
     let (train, val) = data.split(split.validation_fraction, split.seed)?;
     if train.len() != split.train_trajectories || val.len() != split.validation_trajectories {
         bail!(

@@ -10,8 +10,9 @@ use fabco_learning::export::{export_safetensors, probe};
 use fabco_learning::{DynamicsKind, DynamicsModel, Policy};
 
 use crate::cli::{ConditionArg, ExportArgs, ExportLerobotArgs, ExportModelArgs, ExportWhat};
+use crate::domain::Condition;
 use crate::lerobot::export::{ExportFilter, export_dataset};
-use crate::store::{Condition, Store};
+use crate::store::Store;
 
 /// Run it.
 pub fn run(a: &ExportArgs, store_path: &Path) -> Result<()> {

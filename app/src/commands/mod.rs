@@ -5,6 +5,7 @@ pub mod check_bench;
 pub mod collect;
 pub mod demo;
 pub mod eval_dynamics;
+pub mod experiment;
 pub mod export;
 pub mod import;
 pub mod render;
@@ -14,12 +15,12 @@ pub mod study;
 pub mod tlx_soak;
 pub mod train_dynamics;
 pub mod twin;
+pub mod upgrade_models;
 
 use std::path::{Path, PathBuf};
 
 use fabco_learning::DynamicsPreset;
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::{Deserialize, Serialize};
 
 /// `runs/<preset>`.
 pub fn run_dir(preset: &str) -> PathBuf {
@@ -53,17 +54,63 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
-/// How the data was split, stored beside the models so evaluation uses the same split.
-#[derive(Debug, Serialize, Deserialize)]
-pub struct SplitInfo {
-    /// Fraction held out.
-    pub validation_fraction: f64,
-    /// Seed of the split.
-    pub seed: u64,
-    /// Trajectories trained on.
-    pub train_trajectories: usize,
-    /// Trajectories held out.
-    pub validation_trajectories: usize,
+/// The pipeline's progress on the terminal: a bar for the collection and one per network,
+/// each epoch's losses as the bar's message.
+#[derive(Debug, Default)]
+pub struct TerminalProgress {
+    bar: Option<(String, ProgressBar)>,
+}
+
+impl TerminalProgress {
+    fn bar_for(&mut self, what: &str, len: usize) -> &ProgressBar {
+        if self.bar.as_ref().is_none_or(|(w, _)| w != what) {
+            if let Some((_, old)) = self.bar.take() {
+                old.finish();
+            }
+            self.bar = Some((what.to_owned(), progress(len as u64, what)));
+        }
+        match &self.bar {
+            Some((_, bar)) => bar,
+            None => unreachable!("set above"),
+        }
+    }
+
+    /// Finish the bar in progress.
+    pub fn finish(&mut self) {
+        if let Some((_, bar)) = self.bar.take() {
+            bar.finish();
+        }
+    }
+}
+
+impl fabco_learning::pipeline::PipelineProgress for TerminalProgress {
+    fn stage(&mut self, text: &str, _fraction_done: f32) {
+        match &self.bar {
+            Some((_, bar)) => bar.println(format!("== {text}")),
+            None => println!("== {text}"),
+        }
+    }
+
+    fn collected(&mut self, done: usize, total: usize, _fraction_done: f32) {
+        self.bar_for("collect", total).set_position(done as u64);
+    }
+
+    fn epoch(
+        &mut self,
+        model: &str,
+        r: &fabco_learning::EpochReport,
+        _fraction_done: f32,
+    ) -> fabco_learning::EpochControl {
+        let bar = self.bar_for(&model.to_lowercase(), r.epochs);
+        bar.set_position(r.epoch as u64);
+        bar.set_message(format!(
+            "train L1 {:.5} val L1 {:.5}{}",
+            r.train_loss,
+            r.val_loss,
+            if r.is_best { " *" } else { "" }
+        ));
+        fabco_learning::EpochControl::Continue(())
+    }
 }
 
 /// The command line as typed (for provenance files).

@@ -14,8 +14,9 @@ use fabco_learning::backend::{self, BackendChoice};
 use crate::bench_session::{BenchSession, Phase};
 use crate::cli::StoreSoakArgs;
 use crate::demonstrate::{SyntheticSource, TeleopInput};
+use crate::domain::Condition;
 use crate::dynamics_models::{self, ModelSet};
-use crate::store::{Condition, NewParticipant, Store};
+use crate::store::{NewParticipant, Store};
 
 /// Run it.
 pub fn run(bench: &BenchConfig, a: &StoreSoakArgs, choice: BackendChoice, store_path: &Path) -> Result<()> {

@@ -2,21 +2,69 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use fabco_hw::BenchConfig;
 use fabco_hw::sim::ParticipantConfig;
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::feasibility::{FeasibilitySettings, ResidualNorm};
-use fabco_learning::study::StudyEvent;
+use fabco_learning::resampling::BootstrapSettings;
+use fabco_learning::study::{StudyEvent, summarize_seeds};
 use fabco_learning::{LabelSource, StudyConfig, StudyPreset, StudyResults, run_study};
 
 use super::{command_line, progress};
 use crate::cli::{LabelsArg, NormArg, StudyArgs};
-use crate::dynamics_models::{self, write_provenance};
+use crate::domain::BenchIdentity;
+use crate::dynamics_models;
 use crate::store::{JobKind, JobState, Store};
 
-/// Run it; `store` is where `--write-store` writes.
+/// Run it; `store` is where `--write-store` writes. With `--seeds N` the study runs for seeds
+/// `seed .. seed + N`, each into `<out>/seed<k>`, and the summary over seeds goes into `<out>`.
 pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Path) -> Result<()> {
+    if a.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    let preset_name = StudyPreset::by_name(a.preset.name())?.name;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("runs").join(format!("study-{preset_name}")));
+    if a.seeds == 1 {
+        run_seed(bench, a, choice, store, a.seed, &out)?;
+        return Ok(());
+    }
+    let mut all = Vec::with_capacity(a.seeds);
+    for k in 0..a.seeds {
+        let seed = a.seed + k as u64;
+        println!("== seed {seed} ({} of {})", k + 1, a.seeds);
+        all.push(run_seed(
+            bench,
+            a,
+            choice,
+            store,
+            seed,
+            &out.join(format!("seed{seed}")),
+        )?);
+    }
+    let summary = summarize_seeds(&all, &BootstrapSettings::default());
+    println!("{}", summary.markdown());
+    for p in summary
+        .write_with(&out, &all)
+        .with_context(|| format!("writing the summary to {}", out.display()))?
+    {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+/// One seed of the study into `out`.
+fn run_seed(
+    bench: &BenchConfig,
+    a: &StudyArgs,
+    choice: BackendChoice,
+    store: &Path,
+    seed: u64,
+    out: &Path,
+) -> Result<StudyResults> {
     let mut preset = StudyPreset::by_name(a.preset.name())?;
     preset.dynamics = preset.dynamics.with_control_period(bench.arm.control_period_secs);
     if let Some(input) = a.idm_input {
@@ -28,14 +76,7 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Pa
     if let Some(n) = a.trials {
         preset.trials = n;
     }
-    let participants = if a.participants.is_empty() {
-        ParticipantConfig::shipped()
-    } else {
-        a.participants
-            .iter()
-            .map(|p| ParticipantConfig::load(p))
-            .collect::<Result<Vec<_>, _>>()?
-    };
+    let participants = ParticipantConfig::load_or_shipped(&a.participants)?;
     let feasibility = FeasibilitySettings {
         sigma_w: a.sigma_w,
         norm: match a.norm {
@@ -43,10 +84,6 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Pa
             NormArg::L2 => ResidualNorm::L2,
         },
     };
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("runs").join(format!("study-{}", preset.name)));
     // Open the store first: a store that cannot take the study stops it before it runs.
     let mut store = if a.write_store {
         Some(Store::open(store).with_context(|| format!("opening the study store {}", store.display()))?)
@@ -65,7 +102,7 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Pa
         .collect();
     let cfg = StudyConfig {
         preset,
-        seed: a.seed,
+        seed,
         participants,
         feasibility,
         dynamics_cache: Some(dynamics_dir.clone()),
@@ -73,6 +110,7 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Pa
             LabelsArg::Idm => LabelSource::Idm,
             LabelsArg::FiniteDifference => LabelSource::FiniteDifference,
         },
+        made_by: command_line(),
     };
     // On a real arm every trial waits for the operator; the simulator needs no one.
     let mut terminal;
@@ -121,12 +159,9 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Pa
         }
     })?;
     bar.finish_and_clear();
-    if !dynamics_dir.join(dynamics_models::PROVENANCE_FILE).exists() {
-        write_provenance(&dynamics_dir, &command_line())?;
-    }
     println!("{}", results.markdown());
     let written = results
-        .write(&out)
+        .write(out)
         .with_context(|| format!("writing the study to {}", out.display()))?;
     for p in written {
         println!("wrote {}", p.display());
@@ -134,7 +169,8 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Pa
     if let Some(store) = &mut store {
         let (idm, fdm) = dynamics_models::register(store, &dynamics_dir, &command_line())?;
         let prefix = format!("{}-seed{}-", results.preset, results.seed);
-        let s = store.import_study(&results, idm, fdm, &prefix, &profiles)?;
+        let study_bench = BenchIdentity::of(bench, "simulated motion capture (synthetic participants)");
+        let s = store.import_study(&results, idm, fdm, &prefix, &profiles, &study_bench)?;
         println!(
             "wrote {} participants, {} sessions, {} accepted demonstrations and {} rejected takes into {}",
             s.participants,
@@ -143,13 +179,13 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Pa
             s.rejected,
             store.path().display()
         );
-        let job = record_evaluation(store, &results, &prefix, &out)?;
+        let job = record_evaluation(store, &results, &prefix, out)?;
         println!(
             "wrote the study's rollouts as evaluation job {job} (Table I of `fabco report`) into {}",
             store.path().display()
         );
     }
-    Ok(())
+    Ok(results)
 }
 
 /// The study's rollouts as a finished evaluation job of the store (participants named as the

@@ -9,7 +9,8 @@ use std::path::Path;
 use anyhow::Result;
 
 use crate::cli::TlxSoakArgs;
-use crate::store::{Condition, NewParticipant, NextItem, QuestionnaireSettings, Store};
+use crate::domain::Condition;
+use crate::store::{NewParticipant, NextItem, QuestionnaireSettings, Store};
 
 /// Run it.
 pub fn run(a: &TlxSoakArgs, store_path: &Path) -> Result<()> {

@@ -1,13 +1,14 @@
-//! `fabco train-dynamics`: the IDM and FDM on collected robot motion.
+//! `fabco train-dynamics`: the IDM and FDM on collected robot motion (the pipeline's
+//! `train_dynamics_pair`), into a model-set folder that names the data.
 
 use anyhow::{Context, Result};
 use fabco_hw::BenchConfig;
 use fabco_learning::backend::{self, BackendChoice};
-use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, EpochReport, RobotDataset};
+use fabco_learning::pipeline::{ModelSetDir, train_dynamics_pair};
+use fabco_learning::{DynamicsPreset, RobotDataset};
 
-use super::{SplitInfo, command_line, dynamics_paths, progress};
+use super::{TerminalProgress, command_line, dynamics_paths};
 use crate::cli::TrainArgs;
-use crate::dynamics_models::write_provenance;
 
 /// Run it.
 pub fn run(bench: &BenchConfig, a: &TrainArgs, choice: BackendChoice) -> Result<()> {
@@ -15,6 +16,14 @@ pub fn run(bench: &BenchConfig, a: &TrainArgs, choice: BackendChoice) -> Result<
         DynamicsPreset::by_name(a.preset.preset.name())?.with_control_period(bench.arm.control_period_secs);
     if let Some(input) = a.idm_input {
         preset = preset.with_idm_input(input.value());
+    }
+    for settings in [&mut preset.idm, &mut preset.fdm] {
+        if let Some(e) = a.epochs {
+            settings.train.epochs = e;
+        }
+        if let Some(schedule) = a.lr_schedule {
+            settings.train.lr_schedule = schedule.value();
+        }
     }
     println!("IDM: {}", preset.idm.idm_input.describe());
     let (data_path, out) = dynamics_paths(&preset, a.data.as_ref(), a.out.as_ref());
@@ -24,45 +33,28 @@ pub fn run(bench: &BenchConfig, a: &TrainArgs, choice: BackendChoice) -> Result<
             preset.name
         )
     })?;
-    let (train, val) = data.split(preset.validation_fraction, a.split_seed)?;
-    println!(
-        "{} trajectories: {} train / {} validation (split by trajectory, seed {})",
-        data.trajectories.len(),
-        train.len(),
-        val.len(),
-        a.split_seed
-    );
+    let trajectories = data.trajectories.len();
     let selected = backend::select(choice)?;
     println!("backend: {}", selected.description);
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    for (kind, mut settings) in [
-        (DynamicsKind::Idm, preset.idm.clone()),
-        (DynamicsKind::Fdm, preset.fdm.clone()),
-    ] {
-        if let Some(e) = a.epochs {
-            settings.train.epochs = e;
-        }
-        if let Some(schedule) = a.lr_schedule {
-            settings.train.lr_schedule = schedule.value();
-        }
-        let bar = progress(settings.train.epochs as u64, kind.stem());
-        let mut on_epoch = |r: &EpochReport| {
-            bar.set_position(r.epoch as u64);
-            bar.set_message(format!(
-                "train L1 {:.5} val L1 {:.5}{}",
-                r.train_loss,
-                r.val_loss,
-                if r.is_best { " *" } else { "" }
-            ));
-            fabco_learning::EpochControl::Continue(())
-        };
-        let model = DynamicsModel::train(kind, &train, &val, &settings, &selected, &mut on_epoch)?;
-        bar.finish();
-        model.save(&out)?;
+    let mut bars = TerminalProgress::default();
+    let set = train_dynamics_pair(data, &preset, a.split_seed, &selected, 0.0, &mut bars)?;
+    bars.finish();
+    println!(
+        "{trajectories} trajectories: {} train / {} validation (split by trajectory, seed {})",
+        set.split.train_trajectories, set.split.validation_trajectories, a.split_seed
+    );
+    let data_abs =
+        std::fs::canonicalize(&data_path).with_context(|| format!("resolving {}", data_path.display()))?;
+    set.save_beside_data(
+        &ModelSetDir::new(&out),
+        &format!("{} (data: {})", command_line(), data_path.display()),
+        &data_abs,
+    )?;
+    for (model, settings) in [(&set.idm, &preset.idm), (&set.fdm, &preset.fdm)] {
         let h = &model.meta.history;
         println!(
             "{}: best validation L1 {:.5} at epoch {} of {} ({} steps, {:.1} s, {:.1} steps/s) -> {}",
-            kind.stem(),
+            model.kind().stem(),
             h.best_val_loss,
             h.best_epoch,
             settings.train.epochs,
@@ -72,16 +64,5 @@ pub fn run(bench: &BenchConfig, a: &TrainArgs, choice: BackendChoice) -> Result<
             out.display()
         );
     }
-    let split = SplitInfo {
-        validation_fraction: preset.validation_fraction,
-        seed: a.split_seed,
-        train_trajectories: train.len(),
-        validation_trajectories: val.len(),
-    };
-    std::fs::write(out.join("split.json"), serde_json::to_string_pretty(&split)?)?;
-    write_provenance(
-        &out,
-        &format!("{} (data: {})", command_line(), data_path.display()),
-    )?;
     Ok(())
 }

@@ -8,7 +8,7 @@ use fabco_hw::{
 };
 use fabco_learning::{FeasibilityModel, FeasibilityReport, LearningResult};
 
-use crate::store::StopReason;
+use crate::domain::{OutcomeKind, StopReason};
 
 /// One control step of a take in progress.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,9 +47,8 @@ pub struct FinishedTake {
     pub demonstration: Result<Demonstration, String>,
     /// Why recording stopped.
     pub stop_reason: StopReason,
-    /// The insertion monitor's verdict on the whole take ("success", "missed_opening", ...,
-    /// "not_inserted" when it never decided).
-    pub insertion_outcome: String,
+    /// The insertion monitor's verdict on the whole take (`None` when it never decided).
+    pub insertion_outcome: Option<OutcomeKind>,
     /// The streaming w of each step, as the live trail showed them.
     pub live_w: Vec<Option<f64>>,
 }
@@ -177,11 +176,7 @@ impl LiveRecording {
             Err(HwError::DemonstrationRejected(why)) => Err(why),
             Err(e) => Err(e.to_string()),
         };
-        let insertion_outcome = self
-            .monitor
-            .outcome()
-            .map_or("not_inserted", fabco_hw::Outcome::label)
-            .to_owned();
+        let insertion_outcome = self.monitor.outcome().map(fabco_hw::Outcome::kind);
         let live_w = self.steps.iter().map(|s| s.w_in).collect();
         FinishedTake {
             frames: self.frames,

@@ -12,7 +12,8 @@ use fabco_hw::sim::SHIPPED_PARTICIPANTS;
 use super::frame_stats::FrameStats;
 use super::state::{AppState, SourceChoice};
 use crate::bench_session::Phase;
-use crate::store::{Condition, NewParticipant};
+use crate::domain::Condition;
+use crate::store::NewParticipant;
 use crate::training::JobEnd;
 use crate::training::dynamics::DynamicsJobSettings;
 

@@ -14,7 +14,8 @@ use super::columns::Columns;
 use super::features::{self as f, FEATURES, Info, TASK};
 use super::stats::{FLOAT_STAT_KEYS, FeatureStats};
 use super::{EPISODES_FILE, FABCO_META_FILE, LeRobotError, LeRobotResult, TASKS_FILE};
-use crate::store::{AttemptStatus, Condition, ModelRow, Store, StoredDemonstration};
+use crate::domain::{AttemptStatus, Condition};
+use crate::store::{ModelRow, Store, StoredDemonstration};
 
 /// Which demonstrations to export.
 #[derive(Debug, Clone, Default)]
@@ -263,14 +264,14 @@ fn write_episodes(path: &Path, episodes: &[Episode], cols: &[FeatureValues]) -> 
         "stop_reason",
         episodes
             .iter()
-            .map(|e| Some(e.demo.row.stop_reason.clone()))
+            .map(|e| Some(e.demo.row.stop_reason.as_str().to_owned()))
             .collect(),
     );
     c.string(
         "insertion_outcome",
         episodes
             .iter()
-            .map(|e| e.demo.row.insertion_outcome.clone())
+            .map(|e| e.demo.row.insertion_outcome.map(|o| o.as_str().to_owned()))
             .collect(),
     );
     c.i64(

@@ -12,11 +12,9 @@ use fabco_learning::FeasibilityReport;
 use super::features as f;
 use super::read::{Dataset, DatasetEpisode, DatasetModel};
 use super::{LeRobotError, LeRobotResult};
+use crate::domain::{AttemptStatus, BenchIdentity, Condition, StopReason};
 use crate::dynamics_models::LoadedModels;
-use crate::store::{
-    AttemptStatus, Condition, ImportSummary, ModelKind, NewAttempt, NewModel, NewParticipant, ScoredBy,
-    StopReason, Store,
-};
+use crate::store::{ImportSummary, ModelKind, NewAttempt, NewModel, NewParticipant, ScoredBy, Store};
 
 /// How to import.
 #[derive(Debug, Default)]
@@ -133,7 +131,13 @@ pub fn import_dataset(
                 .iter()
                 .filter(|(_, e)| e.status == AttemptStatus::Accepted)
                 .count();
-            let session = store.open_session(p.id, condition, target.max(1), "imported", &source)?;
+            let session = store.open_session(
+                p.id,
+                condition,
+                target.max(1),
+                &BenchIdentity::imported(&source),
+                &source,
+            )?;
             summary.sessions += 1;
             for (k, e) in mine {
                 let report = rescored[k].as_ref().or(e.feasibility.as_ref()).ok_or_else(|| {
@@ -182,10 +186,11 @@ pub fn import_dataset(
                         sigma_w,
                         residual_norm: &norm,
                     }),
-                    insertion_outcome: e.insertion_outcome.clone(),
+                    insertion_outcome: e.insertion_outcome,
                     synthetic_state_json: None,
                     tracking: e.demonstration.stats,
                     base_from_mocap: None,
+                    habit_tags: None,
                 })?;
                 summary.accepted += usize::from(e.status == AttemptStatus::Accepted);
             }

@@ -13,7 +13,7 @@ use fabco_learning::FeasibilityReport;
 use super::columns::Table;
 use super::features::{self as f, Info};
 use super::{LeRobotError, LeRobotResult};
-use crate::store::{AttemptStatus, Condition};
+use crate::domain::{AttemptStatus, Condition, OutcomeKind};
 
 /// One episode as read.
 #[derive(Debug, Clone)]
@@ -29,7 +29,7 @@ pub struct DatasetEpisode {
     /// Whether feasibility was shown, when the dataset says.
     pub feedback_shown: Option<bool>,
     /// The insertion monitor's verdict, when the dataset has one.
-    pub insertion_outcome: Option<String>,
+    pub insertion_outcome: Option<OutcomeKind>,
     /// sigma_w that scored it.
     pub sigma_w: Option<f64>,
     /// Residual norm that scored it.
@@ -397,6 +397,13 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
             None => None,
             Some(c) => Some(Condition::parse(c).ok_or_else(|| where_(format!("unknown condition `{c}`")))?),
         };
+        // `not_inserted` is what exports before the typed outcome wrote for a take without one.
+        let insertion_outcome = match rows.insertion_outcome[k].as_deref() {
+            None | Some("not_inserted") => None,
+            Some(o) => Some(
+                OutcomeKind::parse(o).ok_or_else(|| where_(format!("unknown insertion_outcome `{o}`")))?,
+            ),
+        };
         let status = match rows.status[k].as_deref() {
             None | Some("accepted") => AttemptStatus::Accepted,
             Some("redone") => AttemptStatus::Redone,
@@ -408,7 +415,7 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
             condition,
             status,
             feedback_shown: rows.feedback_shown[k],
-            insertion_outcome: rows.insertion_outcome[k].clone(),
+            insertion_outcome,
             sigma_w: rows.sigma_w[k],
             residual_norm: rows.residual_norm[k].clone(),
             scored_by: rows.models[k],

@@ -9,8 +9,9 @@ use fabco_render::scene::{Legend, Path as ScenePath};
 use fabco_render::{ColorMap, Image, OffscreenTarget, OrbitCamera, RenderContext, Renderer};
 use plotters::prelude::*;
 
+use crate::domain::{AttemptStatus, Condition};
 use crate::feedback_scene::{bench_scene, interface_points};
-use crate::store::{AttemptStatus, Condition, Store};
+use crate::store::Store;
 
 const WITH_FEEDBACK: RGBColor = RGBColor(0, 114, 178);
 const WITHOUT_FEEDBACK: RGBColor = RGBColor(230, 159, 0);

@@ -16,7 +16,8 @@ use serde::Serialize;
 
 use fabco_hw::BenchConfig;
 
-use crate::store::{Condition, JobKind, JobState, Store};
+use crate::domain::Condition;
+use crate::store::{JobKind, JobState, Store};
 
 pub mod figures;
 

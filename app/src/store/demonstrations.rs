@@ -2,76 +2,15 @@
 //! tracking checks) with its raw tracker frames, its resampled steps and the feasibility of
 //! each step, in one transaction.
 
+use fabco_hw::sim::HabitKind;
 use fabco_hw::{Demonstration, TrackerFrame, TrackingStats};
 use fabco_learning::FeasibilityReport;
 use rusqlite::types::Value;
 use rusqlite::{OptionalExtension, Transaction, params, params_from_iter};
 
 use super::schema::{POSE6_COLUMNS, POSE7_COLUMNS, RESIDUAL_COLUMNS, TWIST_COLUMNS};
-use super::{Condition, Store, StoreError, StoreResult, now_unix_s};
-
-/// What became of an attempt.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum AttemptStatus {
-    /// Accepted by the demonstrator: one of the session's demonstrations.
-    Accepted,
-    /// The demonstrator chose to redo it (kept, never used for learning).
-    Redone,
-    /// Motion capture lost too much; it had to be redone.
-    Rejected,
-}
-
-impl AttemptStatus {
-    /// Name in the store.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Accepted => "accepted",
-            Self::Redone => "redone",
-            Self::Rejected => "rejected",
-        }
-    }
-
-    fn parse(s: &str) -> Option<Self> {
-        [Self::Accepted, Self::Redone, Self::Rejected]
-            .into_iter()
-            .find(|v| v.as_str() == s)
-    }
-}
-
-/// Why recording stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StopReason {
-    /// The insertion monitor saw the pipette inserted.
-    Inserted,
-    /// The time limit was reached.
-    TimeLimit,
-    /// The demonstrator stopped it (button or space bar).
-    Manual,
-    /// The source ended the take (a synthetic demonstrator finished its motion).
-    SourceEnded,
-}
-
-impl StopReason {
-    /// Name in the store.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Inserted => "inserted",
-            Self::TimeLimit => "time_limit",
-            Self::Manual => "manual",
-            Self::SourceEnded => "source_ended",
-        }
-    }
-
-    /// Words for people.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::Inserted => "pipette inserted",
-            Self::TimeLimit => "time limit reached",
-            Self::Manual => "stopped by the demonstrator",
-            Self::SourceEnded => "the take ended",
-        }
-    }
-}
+use super::{Store, StoreError, StoreResult, now_unix_s};
+use crate::domain::{AttemptStatus, Condition, OutcomeKind, StopReason};
 
 /// The feasibility that scored an attempt.
 #[derive(Debug, Clone, Copy)]
@@ -109,14 +48,17 @@ pub struct NewAttempt<'a> {
     pub demonstration: Option<&'a Demonstration>,
     /// Its feasibility (absent when rejected).
     pub scored: Option<ScoredBy<'a>>,
-    /// The insertion monitor's verdict on the demonstration ("success", "missed_opening", ...).
-    pub insertion_outcome: Option<String>,
+    /// The insertion monitor's verdict on the demonstration (`None`: it never decided).
+    pub insertion_outcome: Option<OutcomeKind>,
     /// The synthetic demonstrator's traits after this attempt (saved with it).
     pub synthetic_state_json: Option<String>,
     /// Tracking statistics (also for rejected takes).
     pub tracking: TrackingStats,
     /// The motion-capture frame → robot base transform that mapped the poses (real tracker).
     pub base_from_mocap: Option<fabco_hw::calibration::BaseFromMocap>,
+    /// The ground-truth tag of every resampled step (a synthetic demonstrator's injected
+    /// habit), when known; as many as the demonstration's steps.
+    pub habit_tags: Option<&'a [Option<HabitKind>]>,
 }
 
 /// A stored attempt (without its frames and steps).
@@ -133,7 +75,7 @@ pub struct DemonstrationRow {
     /// Status.
     pub status: AttemptStatus,
     /// Why recording stopped.
-    pub stop_reason: String,
+    pub stop_reason: StopReason,
     /// Tracking's reason for a rejection.
     pub reject_reason: Option<String>,
     /// Whether feasibility was shown.
@@ -158,8 +100,8 @@ pub struct DemonstrationRow {
     pub sigma_w: Option<f64>,
     /// Residual norm of that feasibility ("l1" or "l2").
     pub residual_norm: Option<String>,
-    /// The insertion monitor's verdict.
-    pub insertion_outcome: Option<String>,
+    /// The insertion monitor's verdict (`None`: it never decided, or it was not recorded).
+    pub insertion_outcome: Option<OutcomeKind>,
 }
 
 /// One resampled step as stored.
@@ -183,6 +125,8 @@ pub struct StepRow {
     pub residual: Option<[f64; 6]>,
     /// The IDM's action of the transition leaving the step.
     pub idm_action: Option<[f64; 6]>,
+    /// The habit that changed the step (synthetic demonstrators only; `None`: clean or not known).
+    pub habit: Option<HabitKind>,
 }
 
 /// An attempt with its steps, loaded back.
@@ -194,18 +138,35 @@ pub struct StoredDemonstration {
     pub steps: Vec<StepRow>,
 }
 
-/// Share of valid transitions with w < 0.5.
-pub fn share_below_half(report: &FeasibilityReport) -> f64 {
-    let (below, n) = report
-        .transition_w
-        .iter()
-        .zip(&report.valid)
-        .filter(|(_, v)| **v)
-        .fold((0usize, 0usize), |(b, n), (w, _)| {
-            (b + usize::from(*w < 0.5), n + 1)
-        });
-    if n == 0 { f64::NAN } else { below as f64 / n as f64 }
+/// A text column parsed into a domain type; an unknown id is an error naming the column.
+fn parse_column<T>(r: &rusqlite::Row<'_>, column: &str, parse: fn(&str) -> Option<T>) -> rusqlite::Result<T> {
+    let text: String = r.get(column)?;
+    parse(&text).ok_or_else(|| {
+        rusqlite::Error::FromSqlConversionFailure(
+            0,
+            rusqlite::types::Type::Text,
+            format!("unknown {column} `{text}`").into(),
+        )
+    })
 }
+
+/// The stored insertion verdict: an outcome's id, or NULL / `not_inserted` (what takes that
+/// never reached a verdict stored before schema 5) for none.
+fn insertion_outcome(text: Option<&str>) -> rusqlite::Result<Option<OutcomeKind>> {
+    match text {
+        None | Some(LEGACY_NOT_INSERTED) => Ok(None),
+        Some(id) => OutcomeKind::parse(id).map(Some).ok_or_else(|| {
+            rusqlite::Error::FromSqlConversionFailure(
+                0,
+                rusqlite::types::Type::Text,
+                format!("unknown insertion_outcome `{id}`").into(),
+            )
+        }),
+    }
+}
+
+/// What a take without a verdict stored as its insertion outcome before schema 5.
+const LEGACY_NOT_INSERTED: &str = "not_inserted";
 
 fn finite_or_null(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
@@ -247,6 +208,7 @@ fn step_columns() -> Vec<String> {
     ]);
     c.extend(column_list("residual", &RESIDUAL_COLUMNS));
     c.extend(column_list("idm", &TWIST_COLUMNS));
+    c.push("habit".into());
     c
 }
 
@@ -283,6 +245,11 @@ fn check_attempt(a: &NewAttempt<'_>) -> StoreResult<()> {
             return bad("an accepted demonstration needs its resampled steps and feasibility".into());
         }
         _ => {}
+    }
+    if let (Some(d), Some(tags)) = (a.demonstration, a.habit_tags)
+        && tags.len() != d.len()
+    {
+        return bad(format!("{} habit tags for {} steps", tags.len(), d.len()));
     }
     if let Some(d) = a.demonstration {
         d.validate().map_err(|e| StoreError::Invalid {
@@ -326,52 +293,47 @@ impl Store {
                 "SELECT d.id, d.session_id, d.attempt, d.accepted_index, d.status, d.stop_reason,
                         d.reject_reason, d.feedback_shown, d.mean_w, d.share_below_half,
                         d.idm_model_id, d.fdm_model_id,
-                        (SELECT count(*) FROM tracker_frames f WHERE f.demonstration_id = d.id),
-                        (SELECT count(*) FROM demonstration_steps s WHERE s.demonstration_id = d.id),
+                        (SELECT count(*) FROM tracker_frames f WHERE f.demonstration_id = d.id) AS frames,
+                        (SELECT count(*) FROM demonstration_steps s WHERE s.demonstration_id = d.id) AS steps,
                         d.base_from_mocap_json, d.control_period_s, d.sigma_w, d.residual_norm,
                         d.insertion_outcome
                  FROM demonstrations d WHERE d.session_id = ?1 ORDER BY d.attempt",
             )
             .map_err(|e| self.err(e))?;
         stmt.query_map([session_id], |r| {
-            let status: String = r.get(4)?;
             Ok(DemonstrationRow {
-                id: r.get(0)?,
-                session_id: r.get(1)?,
-                attempt: r.get(2)?,
-                accepted_index: r.get(3)?,
-                status: AttemptStatus::parse(&status).ok_or_else(|| {
-                    rusqlite::Error::FromSqlConversionFailure(
-                        4,
-                        rusqlite::types::Type::Text,
-                        format!("unknown status `{status}`").into(),
-                    )
-                })?,
-                stop_reason: r.get(5)?,
-                reject_reason: r.get(6)?,
-                feedback_shown: r.get(7)?,
-                mean_w: r.get(8)?,
-                share_below_half: r.get(9)?,
-                idm_model_id: r.get(10)?,
-                fdm_model_id: r.get(11)?,
-                frames: r.get::<_, i64>(12)? as usize,
-                steps: r.get::<_, i64>(13)? as usize,
+                id: r.get("id")?,
+                session_id: r.get("session_id")?,
+                attempt: r.get("attempt")?,
+                accepted_index: r.get("accepted_index")?,
+                status: parse_column(r, "status", AttemptStatus::parse)?,
+                stop_reason: parse_column(r, "stop_reason", StopReason::parse)?,
+                reject_reason: r.get("reject_reason")?,
+                feedback_shown: r.get("feedback_shown")?,
+                mean_w: r.get("mean_w")?,
+                share_below_half: r.get("share_below_half")?,
+                idm_model_id: r.get("idm_model_id")?,
+                fdm_model_id: r.get("fdm_model_id")?,
+                frames: r.get::<_, i64>("frames")? as usize,
+                steps: r.get::<_, i64>("steps")? as usize,
                 base_from_mocap: r
-                    .get::<_, Option<String>>(14)?
+                    .get::<_, Option<String>>("base_from_mocap_json")?
                     .map(|j| {
                         serde_json::from_str(&j).map_err(|e| {
                             rusqlite::Error::FromSqlConversionFailure(
-                                14,
+                                0,
                                 rusqlite::types::Type::Text,
-                                e.into(),
+                                format!("base_from_mocap_json: {e}").into(),
                             )
                         })
                     })
                     .transpose()?,
-                control_period_s: r.get(15)?,
-                sigma_w: r.get(16)?,
-                residual_norm: r.get(17)?,
-                insertion_outcome: r.get(18)?,
+                control_period_s: r.get("control_period_s")?,
+                sigma_w: r.get("sigma_w")?,
+                residual_norm: r.get("residual_norm")?,
+                insertion_outcome: insertion_outcome(
+                    r.get::<_, Option<String>>("insertion_outcome")?.as_deref(),
+                )?,
             })
         })
         .map_err(|e| self.err(e))?
@@ -443,33 +405,44 @@ impl Store {
             .map_err(|e| self.err(e))?;
         let steps = stmt
             .query_map([id], |r| {
-                let f = |i: usize| r.get::<_, f64>(i);
-                let six = |from: usize| -> rusqlite::Result<[f64; 6]> {
-                    Ok([
-                        f(from)?,
-                        f(from + 1)?,
-                        f(from + 2)?,
-                        f(from + 3)?,
-                        f(from + 4)?,
-                        f(from + 5)?,
-                    ])
+                let named = |prefix: &str, cols: &[&str]| -> rusqlite::Result<Vec<Option<f64>>> {
+                    cols.iter()
+                        .map(|c| r.get(format!("{prefix}_{c}").as_str()))
+                        .collect()
                 };
-                let opt6 = |from: usize| -> rusqlite::Result<Option<[f64; 6]>> {
-                    let v: Vec<Option<f64>> = (from..from + 6).map(|i| r.get(i)).collect::<Result<_, _>>()?;
+                let six = |prefix: &str, cols: &[&str]| -> rusqlite::Result<[f64; 6]> {
+                    let v: Vec<f64> = cols
+                        .iter()
+                        .map(|c| r.get(format!("{prefix}_{c}").as_str()))
+                        .collect::<Result<_, _>>()?;
+                    Ok(std::array::from_fn(|k| v[k]))
+                };
+                let opt6 = |prefix: &str, cols: &[&str]| -> rusqlite::Result<Option<[f64; 6]>> {
+                    let v = named(prefix, cols)?;
                     Ok(v.iter()
                         .all(Option::is_some)
                         .then(|| std::array::from_fn(|k| v[k].unwrap_or(f64::NAN))))
                 };
                 Ok(StepRow {
-                    time_s: f(0)?,
-                    interface: six(1)?,
-                    pipette: six(7)?,
-                    gripper_opening_m: r.get::<_, Option<f64>>(13)?.unwrap_or(f64::NAN),
-                    tracked: r.get(14)?,
-                    w: r.get(15)?,
-                    valid: r.get(16)?,
-                    residual: opt6(17)?,
-                    idm_action: opt6(23)?,
+                    time_s: r.get("time_s")?,
+                    interface: six("interface", &POSE6_COLUMNS)?,
+                    pipette: six("pipette", &POSE6_COLUMNS)?,
+                    gripper_opening_m: r.get::<_, Option<f64>>("gripper_opening_m")?.unwrap_or(f64::NAN),
+                    tracked: r.get("tracked")?,
+                    w: r.get("w")?,
+                    valid: r.get("valid")?,
+                    residual: opt6("residual", &RESIDUAL_COLUMNS)?,
+                    idm_action: opt6("idm", &TWIST_COLUMNS)?,
+                    habit: match r.get::<_, Option<String>>("habit")? {
+                        None => None,
+                        Some(h) => Some(HabitKind::parse(&h).ok_or_else(|| {
+                            rusqlite::Error::FromSqlConversionFailure(
+                                0,
+                                rusqlite::types::Type::Text,
+                                format!("unknown habit `{h}`").into(),
+                            )
+                        })?),
+                    },
                 })
             })
             .map_err(|e| self.err(e))?
@@ -507,7 +480,7 @@ fn insert_attempt(tx: &Transaction<'_>, a: &NewAttempt<'_>) -> rusqlite::Result<
     let (mean_w, below) = a.scored.map_or((None, None), |s| {
         (
             finite_or_null(s.report.mean_w()),
-            finite_or_null(share_below_half(s.report)),
+            finite_or_null(s.report.share_below_half()),
         )
     });
     tx.execute(
@@ -534,7 +507,7 @@ fn insert_attempt(tx: &Transaction<'_>, a: &NewAttempt<'_>) -> rusqlite::Result<
             a.scored.map(|s| s.residual_norm),
             mean_w,
             below,
-            a.insertion_outcome,
+            a.insertion_outcome.map(OutcomeKind::as_str),
             a.base_from_mocap.and_then(|t| serde_json::to_string(&t).ok()),
         ],
     )?;
@@ -572,6 +545,8 @@ fn insert_attempt(tx: &Transaction<'_>, a: &NewAttempt<'_>) -> rusqlite::Result<
                 }
                 _ => v.extend(std::iter::repeat_n(Value::Null, 2 + 6 + 6)),
             }
+            let habit = a.habit_tags.and_then(|tags| tags.get(t).copied().flatten());
+            v.push(habit.map_or(Value::Null, |h| Value::Text(h.as_str().to_owned())));
             stmt.execute(params_from_iter(v))?;
         }
     }

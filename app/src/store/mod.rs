@@ -22,15 +22,12 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use rusqlite::{Connection, OpenFlags};
 
-pub use demonstrations::{
-    AttemptStatus, DemonstrationRow, NewAttempt, ScoredBy, StepRow, StopReason, StoredDemonstration,
-    share_below_half,
-};
+pub use demonstrations::{DemonstrationRow, NewAttempt, ScoredBy, StepRow, StoredDemonstration};
 pub use models::{ModelKind, ModelRow, NewModel};
 pub use participants::{NewParticipant, ParticipantRow};
 pub use questionnaires::{NextItem, QuestionnaireRow, QuestionnaireSettings};
 pub use schema::SCHEMA_VERSION;
-pub use sessions::{Condition, SessionProgress, SessionRow};
+pub use sessions::{SessionProgress, SessionRow};
 pub use study_import::ImportSummary;
 pub use training_jobs::{EpochRow, JobKind, JobState, TrainingJobRow};
 

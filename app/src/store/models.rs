@@ -97,11 +97,11 @@ impl Store {
             .map_err(|e| self.err(e))?;
         stmt.query_map([], |r| {
             Ok(ModelRow {
-                id: r.get(0)?,
-                kind: r.get(1)?,
-                path: r.get(2)?,
-                sha256: r.get(3)?,
-                made_by: r.get(4)?,
+                id: r.get("id")?,
+                kind: r.get("kind")?,
+                path: r.get("path")?,
+                sha256: r.get("sha256")?,
+                made_by: r.get("made_by")?,
             })
         })
         .map_err(|e| self.err(e))?

@@ -41,12 +41,12 @@ const COLUMNS: &str = "id, code, name, notes, synthetic_profile_toml, synthetic_
 
 fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<ParticipantRow> {
     Ok(ParticipantRow {
-        id: r.get(0)?,
-        code: r.get(1)?,
-        name: r.get(2)?,
-        notes: r.get(3)?,
-        synthetic_profile_toml: r.get(4)?,
-        synthetic_state_json: r.get(5)?,
+        id: r.get("id")?,
+        code: r.get("code")?,
+        name: r.get("name")?,
+        notes: r.get("notes")?,
+        synthetic_profile_toml: r.get("synthetic_profile_toml")?,
+        synthetic_state_json: r.get("synthetic_state_json")?,
         ordinal: 0,
     })
 }

@@ -6,7 +6,8 @@
 
 use rusqlite::{OptionalExtension, params};
 
-use super::{Condition, Store, StoreError, StoreResult, now_unix_s};
+use super::{Store, StoreError, StoreResult, now_unix_s};
+use crate::domain::Condition;
 use crate::tlx::pairs::{Pair, pair_sequence, weights};
 use crate::tlx::score::{TlxScore, score};
 use crate::tlx::{Rating, Ratings, Subscale, TlxScale};
@@ -224,12 +225,12 @@ impl Store {
                 params![id],
                 |r| {
                     Ok((
-                        r.get::<_, i64>(0)?,
-                        r.get::<_, String>(1)?,
-                        r.get::<_, i64>(2)?,
-                        r.get::<_, String>(3)?,
-                        r.get::<_, bool>(4)?,
-                        r.get::<_, i64>(5)?,
+                        r.get::<_, i64>("participant_id")?,
+                        r.get::<_, String>("condition")?,
+                        r.get::<_, i64>("version")?,
+                        r.get::<_, String>("scale")?,
+                        r.get::<_, bool>("pairs_offered")?,
+                        r.get::<_, i64>("pair_seed")?,
                         r.get::<_, Option<f64>>(6)?,
                     ))
                 },

@@ -214,11 +214,35 @@ fn migration_4() -> String {
     "ALTER TABLE demonstrations ADD COLUMN base_from_mocap_json TEXT;".to_owned()
 }
 
+/// Version 5: a session records its real bench: the arm's controller address (NULL on the
+/// simulated bench) and the tracker behind its demonstrations. Sessions stored before keep
+/// NULL there (not recorded), and their `bench` says "simulated" whatever the arm was; from
+/// this version `bench` is the bench kind's id (`simulated`, `ur5e`, `imported`).
+fn migration_5() -> String {
+    "ALTER TABLE sessions ADD COLUMN arm_address TEXT;
+ALTER TABLE sessions ADD COLUMN tracker TEXT;"
+        .to_owned()
+}
+
+/// Version 6: every resampled step keeps its ground-truth tag when a synthetic demonstrator
+/// injected a habit into it (`wrist_beyond_limit`, `leave_workspace`, `jump`, `acceleration`,
+/// `pause`; NULL: a clean step, or a step recorded without tags).
+fn migration_6() -> String {
+    "ALTER TABLE demonstration_steps ADD COLUMN habit TEXT;".to_owned()
+}
+
 /// The newest schema this build knows.
-pub const SCHEMA_VERSION: i64 = 4;
+pub const SCHEMA_VERSION: i64 = 6;
 
 fn migrations() -> Vec<String> {
-    vec![migration_1(), migration_2(), migration_3(), migration_4()]
+    vec![
+        migration_1(),
+        migration_2(),
+        migration_3(),
+        migration_4(),
+        migration_5(),
+        migration_6(),
+    ]
 }
 
 /// Bring the store at `conn` to [`SCHEMA_VERSION`], one transaction per migration. The version
@@ -269,6 +293,33 @@ mod tests {
                 |r| r.get(0),
             )
             .expect("columns");
-        assert_eq!(cols, 3 + 6 + 6 + 1 + 1 + 2 + 6 + 6);
+        assert_eq!(cols, 3 + 6 + 6 + 1 + 1 + 2 + 6 + 6 + 1);
+    }
+
+    #[test]
+    fn a_store_of_schema_4_is_migrated_and_its_sessions_read_as_not_recorded() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let path = dir.path().join("old.sqlite3");
+        {
+            let c = Connection::open(&path).expect("open");
+            for (i, sql) in migrations().into_iter().take(4).enumerate() {
+                c.execute_batch(&format!("BEGIN; {sql}\nPRAGMA user_version = {}; COMMIT;", i + 1))
+                    .expect("old migration");
+            }
+            c.execute_batch(
+                "INSERT INTO participants (code, created_at_unix_s) VALUES ('P1', 0);
+                 INSERT INTO sessions (participant_id, condition, order_index, demonstrations_target, bench,
+                     source, created_at_unix_s)
+                 VALUES (1, 'with_feedback', 1, 3, 'simulated', 'teleoperation', 0);",
+            )
+            .expect("an old session");
+        }
+        let store = crate::store::Store::open(&path).expect("migrated");
+        assert_eq!(store.schema_version().expect("version"), SCHEMA_VERSION);
+        let s = store.session(1).expect("the old session");
+        assert_eq!(s.bench.kind, crate::domain::BenchKind::Simulated);
+        assert_eq!(s.bench.tracker, None, "not recorded before schema 5");
+        assert_eq!(s.bench.arm_address, None);
+        assert_eq!(s.source, "teleoperation");
     }
 }

@@ -4,64 +4,7 @@
 use rusqlite::{OptionalExtension, params};
 
 use super::{Store, StoreError, StoreResult, now_unix_s};
-
-/// The study's two conditions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Condition {
-    /// The demonstrator sees the feasibility-coloured path after each demonstration.
-    WithFeedback,
-    /// The control condition: no feasibility is shown anywhere (it is still stored).
-    WithoutFeedback,
-}
-
-impl Condition {
-    /// Both, in a fixed order.
-    pub const BOTH: [Self; 2] = [Self::WithFeedback, Self::WithoutFeedback];
-
-    /// Name in the store.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::WithFeedback => "with_feedback",
-            Self::WithoutFeedback => "without_feedback",
-        }
-    }
-
-    /// Parse a store name.
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::BOTH.into_iter().find(|c| c.as_str() == s)
-    }
-
-    /// Words for people.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::WithFeedback => "with feedback",
-            Self::WithoutFeedback => "without feedback",
-        }
-    }
-
-    /// True with feedback.
-    pub fn shows_feedback(self) -> bool {
-        self == Self::WithFeedback
-    }
-
-    /// The other condition.
-    pub fn other(self) -> Self {
-        match self {
-            Self::WithFeedback => Self::WithoutFeedback,
-            Self::WithoutFeedback => Self::WithFeedback,
-        }
-    }
-
-    /// The counterbalanced order for the participant created `ordinal`-th (0-based): the
-    /// 1st, 3rd, ... start with feedback, the 2nd, 4th, ... without (as `fabco study` does).
-    pub fn counterbalanced_order(ordinal: usize) -> [Self; 2] {
-        if ordinal.is_multiple_of(2) {
-            [Self::WithFeedback, Self::WithoutFeedback]
-        } else {
-            [Self::WithoutFeedback, Self::WithFeedback]
-        }
-    }
-}
+use crate::domain::{BenchIdentity, BenchKind, Condition};
 
 /// A stored session.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,8 +19,8 @@ pub struct SessionRow {
     pub order_index: i64,
     /// Accepted demonstrations to collect.
     pub demonstrations_target: usize,
-    /// Which bench ("simulated", later "real").
-    pub bench: String,
+    /// The bench it ran on.
+    pub bench: BenchIdentity,
     /// Demonstration source ("synthetic:P1", "teleoperation", ...).
     pub source: String,
     /// Set when the target was reached.
@@ -108,28 +51,36 @@ impl SessionProgress {
 }
 
 fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<SessionRow> {
-    let condition: String = r.get(2)?;
-    let target: i64 = r.get(4)?;
+    let text_as = |column: &str, what: String| {
+        rusqlite::Error::FromSqlConversionFailure(
+            0,
+            rusqlite::types::Type::Text,
+            format!("{column}: {what}").into(),
+        )
+    };
+    let condition: String = r.get("condition")?;
+    let bench: String = r.get("bench")?;
+    let target: i64 = r.get("demonstrations_target")?;
     Ok(SessionRow {
-        id: r.get(0)?,
-        participant_id: r.get(1)?,
-        condition: Condition::parse(&condition).ok_or_else(|| {
-            rusqlite::Error::FromSqlConversionFailure(
-                2,
-                rusqlite::types::Type::Text,
-                format!("unknown condition `{condition}`").into(),
-            )
-        })?,
-        order_index: r.get(3)?,
+        id: r.get("id")?,
+        participant_id: r.get("participant_id")?,
+        condition: Condition::parse(&condition)
+            .ok_or_else(|| text_as("condition", format!("unknown condition `{condition}`")))?,
+        order_index: r.get("order_index")?,
         demonstrations_target: usize::try_from(target).unwrap_or(0),
-        bench: r.get(5)?,
-        source: r.get(6)?,
-        completed: r.get::<_, Option<f64>>(7)?.is_some(),
+        bench: BenchIdentity {
+            kind: BenchKind::parse(&bench)
+                .ok_or_else(|| text_as("bench", format!("unknown bench `{bench}`")))?,
+            arm_address: r.get("arm_address")?,
+            tracker: r.get("tracker")?,
+        },
+        source: r.get("source")?,
+        completed: r.get::<_, Option<f64>>("completed_at_unix_s")?.is_some(),
     })
 }
 
-const COLUMNS: &str =
-    "id, participant_id, condition, order_index, demonstrations_target, bench, source, completed_at_unix_s";
+const COLUMNS: &str = "id, participant_id, condition, order_index, demonstrations_target, bench, arm_address, \
+                       tracker, source, completed_at_unix_s";
 
 impl Store {
     /// The participant's session in `condition`, creating it when there is none. An existing
@@ -139,7 +90,7 @@ impl Store {
         participant_id: i64,
         condition: Condition,
         demonstrations_target: usize,
-        bench: &str,
+        bench: &BenchIdentity,
         source: &str,
     ) -> StoreResult<SessionRow> {
         if let Some(s) = self.session_for(participant_id, condition)? {
@@ -166,14 +117,17 @@ impl Store {
         }
         self.conn
             .execute(
-                "INSERT INTO sessions (participant_id, condition, order_index, demonstrations_target, bench, source, created_at_unix_s)
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                "INSERT INTO sessions (participant_id, condition, order_index, demonstrations_target, bench,
+                     arm_address, tracker, source, created_at_unix_s)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
                 params![
                     participant_id,
                     condition.as_str(),
                     order_index,
                     demonstrations_target as i64,
-                    bench,
+                    bench.kind.as_str(),
+                    bench.arm_address,
+                    bench.tracker,
                     source,
                     now_unix_s()
                 ],

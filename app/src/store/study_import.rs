@@ -4,10 +4,8 @@
 use fabco_hw::TrackingStats;
 use fabco_learning::StudyResults;
 
-use super::{
-    AttemptStatus, Condition, NewAttempt, NewParticipant, ScoredBy, StopReason, Store, StoreError,
-    StoreResult, now_unix_s,
-};
+use super::{NewAttempt, NewParticipant, ScoredBy, Store, StoreError, StoreResult, now_unix_s};
+use crate::domain::{AttemptStatus, BenchIdentity, Condition, StopReason};
 
 /// What an import wrote.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -33,6 +31,7 @@ impl Store {
         fdm_model_id: i64,
         code_prefix: &str,
         profiles: &[(String, String)],
+        bench: &BenchIdentity,
     ) -> StoreResult<ImportSummary> {
         let mut summary = ImportSummary::default();
         let mut names: Vec<&str> = Vec::new();
@@ -78,8 +77,7 @@ impl Store {
                     .filter(|x| x.participant == name && x.feedback == d.feedback)
                     .count();
                 let fresh = self.session_for(p.id, condition)?.is_none();
-                let session =
-                    self.open_session(p.id, condition, target.max(1), "simulated", "fabco study")?;
+                let session = self.open_session(p.id, condition, target.max(1), bench, "fabco study")?;
                 summary.sessions += usize::from(fresh);
                 for r in &d.rejected {
                     self.save_attempt(&NewAttempt {
@@ -99,6 +97,7 @@ impl Store {
                             ..TrackingStats::default()
                         },
                         base_from_mocap: None,
+                        habit_tags: None,
                     })?;
                     summary.rejected += 1;
                 }
@@ -118,10 +117,12 @@ impl Store {
                         sigma_w: results.feasibility.sigma_w,
                         residual_norm: &norm,
                     }),
-                    insertion_outcome: d.insertion_outcome.clone(),
+                    insertion_outcome: d.insertion_outcome,
                     synthetic_state_json: None,
                     tracking: d.demonstration.stats,
                     base_from_mocap: None,
+                    habit_tags: (d.habit_tags.len() == d.demonstration.len())
+                        .then_some(d.habit_tags.as_slice()),
                 })?;
                 summary.accepted += 1;
             }

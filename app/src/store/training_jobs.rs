@@ -261,18 +261,18 @@ impl Store {
             .query_map(args, |r| {
                 Ok((
                     TrainingJobRow {
-                        id: r.get(0)?,
+                        id: r.get("id")?,
                         kind: JobKind::Dynamics,
-                        settings_json: r.get(2)?,
-                        backend: r.get(3)?,
+                        settings_json: r.get("settings_json")?,
+                        backend: r.get("backend")?,
                         state: JobState::Running,
-                        started_at_unix_s: r.get(5)?,
-                        ended_at_unix_s: r.get(6)?,
-                        message: r.get(7)?,
-                        model_dir: r.get(8)?,
+                        started_at_unix_s: r.get("started_at_unix_s")?,
+                        ended_at_unix_s: r.get("ended_at_unix_s")?,
+                        message: r.get("message")?,
+                        model_dir: r.get("model_dir")?,
                     },
-                    r.get::<_, String>(1)?,
-                    r.get::<_, String>(4)?,
+                    r.get::<_, String>("kind")?,
+                    r.get::<_, String>("state")?,
                 ))
             })
             .map_err(|e| self.err(e))?
@@ -302,13 +302,13 @@ impl Store {
             .map_err(|e| self.err(e))?;
         stmt.query_map(params![job], |r| {
             Ok(EpochRow {
-                model: r.get(0)?,
-                epoch: r.get::<_, i64>(1)? as usize,
-                epochs: r.get::<_, i64>(2)? as usize,
-                train_loss: r.get(3)?,
-                val_loss: r.get(4)?,
-                is_best: r.get::<_, i64>(5)? != 0,
-                elapsed_s: r.get(6)?,
+                model: r.get("model")?,
+                epoch: r.get::<_, i64>("epoch")? as usize,
+                epochs: r.get::<_, i64>("epochs")? as usize,
+                train_loss: r.get("train_loss")?,
+                val_loss: r.get("val_loss")?,
+                is_best: r.get::<_, i64>("is_best")? != 0,
+                elapsed_s: r.get("elapsed_s")?,
             })
         })
         .map_err(|e| self.err(e))?

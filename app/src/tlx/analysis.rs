@@ -10,7 +10,8 @@ use fabco_learning::stats::{PairedTest, WilcoxonTest, mean_sd, paired_t_test, wi
 use serde::Serialize;
 
 use super::{Subscale, TlxScale};
-use crate::store::{Condition, QuestionnaireRow};
+use crate::domain::Condition;
+use crate::store::QuestionnaireRow;
 
 /// One row of the table.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -5,15 +5,14 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use fabco_hw::{BenchConfig, RandomMotion, open_bench};
+use fabco_hw::BenchConfig;
+use fabco_learning::DynamicsPreset;
 use fabco_learning::backend::BackendChoice;
-use fabco_learning::collect::collect_random_motion;
-use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, LearningError, SelectedBackend};
+use fabco_learning::pipeline::{DynamicsBuild, ModelSetDir, build_dynamics_set};
 use serde::{Deserialize, Serialize};
 
-use super::{JobContext, JobEnd, JobEvent, TrainingJob};
-use crate::dynamics_models::write_provenance;
-use crate::store::{JobKind, Store};
+use super::{JobContext, JobEnd, JobProgress, TrainingJob};
+use crate::store::JobKind;
 
 /// What a dynamics job trains: a preset's sizes, as edited on the Training screen.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -124,72 +123,30 @@ fn run(
             Err(end) => return end,
         };
     let (final_dir, partial) = folders(models_dir, job_id, settings);
-    let result = train(ctx, settings, bench, &mut store, job_id, &selected, &partial).and_then(|()| {
-        write_provenance(&partial, &settings.made_by(job_id, bench))?;
-        std::fs::rename(&partial, &final_dir)
-            .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
-    });
-    super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
-}
-
-fn train(
-    ctx: &JobContext,
-    settings: &DynamicsJobSettings,
-    bench: &BenchConfig,
-    store: &mut Store,
-    job_id: i64,
-    selected: &SelectedBackend,
-    partial: &Path,
-) -> Result<()> {
-    let p = &settings.preset;
-    let total = p.trajectories;
-    // Collection is ~15 % of a job's time on two cores; the rest is split by epochs.
-    let collect_share = 0.15_f32;
-    let mut arm = open_bench(bench)?;
-    let data = collect_random_motion(
-        &mut arm,
-        &RandomMotion::new(bench),
-        total,
-        settings.seed,
-        &mut |done| {
-            if done % 10 == 0 || done == total {
-                ctx.send(JobEvent::Stage {
-                    text: format!("collecting robot motion: {done} of {total} trajectories"),
-                    progress: collect_share * done as f32 / total.max(1) as f32,
-                });
+    let build = DynamicsBuild {
+        preset: settings.preset.clone(),
+        collection_seed: settings.seed,
+        split_seed: settings.seed,
+    };
+    let mut progress = JobProgress::new(ctx, &mut store, job_id);
+    let built = build_dynamics_set(bench, &build, &selected, &mut progress);
+    let result = progress
+        .finish(built)
+        .and_then(|set| {
+            if partial.exists() {
+                std::fs::remove_dir_all(&partial)
+                    .with_context(|| format!("removing {}", partial.display()))?;
             }
-        },
-    )?;
-    if ctx.cancelled() {
-        return Err(LearningError::Cancelled {
-            after_epoch: 0,
-            epochs: p.idm.train.epochs,
-        }
-        .into());
-    }
-    let (train_set, val_set) = data.split(p.validation_fraction, settings.seed)?;
-    if partial.exists() {
-        std::fs::remove_dir_all(partial).with_context(|| format!("removing {}", partial.display()))?;
-    }
-    std::fs::create_dir_all(partial).with_context(|| format!("creating {}", partial.display()))?;
-    let all_epochs = settings.total_epochs().max(1) as f32;
-    let mut epochs_before = 0usize;
-    for (kind, what, model_settings) in [
-        (DynamicsKind::Idm, "IDM", &p.idm),
-        (DynamicsKind::Fdm, "FDM", &p.fdm),
-    ] {
-        let mut store_error = None;
-        let trained = DynamicsModel::train(kind, &train_set, &val_set, model_settings, selected, &mut |r| {
-            let progress =
-                collect_share + (1.0 - collect_share) * (epochs_before + r.epoch) as f32 / all_epochs;
-            super::epoch_finished(ctx, store, job_id, what, r, progress, &mut store_error)
+            set.save(
+                &ModelSetDir::new(&partial),
+                &settings.made_by(job_id, bench),
+                None,
+            )?;
+            Ok(())
+        })
+        .and_then(|()| {
+            std::fs::rename(&partial, &final_dir)
+                .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
         });
-        if let Some(e) = store_error {
-            return Err(e).context("recording an epoch");
-        }
-        trained?.save(partial)?;
-        epochs_before += model_settings.train.epochs;
-    }
-    data.save_csv(&partial.join("robot_motion.csv"))?;
-    Ok(())
+    super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
 }

@@ -1,7 +1,6 @@
 //! The evaluation job: every policy of a finished policies job rolled out on the simulated
-//! bench from the same seeded starts (paired trials, as `fabco study` does: the starts from
-//! `seed ^ 0x7121`, the tracking noise from `seed ^ 0xE7A1`), every command through the
-//! safety layer; each policy's rollouts committed to the store as one transaction. On a UR5e
+//! bench from the same seeded starts (the pipeline's `PairedTrials`, as in `fabco study`), every
+//! command through the safety layer; each policy's rollouts committed to the store as one transaction. On a UR5e
 //! bench the trials run one by one on the arm, each after the operator's go in the window
 //! ([`super::operator`]); any key stops a trial.
 
@@ -9,11 +8,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
-use fabco_hw::{BenchConfig, TaskScene};
+use fabco_hw::BenchConfig;
 use fabco_learning::backend::BackendChoice;
-use fabco_learning::{
-    EvalProgress, LearningError, Method, Policy, SelectedBackend, evaluate_policy_on_bench, trial_starts,
-};
+use fabco_learning::pipeline::PairedTrials;
+use fabco_learning::{EvalProgress, LearningError, Method, Policy, SelectedBackend};
 use serde::{Deserialize, Serialize};
 
 use super::operator::OperatorPanel;
@@ -110,7 +108,7 @@ fn evaluate(
     selected: &SelectedBackend,
     operator: &OperatorPanel,
 ) -> Result<()> {
-    let starts = trial_starts(&TaskScene::new(bench), settings.trials, settings.seed ^ 0x7121);
+    let trials = PairedTrials::new(bench, settings.trials, settings.seed);
     let total = (settings.participants.len() * Method::ALL.len()).max(1);
     let mut done = 0usize;
     for code in &settings.participants {
@@ -146,15 +144,9 @@ fn evaluate(
                     });
                 }
             };
-            let rollouts = evaluate_policy_on_bench(
-                &policy,
-                bench,
-                &starts,
-                settings.seed ^ 0xE7A1,
-                Some(&mut gate),
-                &mut on_step,
-            )
-            .with_context(|| format!("rolling out {label}"))?;
+            let rollouts = trials
+                .evaluate(&policy, bench, Some(&mut gate), &mut on_step)
+                .with_context(|| format!("rolling out {label}"))?;
             store.record_rollouts(job_id, code, method, &rollouts)?;
             done += 1;
         }

@@ -170,6 +170,77 @@ pub(crate) fn epoch_finished(
     }
 }
 
+/// The pipeline's progress as a job's events: stages and every 10th collected trajectory to
+/// the UI, every epoch committed to the store first ([`epoch_finished`]), the job's cancel
+/// flag as the pipeline's. A store that refused an epoch stops the fit; its error is kept in
+/// `store_error` for the job to report.
+pub(crate) struct JobProgress<'a> {
+    ctx: &'a JobContext,
+    store: &'a mut Store,
+    job_id: i64,
+    /// The store's refusal of an epoch, when there was one.
+    pub store_error: Option<crate::store::StoreError>,
+}
+
+impl<'a> JobProgress<'a> {
+    /// Progress of job `job_id`, recorded in `store`.
+    pub fn new(ctx: &'a JobContext, store: &'a mut Store, job_id: i64) -> Self {
+        Self {
+            ctx,
+            store,
+            job_id,
+            store_error: None,
+        }
+    }
+
+    /// The store's refusal of an epoch as the job's error, else `result` as it is.
+    pub fn finish<T>(self, result: fabco_learning::LearningResult<T>) -> Result<T> {
+        match self.store_error {
+            Some(e) => Err(e).context("recording an epoch"),
+            None => Ok(result?),
+        }
+    }
+}
+
+impl fabco_learning::pipeline::PipelineProgress for JobProgress<'_> {
+    fn stage(&mut self, text: &str, fraction_done: f32) {
+        self.ctx.send(JobEvent::Stage {
+            text: text.to_owned(),
+            progress: fraction_done,
+        });
+    }
+
+    fn collected(&mut self, done: usize, total: usize, fraction_done: f32) {
+        if done.is_multiple_of(10) || done == total {
+            self.stage(
+                &format!("collecting robot motion: {done} of {total} trajectories"),
+                fraction_done,
+            );
+        }
+    }
+
+    fn epoch(
+        &mut self,
+        model: &str,
+        report: &EpochReport,
+        fraction_done: f32,
+    ) -> fabco_learning::EpochControl {
+        epoch_finished(
+            self.ctx,
+            self.store,
+            self.job_id,
+            model,
+            report,
+            fraction_done,
+            &mut self.store_error,
+        )
+    }
+
+    fn cancelled(&self) -> bool {
+        self.ctx.cancelled()
+    }
+}
+
 /// Close a job whose work gave `result` (the folder of its complete models): on an error its
 /// `.partial` folder is removed, a cancel (asked for, or the learning layer's) is told apart
 /// from a failure, and the end is recorded in the store.

@@ -1,6 +1,7 @@
 //! The policies job: for each participant, the four methods of the paper (FABCO, FABCO w/o
 //! weighting, FABCO w/o FB, BCO) from that participant's accepted demonstrations in the store.
-//! Every demonstration is scored again with the selected IDM / FDM (the same labels and w for
+//! The loop over participants and methods is the pipeline's (`train_policy_set`, as in
+//! `fabco study`). Every demonstration is scored again with the selected IDM / FDM (the same labels and w for
 //! all four methods, whatever models scored it at the bench); the policies go into
 //! `<models_dir>/job<id>-policies/<participant>/<method>/`, complete or not at all.
 
@@ -9,15 +10,17 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use fabco_hw::Demonstration;
 use fabco_learning::backend::BackendChoice;
+use fabco_learning::pipeline::{ModelSetDir, ParticipantDemonstrations, train_policy_set};
 use fabco_learning::policy::LabelSource;
 use fabco_learning::{
-    DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilityReport, FeasibilitySettings, Method, Policy,
-    PolicyData, PolicySettings, SelectedBackend, StudyPreset,
+    FeasibilityModel, FeasibilityReport, FeasibilitySettings, Method, PolicySettings, SelectedBackend,
+    StudyPreset,
 };
 use serde::{Deserialize, Serialize};
 
-use super::{JobContext, JobEnd, JobEvent, TrainingJob};
-use crate::store::{Condition, JobKind, StepRow, Store};
+use super::{JobContext, JobEnd, JobEvent, JobProgress, TrainingJob};
+use crate::domain::Condition;
+use crate::store::{JobKind, StepRow, Store};
 
 /// What a policies job trains.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -187,54 +190,37 @@ fn train(
     period_s: f64,
     partial: &Path,
 ) -> Result<()> {
-    let dir = &settings.dynamics_dir;
-    let idm = DynamicsModel::load(dir, DynamicsKind::Idm, &selected.device)?;
-    let fdm = DynamicsModel::load(dir, DynamicsKind::Fdm, &selected.device)?;
+    let (idm, fdm) = ModelSetDir::new(&settings.dynamics_dir).load_models(&selected.device)?;
     let scorer = FeasibilityModel::new(idm, fdm, settings.feasibility)?;
     let action_norm = scorer.idm().meta.normalization.action.clone();
     if partial.exists() {
         std::fs::remove_dir_all(partial).with_context(|| format!("removing {}", partial.display()))?;
     }
-    let all_epochs = settings.total_epochs().max(1) as f32;
-    let mut epochs_before = 0usize;
+    let mut scored = Vec::with_capacity(settings.participants.len());
     for &participant in &settings.participants {
         ctx.send(JobEvent::Stage {
             text: format!("scoring the demonstrations of participant {participant}"),
-            progress: epochs_before as f32 / all_epochs,
+            progress: 0.0,
         });
-        let scored = load_scored(store, participant, &scorer, period_s)?;
-        for method in Method::ALL {
-            let demos = if method.uses_feedback_demonstrations() {
-                &scored.with_feedback
-            } else {
-                &scored.without_feedback
-            };
-            let data = PolicyData::from_pairs(
-                demos.iter().map(|(d, r)| (d, r)),
-                method.weighted(),
-                LabelSource::Idm,
-            )?;
-            let model = format!("{} {}", scored.code, method.label());
-            let mut store_error = None;
-            let trained = Policy::train(
-                &data,
-                method,
-                &settings.policy,
-                &action_norm,
-                selected,
-                &mut |r| {
-                    let progress = (epochs_before + r.epoch) as f32 / all_epochs;
-                    super::epoch_finished(ctx, store, job_id, &model, r, progress, &mut store_error)
-                },
-            );
-            if let Some(e) = store_error {
-                return Err(e).context("recording an epoch");
-            }
-            trained
-                .with_context(|| format!("training {model} on {} rows", data.len()))?
-                .save(&policy_dir(partial, &scored.code, method))?;
-            epochs_before += settings.policy.train.epochs;
-        }
+        scored.push(load_scored(store, participant, &scorer, period_s)?);
     }
-    Ok(())
+    let participants: Vec<ParticipantDemonstrations<'_>> = scored
+        .iter()
+        .map(|s| ParticipantDemonstrations {
+            participant: s.code.clone(),
+            with_feedback: s.with_feedback.iter().map(|(d, r)| (d, r)).collect(),
+            without_feedback: s.without_feedback.iter().map(|(d, r)| (d, r)).collect(),
+        })
+        .collect();
+    let mut progress = JobProgress::new(ctx, store, job_id);
+    let trained = train_policy_set(
+        &participants,
+        &settings.policy,
+        LabelSource::Idm,
+        &action_norm,
+        selected,
+        &mut progress,
+        &mut |t| t.policy.save(&policy_dir(partial, t.participant, t.method)),
+    );
+    progress.finish(trained)
 }

@@ -7,7 +7,8 @@ pub mod mocap;
 
 pub use arm::{SimArm, nominal_tool_rotation};
 pub use demonstrator::{
-    HandMotion, MotionPhase, Participant, ParticipantConfig, SHIPPED_PARTICIPANTS, Traits,
+    HabitKind, HabitSizes, HandMotion, InjectedHabits, Injection, InjectionPhase, MotionPhase, Participant,
+    ParticipantConfig, SHIPPED_PARTICIPANTS, Traits,
 };
 pub use inversion::{PlantInversion, invert_plant};
 pub use mocap::{MotionSource, PoseNoise, SimTracker};

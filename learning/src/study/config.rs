@@ -87,4 +87,7 @@ pub struct StudyConfig {
     pub dynamics_cache: Option<PathBuf>,
     /// Action labels of the policies (the IDM; finite differences only as a diagnostic).
     pub labels: LabelSource,
+    /// What the model-set folder of the dynamics cache records as having made its models
+    /// (the command line).
+    pub made_by: String,
 }

@@ -104,6 +104,8 @@ struct DemonstrationStepRow<'a> {
     res_rx: f64,
     res_ry: f64,
     res_rz: f64,
+    /// The habit that made the row infeasible (or the pause), empty for a clean row.
+    habit: &'a str,
 }
 
 /// One step of a rollout in `rollouts.csv` (the twist the safety layer sent; 0 on the last).
@@ -270,6 +272,7 @@ impl StudyResults {
                         res_rx: r[3],
                         res_ry: r[4],
                         res_rz: r[5],
+                        habit: d.habit_tags.get(k).copied().flatten().map_or("", |h| h.as_str()),
                     }
                 })
             }),

@@ -2,16 +2,15 @@
 //! 50 demonstrations with feedback and 50 without (order counterbalanced), the four policies,
 //! 30 paired trials each, and the statistics of the paper's tables and figures.
 //!
-//! One file per part: `config.rs` (presets and the run's configuration), `cache.rs` (the
-//! dynamics cache), `stages/` (one function per stage: dynamics models, demonstrations,
-//! policies, statistics), `results.rs` (what a run produces), `report.rs` (Markdown) and
-//! `export.rs` (the CSV files).
+//! One file per part: `config.rs` (presets and the run's configuration), `stages/` (one function per stage: dynamics models, demonstrations,
+//! policies, statistics), `results.rs` (what a run produces), `report.rs` (Markdown),
+//! `export.rs` (the CSV files) and `seeds.rs` (Table I over seeds, bootstrap intervals).
 
-mod cache;
 mod config;
 mod export;
 mod report;
 mod results;
+mod seeds;
 pub mod stages;
 
 pub use config::{STUDY_PRESET_NAMES, StudyConfig, StudyPreset};
@@ -19,6 +18,7 @@ pub use results::{
     DemoRecord, DemonstrationSummary, FeasibilityComparison, PolicyRollouts, RejectedTake, StudyEvent,
     StudyResults, SuccessCell, TransitionRow,
 };
+pub use seeds::{PairedRow, SeedRow, SeedSummary, summarize_seeds};
 
 use fabco_hw::BenchConfig;
 

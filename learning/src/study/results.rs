@@ -69,11 +69,14 @@ pub struct DemoRecord {
     pub demonstration: Demonstration,
     /// Its feasibility.
     pub feasibility: FeasibilityReport,
-    /// The insertion monitor's verdict on the demonstrated pipette path ("success",
-    /// "missed_opening", ...; `None`: it never reached the rim).
-    pub insertion_outcome: Option<String>,
+    /// The insertion monitor's verdict on the demonstrated pipette path (`None`: it never
+    /// reached the rim).
+    pub insertion_outcome: Option<fabco_hw::OutcomeKind>,
     /// Mean w.
     pub mean_w: f64,
+    /// The ground-truth tag of every row: the habit that changed it (`None`: a clean row).
+    #[serde(default)]
+    pub habit_tags: Vec<Option<fabco_hw::sim::HabitKind>>,
 }
 
 /// A take the motion-capture checks rejected.

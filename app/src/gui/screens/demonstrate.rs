@@ -8,10 +8,10 @@ use glam::DVec3;
 
 use super::{Screen, ScreenId};
 use crate::bench_session::{BenchSession, Phase};
+use crate::domain::StopReason;
 use crate::feedback_scene::{bench_scene, live_scene};
 use crate::gui::state::AppState;
 use crate::gui::teleop_keys::teleop_input;
-use crate::store::StopReason;
 
 /// Names of what the 3-D view shows on this screen.
 const BENCH: &str = "bench";

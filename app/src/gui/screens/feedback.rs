@@ -69,7 +69,7 @@ fn summary_ui(ui: &mut egui::Ui, session: &BenchSession, review: &Review) {
                 );
                 ui.label(format!(
                     "steps below w = 0.5: {:.0} %",
-                    100.0 * crate::store::share_below_half(r)
+                    100.0 * r.share_below_half()
                 ));
             }
         }

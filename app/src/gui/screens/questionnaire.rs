@@ -6,9 +6,10 @@
 //! or Space chooses a side of a pair and presses Submit.
 
 use super::{Screen, ScreenId};
+use crate::domain::Condition;
 use crate::gui::rating_scale::rating_scale;
 use crate::gui::state::AppState;
-use crate::store::{Condition, NextItem, QuestionnaireRow, QuestionnaireSettings};
+use crate::store::{NextItem, QuestionnaireRow, QuestionnaireSettings};
 use crate::tlx::{Subscale, TlxScale};
 
 /// The questionnaire screen. Messages go to the app's notice line ([`AppState::notify`]).

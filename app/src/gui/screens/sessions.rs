@@ -4,8 +4,8 @@
 //! the operator's go).
 
 use super::{Screen, ScreenId};
+use crate::domain::{AttemptStatus, Condition};
 use crate::gui::state::{AppState, SourceChoice};
-use crate::store::{AttemptStatus, Condition};
 
 /// The sessions screen.
 #[derive(Debug, Default)]

@@ -5,10 +5,11 @@
 use fabco_hw::sim::{ParticipantConfig, SHIPPED_PARTICIPANTS};
 
 use super::{Screen, ScreenId};
+use crate::domain::Condition;
 use crate::gui::bench_selector::BenchSelector;
 use crate::gui::state::{AppState, SourceChoice};
 use crate::starter_models;
-use crate::store::{Condition, NewParticipant, ParticipantRow};
+use crate::store::{NewParticipant, ParticipantRow};
 
 /// The setup screen's own state (the form).
 #[derive(Debug)]

@@ -6,9 +6,10 @@ use fabco_learning::study::STUDY_PRESET_NAMES;
 use fabco_learning::{DynamicsPreset, presets::PRESET_NAMES};
 
 use super::{Screen, ScreenId};
+use crate::domain::Condition;
 use crate::gui::loss_plot::loss_plot;
 use crate::gui::state::AppState;
-use crate::store::{Condition, JobState, TrainingJobRow};
+use crate::store::{JobState, TrainingJobRow};
 use crate::training::dynamics::DynamicsJobSettings;
 use crate::training::policies::PoliciesJobSettings;
 use crate::training::{Curve, push_epoch};

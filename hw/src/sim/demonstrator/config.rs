@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 use crate::config::{parse_toml, read_config_file};
 use crate::error::{HwError, HwResult};
 
+use super::habits::InjectedHabits;
+
 /// The participants shipped with the app (`assets/participants/*.toml`).
 pub const SHIPPED_PARTICIPANTS: [(&str, &str); 4] = [
     (
@@ -193,6 +195,10 @@ pub struct ParticipantConfig {
     pub adaptation: Adaptation,
     /// Motion style.
     pub style: Style,
+    /// Habits that make part of some demonstrations infeasible in space or time, or pauses
+    /// (`[injected_habits]`; none when absent). See `habits.rs`.
+    #[serde(default, skip_serializing_if = "InjectedHabits::is_none")]
+    pub injected_habits: InjectedHabits,
 }
 
 fn bad(origin: &str, field: &str, reason: String) -> HwError {
@@ -213,6 +219,20 @@ impl ParticipantConfig {
     /// Read a participant file.
     pub fn load(path: &Path) -> HwResult<Self> {
         Self::from_toml_str(&read_config_file(path)?, &path.display().to_string())
+    }
+
+    /// The TOML text of shipped participant `i` (tests build variations of it).
+    pub fn shipped_text(i: usize) -> &'static str {
+        SHIPPED_PARTICIPANTS[i].1
+    }
+
+    /// The participants in `paths`, or the shipped ones when there are none.
+    pub fn load_or_shipped(paths: &[std::path::PathBuf]) -> HwResult<Vec<Self>> {
+        if paths.is_empty() {
+            Ok(Self::shipped())
+        } else {
+            paths.iter().map(|p| Self::load(p)).collect()
+        }
     }
 
     /// The four shipped participants.
@@ -283,6 +303,7 @@ impl ParticipantConfig {
                 format!("must be in [0, 1], got {}", s.near_vial_haste_coupling),
             ));
         }
+        self.injected_habits.validate(origin)?;
         if !["x", "y", "z"].contains(&s.excursion_axis.as_str()) {
             return Err(bad(
                 origin,

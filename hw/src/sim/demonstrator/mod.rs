@@ -18,6 +18,12 @@
 //! limits (haste, abrupt corrections, the start snap: a person turns the wrist far faster
 //! than 0.6 rad/s), and rotations beyond the bench's angle limits (excursions).
 //!
+//! **Infeasible in space** (`habits.rs`): a participant file's `[injected_habits]` (none in the
+//! shipped files) and the weighting experiment inject one habit per demonstration into one
+//! phase: the wrist past its angle limit, the hand out of the workspace, a jump, a flick above
+//! the acceleration limit, or a feasible pause as the control. The rows it changes carry its
+//! kind as a ground-truth tag ([`HandMotion::habit_tags`]).
+//!
 //! **Adaptation** (only with feedback). After a demonstration the person is shown w_t along
 //! the path. They attribute the low-feasibility steps to what they were doing then (the phase
 //! of the motion) and, where the view says which axes failed, to translation or rotation.
@@ -30,11 +36,13 @@
 
 mod adaptation;
 mod config;
+mod habits;
 mod motion;
 mod participant;
 #[cfg(test)]
 mod tests;
 
 pub use config::{Adaptation, ParticipantConfig, SHIPPED_PARTICIPANTS, Style, Traits};
+pub use habits::{HabitKind, HabitSizes, InjectedHabits, Injection, InjectionPhase};
 pub use motion::{HandMotion, MotionPhase};
 pub use participant::Participant;

@@ -9,6 +9,7 @@ use crate::sim::mocap::MotionSource;
 use crate::task::{GraspOffset, TaskScene, TaskStart};
 
 use super::config::Traits;
+use super::habits::{HabitKind, PlacedInjection};
 
 /// What a person was doing at a moment of a demonstration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -71,6 +72,8 @@ pub struct HandMotion {
     pub(super) correction: Option<LateralCorrection>,
     pub(super) tremor: Vec<(DVec3, DVec3, f64, f64)>,
     pub(super) opening_m: f64,
+    /// The habit injected into it, placed in time (none for a clean demonstration).
+    pub(super) injection: Option<PlacedInjection>,
     /// The traits this demonstration was made with.
     pub traits: Traits,
     /// Where it started.
@@ -91,12 +94,32 @@ impl HandMotion {
 
     /// The phase at time `t_secs`.
     pub fn phase_at(&self, t_secs: f64) -> MotionPhase {
-        let (i, _) = self.knot_index(t_secs);
+        let (i, _) = self.knot_index(self.planned_time(t_secs));
         self.knots.get(i).map_or(MotionPhase::Hold, |k| k.phase)
     }
 
-    /// The grip pose without tremor.
-    fn grip(&self, t: f64) -> Pose {
+    /// The habit that changes the motion at time `t_secs` (its ground-truth tag), if any.
+    pub fn habit_at(&self, t_secs: f64) -> Option<HabitKind> {
+        self.injection.filter(|i| i.changes(t_secs)).map(|i| i.kind)
+    }
+
+    /// The tag of every row of a demonstration recorded from this motion (`times_secs`: the
+    /// rows' times on the motion's clock, as `Demonstration::time_secs`).
+    pub fn habit_tags(&self, times_secs: &[f64]) -> Vec<Option<HabitKind>> {
+        times_secs.iter().map(|&t| self.habit_at(t)).collect()
+    }
+
+    /// The habit injected into this motion, if any.
+    pub fn injected_habit(&self) -> Option<HabitKind> {
+        self.injection.map(|i| i.kind)
+    }
+
+    fn planned_time(&self, t_secs: f64) -> f64 {
+        self.injection.map_or(t_secs, |i| i.planned_time(t_secs))
+    }
+
+    /// The planned grip pose without tremor or habit at planned time `t`.
+    pub(super) fn grip(&self, t: f64) -> Pose {
         let (i, s) = self.knot_index(t);
         let a = self.knots[i].grip;
         let mut pose = match self.knots.get(i + 1) {
@@ -112,13 +135,23 @@ impl HandMotion {
 
 impl MotionSource for HandMotion {
     fn duration_secs(&self) -> f64 {
-        self.knots.len().saturating_sub(1) as f64 * KNOT_SECS
+        let planned = self.knots.len().saturating_sub(1) as f64 * KNOT_SECS;
+        match &self.injection {
+            Some(i) => (planned + i.extra_secs()).max(i.end_secs() + KNOT_SECS),
+            None => planned,
+        }
     }
 
     fn sample(&self, t_secs: f64) -> (Pose, Pose, f64) {
-        let mut grip = self.grip(t_secs);
+        // A pause holds the planned motion and its tremor still (the hand rests), then the rest
+        // follows later: the rows after it are the clean motion's, shifted by the pause.
+        let planned_t = self.planned_time(t_secs);
+        let mut grip = self.grip(planned_t);
+        if let Some(i) = &self.injection {
+            i.apply(t_secs, &mut grip);
+        }
         for (amp_pos, amp_rot, freq, phase) in &self.tremor {
-            let s = (std::f64::consts::TAU * freq * t_secs + phase).sin();
+            let s = (std::f64::consts::TAU * freq * planned_t + phase).sin();
             grip.position_m += *amp_pos * s;
             grip.rotation = (DQuat::from_scaled_axis(*amp_rot * s) * grip.rotation).normalize();
         }

@@ -7,10 +7,12 @@ use rand_distr::{Distribution, Normal};
 
 use crate::config::BenchConfig;
 use crate::error::HwResult;
+use crate::limits::PoseLimits;
 use crate::pose::Pose;
 use crate::task::{TaskScene, TaskStart};
 
 use super::config::{ParticipantConfig, Traits};
+use super::habits::{HabitKind, HabitLimits, Injection, PlacedInjection};
 use super::motion::{HandMotion, KNOT_SECS, Knot, LateralCorrection, MotionPhase, min_jerk};
 
 /// A synthetic participant with their current traits.
@@ -20,6 +22,7 @@ pub struct Participant {
     pub config: ParticipantConfig,
     pub(super) current: Traits,
     linear_limit_mps: f64,
+    habit_limits: HabitLimits,
 }
 
 impl Participant {
@@ -29,6 +32,11 @@ impl Participant {
             current: config.habits,
             config,
             linear_limit_mps: bench.arm.tcp_speed_limit_mps,
+            habit_limits: HabitLimits {
+                pose: PoseLimits::from_config(bench),
+                linear_speed_mps: bench.arm.tcp_speed_limit_mps,
+                angular_speed_radps: bench.arm.tcp_angular_speed_limit_radps,
+            },
         }
     }
 
@@ -52,7 +60,66 @@ impl Participant {
     /// times the robot's speed limit during the transport and at the (haste-scaled) approach
     /// and insertion speeds near the vial. The rotation turns from the start orientation to
     /// upright over the transport (after an optional snap), with the excursion as a bump.
+    /// With `[injected_habits]` in their file, one habit is drawn by its share (after every
+    /// other draw, so the same seed gives the same demonstration with and without it).
     pub fn demonstrate(&self, scene: &TaskScene, start: &TaskStart, rng: &mut impl Rng) -> HandMotion {
+        let mut motion = self.plan(scene, start, rng);
+        let habits = &self.config.injected_habits;
+        if !habits.is_none() {
+            let u: f64 = rng.random();
+            let mut cumulative = 0.0;
+            let drawn = HabitKind::ALL.into_iter().find(|&k| {
+                cumulative += habits.share(k);
+                u < cumulative
+            });
+            if let Some(kind) = drawn {
+                let injection = Injection {
+                    kind,
+                    phase: habits.phase,
+                    sizes: habits.sizes,
+                };
+                self.inject(&mut motion, &injection, rng);
+            }
+        }
+        motion
+    }
+
+    /// Plan one demonstration from `start` with `injection` (or none) instead of the habits of
+    /// their file: the weighting experiment's way of choosing which demonstrations carry a
+    /// habit. The same seed gives the same demonstration apart from the habit.
+    pub fn demonstrate_with(
+        &self,
+        scene: &TaskScene,
+        start: &TaskStart,
+        rng: &mut impl Rng,
+        injection: Option<&Injection>,
+    ) -> HandMotion {
+        let mut motion = self.plan(scene, start, rng);
+        if let Some(injection) = injection {
+            self.inject(&mut motion, injection, rng);
+        }
+        motion
+    }
+
+    /// Place `injection` at the start of its phase (a motion without that phase stays clean).
+    fn inject(&self, motion: &mut HandMotion, injection: &Injection, rng: &mut impl Rng) {
+        let phase = injection.phase.motion_phase();
+        let Some(k) = motion.knots.iter().position(|k| k.phase == phase) else {
+            return;
+        };
+        let t0 = k as f64 * KNOT_SECS;
+        let angle = rng.random_range(0.0..std::f64::consts::TAU);
+        let side = DVec3::new(angle.cos(), angle.sin(), 0.0);
+        motion.injection = Some(PlacedInjection::place(
+            injection,
+            t0,
+            &motion.grip(t0),
+            side,
+            &self.habit_limits,
+        ));
+    }
+
+    fn plan(&self, scene: &TaskScene, start: &TaskStart, rng: &mut impl Rng) -> HandMotion {
         let cfg = &self.config;
         let st = &cfg.style;
         // This demonstration's traits: the current ones, varied.
@@ -240,6 +307,7 @@ impl Participant {
             correction,
             tremor,
             opening_m: 0.008,
+            injection: None,
             traits: tr,
             start: *start,
         }

@@ -106,3 +106,165 @@ fn demonstration_reaches_into_the_vial_and_adaptation_needs_feedback() {
         assert_eq!(p.current(), after, "feasible feedback leaves the traits");
     }
 }
+
+mod habits {
+    use super::*;
+    use crate::pose::Pose;
+
+    fn pair(kind: HabitKind, phase: InjectionPhase, seed: u64) -> (HandMotion, HandMotion) {
+        let bench = BenchConfig::default_sim();
+        let scene = TaskScene::new(&bench);
+        let person = Participant::new(ParticipantConfig::shipped().remove(1), &bench);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        let start = scene.random_demonstration_start(&mut rng);
+        let injection = Injection {
+            kind,
+            phase,
+            sizes: HabitSizes::default(),
+        };
+        let clean =
+            person.demonstrate_with(&scene, &start, &mut rand::rngs::StdRng::seed_from_u64(seed), None);
+        let with = person.demonstrate_with(
+            &scene,
+            &start,
+            &mut rand::rngs::StdRng::seed_from_u64(seed),
+            Some(&injection),
+        );
+        (clean, with)
+    }
+
+    /// Any difference at all: the same computation gives the same bits.
+    fn moved(a: &Pose, b: &Pose) -> bool {
+        a.position_m != b.position_m || a.rotation != b.rotation
+    }
+
+    /// Row times at the bench's control period over the whole motion.
+    fn rows(m: &HandMotion) -> Vec<f64> {
+        let n = (m.duration_secs() / 0.1).floor() as usize;
+        (0..=n).map(|k| k as f64 * 0.1 + 0.013).collect()
+    }
+
+    #[test]
+    fn each_habit_tags_exactly_the_rows_it_changes() {
+        for kind in HabitKind::ALL {
+            for phase in InjectionPhase::ALL {
+                let (clean, with) = pair(kind, phase, 21);
+                assert!(
+                    clean.habit_tags(&rows(&clean)).iter().all(Option::is_none),
+                    "a clean motion tags nothing"
+                );
+                assert_eq!(with.injected_habit(), Some(kind));
+                let times = rows(&with);
+                let tags = with.habit_tags(&times);
+                let tagged = tags.iter().filter(|t| t.is_some()).count();
+                assert!(tagged > 0, "{kind:?} in {phase:?} tags no row");
+                assert!(tags.iter().flatten().all(|&t| t == kind));
+                if kind == HabitKind::Pause {
+                    // Tagged rows hold still; the rest is the clean motion, later by the pause.
+                    let pause = HabitSizes::default().pause_secs;
+                    let first = times
+                        .iter()
+                        .zip(&tags)
+                        .find(|(_, t)| t.is_some())
+                        .map(|(t, _)| *t);
+                    let held = with.sample(first.unwrap_or(0.0)).0;
+                    for (&t, tag) in times.iter().zip(&tags) {
+                        let (g, _, _) = with.sample(t);
+                        match tag {
+                            Some(_) => assert!(!moved(&g, &held), "a pause row moved at {t}"),
+                            None => {
+                                let t_clean = if first.is_some_and(|f| t > f) {
+                                    t - pause
+                                } else {
+                                    t
+                                };
+                                assert!(
+                                    !moved(&g, &clean.sample(t_clean).0),
+                                    "untagged row changed at {t}"
+                                );
+                            }
+                        }
+                    }
+                } else {
+                    for (&t, tag) in times.iter().zip(&tags) {
+                        let changed = moved(&with.sample(t).0, &clean.sample(t).0);
+                        assert_eq!(
+                            changed,
+                            tag.is_some(),
+                            "{kind:?} in {phase:?} at {t}: changed {changed}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn spatial_habits_leave_the_limits_and_the_pause_does_not() {
+        let bench = BenchConfig::default_sim();
+        let limits = crate::limits::PoseLimits::from_config(&bench);
+        for (kind, leaves) in [
+            (HabitKind::WristBeyondLimit, true),
+            (HabitKind::LeaveWorkspace, true),
+            (HabitKind::Pause, false),
+        ] {
+            let (_, with) = pair(kind, InjectionPhase::Approach, 5);
+            let outside = rows(&with).iter().any(|&t| !limits.contains(&with.sample(t).0));
+            assert_eq!(outside, leaves, "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn a_file_without_injected_habits_plans_the_same_motion_as_before() {
+        let bench = BenchConfig::default_sim();
+        let scene = TaskScene::new(&bench);
+        for cfg in ParticipantConfig::shipped() {
+            assert!(cfg.injected_habits.is_none());
+            let person = Participant::new(cfg, &bench);
+            let mut a = rand::rngs::StdRng::seed_from_u64(3);
+            let mut b = rand::rngs::StdRng::seed_from_u64(3);
+            let start = scene.random_demonstration_start(&mut a);
+            let _ = scene.random_demonstration_start(&mut b);
+            let m1 = person.demonstrate(&scene, &start, &mut a);
+            let m2 = person.demonstrate_with(&scene, &start, &mut b, None);
+            assert_eq!(m1.duration_secs().to_bits(), m2.duration_secs().to_bits());
+            assert!(
+                rand::Rng::random::<u64>(&mut a) == rand::Rng::random::<u64>(&mut b),
+                "no extra draw"
+            );
+        }
+    }
+
+    #[test]
+    fn bad_injected_habits_are_refused_with_the_field_named() {
+        let text = ParticipantConfig::shipped_text(0);
+        for (extra, field) in [
+            (
+                "[injected_habits]\njump_share = 1.5\n",
+                "injected_habits.jump_share",
+            ),
+            (
+                "[injected_habits]\njump_share = 0.6\npause_share = 0.6\n",
+                "injected_habits",
+            ),
+            (
+                "[injected_habits.sizes]\njump_m = -1.0\n",
+                "injected_habits.sizes.jump_m",
+            ),
+            ("[injected_habits]\nphase = \"hover\"\n", "phase"),
+        ] {
+            let e = ParticipantConfig::from_toml_str(&format!("{text}\n{extra}"), "t.toml")
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(e.contains(field), "{extra}: {e}");
+        }
+        let ok = ParticipantConfig::from_toml_str(
+            &format!("{text}\n[injected_habits]\nphase = \"insertion\"\nwrist_beyond_limit_share = 0.25\n"),
+            "t.toml",
+        )
+        .expect("valid");
+        assert_eq!(ok.injected_habits.phase, InjectionPhase::Insertion);
+        assert!((ok.injected_habits.share(HabitKind::WristBeyondLimit) - 0.25).abs() < 1e-12);
+    }
+}

@@ -75,9 +75,8 @@ pub fn demonstrations(
                     rejected_attempts: rejected.len(),
                     rejected,
                     frames,
-                    insertion_outcome: scene
-                        .check_demonstration(&demo.pipette)
-                        .map(|o| o.label().to_owned()),
+                    insertion_outcome: scene.check_demonstration(&demo.pipette).map(|o| o.kind()),
+                    habit_tags: motion.habit_tags(&demo.time_secs),
                     demonstration: demo,
                     feasibility: report,
                     mean_w,

@@ -1,17 +1,18 @@
-//! Stage 1: robot motion and the IDM/FDM (from the cache when its key fits), their held-out
-//! errors, and sigma_w calibrated on the robot's own motion.
+//! Stage 1: robot motion and the IDM/FDM (the pipeline's dynamics set, reused from the model-set
+//! folder when its cache key fits), their held-out errors, and sigma_w calibrated on the robot's
+//! own motion.
 
-use fabco_hw::{BenchConfig, RandomMotion, open_bench};
+use fabco_hw::BenchConfig;
 
-use super::super::cache::{cached_dynamics, save_dynamics};
 use super::super::config::StudyConfig;
 use super::super::results::StudyEvent;
+use super::StudyProgress;
 use crate::backend::SelectedBackend;
-use crate::collect::collect_random_motion;
-use crate::dynamics::{DynamicsEval, DynamicsKind, DynamicsModel};
+use crate::dynamics::DynamicsEval;
 use crate::error::LearningResult;
 use crate::feasibility::{FeasibilityModel, SigmaCalibration};
 use crate::label_quality::{LabelQualityRow, robot_label_quality};
+use crate::pipeline::{DynamicsBuild, DynamicsSet, ModelSetDir, build_dynamics_set};
 
 /// What stage 1 hands on.
 #[derive(Debug)]
@@ -34,58 +35,35 @@ pub fn dynamics_models(
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<ScoringModels> {
     let p = &cfg.preset;
-    let key = serde_json::json!({ "bench": bench, "dynamics": p.dynamics, "seed": cfg.seed }).to_string();
-    let cached = cfg
-        .dynamics_cache
-        .as_deref()
-        .and_then(|dir| cached_dynamics(dir, &key, &backend.device));
-    let (idm, fdm, val) = match cached {
+    let key = DynamicsBuild::cache_key(bench, &p.dynamics, cfg.seed);
+    let cache = cfg.dynamics_cache.as_deref().map(ModelSetDir::new);
+    let cached = cache.as_ref().and_then(|dir| dir.cached(&key, &backend.device));
+    let set = match cached {
         Some((idm, fdm, data)) => {
             on_event(StudyEvent::Stage(
                 "reusing the cached robot data and IDM/FDM".into(),
             ));
-            let (_, val) = data.split(p.dynamics.validation_fraction, cfg.seed)?;
-            (idm, fdm, val)
+            DynamicsSet::from_parts(idm, fdm, data, p.dynamics.validation_fraction, cfg.seed)?
         }
         None => {
-            on_event(StudyEvent::Stage(format!(
-                "collecting {} random-motion trajectories",
-                p.dynamics.trajectories
-            )));
-            let mut arm = open_bench(bench)?;
-            let data = collect_random_motion(
-                &mut arm,
-                &RandomMotion::new(bench),
-                p.dynamics.trajectories,
-                cfg.seed,
-                &mut |_| {},
-            )?;
-            let (train, val) = data.split(p.dynamics.validation_fraction, cfg.seed)?;
-            let mut train_model = |kind: DynamicsKind, settings| {
-                let what = kind.stem().to_uppercase();
-                on_event(StudyEvent::Stage(format!("training the {what}")));
-                DynamicsModel::train(kind, &train, &val, settings, backend, &mut |r| {
-                    on_event(StudyEvent::Epoch {
-                        what: what.clone(),
-                        epoch: r.epoch,
-                        epochs: r.epochs,
-                    });
-                    crate::train::EpochControl::Continue(())
-                })
+            let build = DynamicsBuild {
+                preset: p.dynamics.clone(),
+                collection_seed: cfg.seed,
+                split_seed: cfg.seed,
             };
-            let idm = train_model(DynamicsKind::Idm, &p.dynamics.idm)?;
-            let fdm = train_model(DynamicsKind::Fdm, &p.dynamics.fdm)?;
-            if let Some(dir) = &cfg.dynamics_cache {
-                save_dynamics(dir, &key, &idm, &fdm, &data)?;
+            let set = build_dynamics_set(bench, &build, backend, &mut StudyProgress(on_event))?;
+            if let Some(dir) = &cache {
+                set.save(dir, &cfg.made_by, Some(key))?;
             }
-            (idm, fdm, val)
+            set
         }
     };
-    let dynamics_eval = vec![idm.evaluate(&val)?, fdm.evaluate(&val)?];
-    let scorer = FeasibilityModel::new(idm, fdm, cfg.feasibility)?;
+    let val = &set.validation;
+    let dynamics_eval = vec![set.idm.evaluate(val)?, set.fdm.evaluate(val)?];
+    let scorer = FeasibilityModel::new(set.idm, set.fdm, cfg.feasibility)?;
     // Scores the robot's held-out motion once: the calibration also reports its mean w.
-    let calibration = scorer.calibrate_sigma_w(&val, 0.95, 0.5)?;
-    let robot_label_quality = robot_label_quality(scorer.idm(), &val)?;
+    let calibration = scorer.calibrate_sigma_w(val, 0.95, 0.5)?;
+    let robot_label_quality = robot_label_quality(scorer.idm(), val)?;
     Ok(ScoringModels {
         scorer,
         dynamics_eval,

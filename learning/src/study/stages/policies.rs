@@ -1,15 +1,16 @@
-//! Stage 3: the four policies per participant from that participant's demonstrations, each
-//! evaluated on the same seeded trial starts (paired comparisons), on the bench's arm.
+//! Stage 3: the four policies per participant from that participant's demonstrations (the
+//! pipeline's policy set), each evaluated on the same paired trials, on the bench's arm.
 
-use fabco_hw::{BenchConfig, TaskScene};
+use fabco_hw::BenchConfig;
 
 use super::super::config::StudyConfig;
 use super::super::results::{DemoRecord, PolicyRollouts, StudyEvent};
+use super::StudyProgress;
 use crate::backend::SelectedBackend;
 use crate::error::LearningResult;
-use crate::evaluate::{TrialGate, evaluate_policy_on_bench, trial_starts};
+use crate::evaluate::TrialGate;
 use crate::feasibility::FeasibilityModel;
-use crate::policy::{Method, Policy, PolicyData};
+use crate::pipeline::{PairedTrials, ParticipantDemonstrations, train_policy_set};
 
 /// Train and evaluate every method for every participant.
 pub fn policies(
@@ -22,53 +23,49 @@ pub fn policies(
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<Vec<PolicyRollouts>> {
     let p = &cfg.preset;
-    let scene = TaskScene::new(bench);
-    let starts = trial_starts(&scene, p.trials, cfg.seed ^ 0x7121);
+    let trials = PairedTrials::new(bench, p.trials, cfg.seed);
     let action_norm = scorer.idm().meta.normalization.action.clone();
-    let mut policies = Vec::new();
-    for pc in &cfg.participants {
-        for method in Method::ALL {
-            let data = PolicyData::from_pairs(
+    // The policy-init seed varies with the study seed (the preset's seed + the study seed, so
+    // seed 0 keeps the preset's), the same for every method of a seed (paired).
+    let mut settings = p.policy.clone();
+    settings.train.seed = p.policy.train.seed.wrapping_add(cfg.seed);
+    let participants: Vec<ParticipantDemonstrations<'_>> = cfg
+        .participants
+        .iter()
+        .map(|pc| {
+            let of = |feedback: bool| {
                 demonstrations
                     .iter()
-                    .filter(|d| {
-                        d.participant == pc.name && d.feedback == method.uses_feedback_demonstrations()
-                    })
-                    .map(|d| (&d.demonstration, &d.feasibility)),
-                method.weighted(),
-                cfg.labels,
-            )?;
-            on_event(StudyEvent::Stage(format!(
-                "{}: training {} on {} rows",
-                pc.name,
-                method.label(),
-                data.len()
-            )));
-            let what = format!("{} {}", pc.name, method.label());
-            let policy = Policy::train(&data, method, &p.policy, &action_norm, backend, &mut |r| {
-                on_event(StudyEvent::Epoch {
-                    what: what.clone(),
-                    epoch: r.epoch,
-                    epochs: r.epochs,
-                });
-                crate::train::EpochControl::Continue(())
-            })?;
-            let rollouts = evaluate_policy_on_bench(
-                &policy,
-                bench,
-                &starts,
-                cfg.seed ^ 0xE7A1,
-                gate.as_deref_mut(),
-                &mut |_| {},
-            )?;
-            policies.push(PolicyRollouts {
+                    .filter(|d| d.participant == pc.name && d.feedback == feedback)
+                    .map(|d| (&d.demonstration, &d.feasibility))
+                    .collect()
+            };
+            ParticipantDemonstrations {
                 participant: pc.name.clone(),
-                method,
-                training_rows: data.len(),
-                best_val_loss: policy.meta.history.best_val_loss,
+                with_feedback: of(true),
+                without_feedback: of(false),
+            }
+        })
+        .collect();
+    let mut policies = Vec::new();
+    train_policy_set(
+        &participants,
+        &settings,
+        cfg.labels,
+        &action_norm,
+        backend,
+        &mut StudyProgress(on_event),
+        &mut |t| {
+            let rollouts = trials.evaluate(&t.policy, bench, gate.as_deref_mut(), &mut |_| {})?;
+            policies.push(PolicyRollouts {
+                participant: t.participant.to_owned(),
+                method: t.method,
+                training_rows: t.training_rows,
+                best_val_loss: t.policy.meta.history.best_val_loss,
                 rollouts,
             });
-        }
-    }
+            Ok(())
+        },
+    )?;
     Ok(policies)
 }

@@ -2,8 +2,8 @@
 //! failure reasons), feasibility with vs without feedback (Welch's t-test), and the
 //! feasibility transition over the demonstrations.
 
-use fabco_hw::TaskScene;
 use fabco_hw::sim::ParticipantConfig;
+use fabco_hw::{OutcomeKind, TaskScene};
 
 use super::super::results::{
     DemoRecord, DemonstrationSummary, FeasibilityComparison, PolicyRollouts, SuccessCell, TransitionRow,
@@ -113,8 +113,11 @@ pub fn demonstration_summary(
             let failures = count_labels(
                 demos
                     .iter()
-                    .map(|d| d.insertion_outcome.as_deref().unwrap_or("never_reached_rim"))
-                    .filter(|l| *l != "success"),
+                    .filter(|d| !d.insertion_outcome.is_some_and(OutcomeKind::is_success))
+                    .map(|d| {
+                        d.insertion_outcome
+                            .map_or("never_reached_rim", OutcomeKind::as_str)
+                    }),
             );
             let per_demo = |f: &dyn Fn(&DemoRecord) -> usize| {
                 if n == 0 {
@@ -136,7 +139,7 @@ pub fn demonstration_summary(
                 demonstrations: n,
                 inserted: demos
                     .iter()
-                    .filter(|d| d.insertion_outcome.as_deref() == Some("success"))
+                    .filter(|d| d.insertion_outcome.is_some_and(OutcomeKind::is_success))
                     .count(),
                 failures,
                 mean_rows: per_demo(&|d| d.demonstration.len()),

@@ -1,0 +1,50 @@
+//! `fabco experiment detect`: the detection table of the injected habits, on IDM/FDM trained
+//! by the pipeline for a dynamics preset.
+
+use anyhow::{Result, bail};
+use fabco_hw::BenchConfig;
+use fabco_hw::sim::{HabitKind, HabitSizes, ParticipantConfig};
+use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::experiment::{DetectionSettings, detection, habit_detection};
+use fabco_learning::pipeline::{DynamicsBuild, build_dynamics_set};
+use fabco_learning::{DynamicsPreset, FeasibilityModel, FeasibilitySettings};
+
+use super::TerminalProgress;
+use crate::cli::{ExperimentArgs, ExperimentWhat};
+
+/// Run it.
+pub fn run(bench: &BenchConfig, a: &ExperimentArgs, choice: BackendChoice) -> Result<()> {
+    let ExperimentWhat::Detect(d) = &a.what;
+    if d.demonstrations == 0 {
+        bail!("--demonstrations must be at least 1");
+    }
+    let participants = ParticipantConfig::load_or_shipped(&d.participants)?;
+    let preset =
+        DynamicsPreset::by_name(d.preset.preset.name())?.with_control_period(bench.arm.control_period_secs);
+    let selected = backend::select(choice)?;
+    let build = DynamicsBuild {
+        preset,
+        collection_seed: d.seed,
+        split_seed: d.seed,
+    };
+    let mut bars = TerminalProgress::default();
+    let set = build_dynamics_set(bench, &build, &selected, &mut bars)?;
+    bars.finish();
+    let scorer = FeasibilityModel::new(set.idm, set.fdm, FeasibilitySettings::default())?;
+    let s = DetectionSettings {
+        factors: HabitKind::ALL.iter().map(|&k| (k, d.phase.value())).collect(),
+        sizes: HabitSizes::default(),
+        demonstrations: d.demonstrations,
+        seed: d.seed,
+    };
+    let rows = habit_detection(bench, &scorer, &participants, &s)?;
+    println!(
+        "Habits injected in the {} phase, {} demonstrations per participant ({} participants), sizes {:?}\n",
+        d.phase.value().as_str(),
+        d.demonstrations,
+        participants.len(),
+        s.sizes
+    );
+    println!("{}", detection::markdown(&rows));
+    Ok(())
+}

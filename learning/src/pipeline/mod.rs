@@ -1,0 +1,22 @@
+//! The method's pipeline, written once: robot motion → split → IDM and FDM → a model-set
+//! folder ([`dynamics_set`], [`model_set`]); a participant's demonstrations → the four
+//! policies ([`policy_set`]); the paired trial starts every method is evaluated on
+//! ([`paired_trials`]). Every stage reports through one [`PipelineProgress`] (stages,
+//! collected trajectories, epochs, cancel).
+//!
+//! The study (`crate::study`), the app's background jobs and the CLI commands call these
+//! functions; none of them re-implements a stage.
+
+pub mod dynamics_set;
+pub mod model_set;
+pub mod paired_trials;
+pub mod policy_set;
+mod progress;
+
+pub use dynamics_set::{
+    DynamicsBuild, DynamicsSet, build_dynamics_set, collect_robot_motion, train_dynamics_pair,
+};
+pub use model_set::{ModelSetDir, ModelSetManifest, SplitRecord};
+pub use paired_trials::PairedTrials;
+pub use policy_set::{ParticipantDemonstrations, TrainedPolicy, train_policy_set};
+pub use progress::{PipelineProgress, Silent};
