@@ -146,26 +146,23 @@ pub const POSE_AXIS_NAMES: [&str; POSE_DIM] = ["x", "y", "z", "rx", "ry", "rz"];
 impl FeasibilityReport {
     /// Mean w over the valid transitions (the feasibility of the demonstration).
     pub fn mean_w(&self) -> f64 {
+        self.mean_over_valid(|w| w)
+    }
+
+    /// Share of the valid transitions with w < 0.5 (NaN when none is valid).
+    pub fn share_below_half(&self) -> f64 {
+        self.mean_over_valid(|w| f64::from(u8::from(w < 0.5)))
+    }
+
+    /// Mean of `f(w)` over the valid transitions (NaN when none is valid).
+    fn mean_over_valid(&self, f: impl Fn(f64) -> f64) -> f64 {
         let (sum, n) = self
             .transition_w
             .iter()
             .zip(&self.valid)
             .filter(|(_, v)| **v)
-            .fold((0.0, 0usize), |(s, n), (w, _)| (s + w, n + 1));
+            .fold((0.0, 0usize), |(s, n), (w, _)| (s + f(*w), n + 1));
         if n == 0 { f64::NAN } else { sum / n as f64 }
-    }
-
-    /// Share of the valid transitions with w < 0.5 (NaN when none is valid).
-    pub fn share_below_half(&self) -> f64 {
-        let (below, n) = self
-            .transition_w
-            .iter()
-            .zip(&self.valid)
-            .filter(|(_, v)| **v)
-            .fold((0usize, 0usize), |(b, n), (w, _)| {
-                (b + usize::from(*w < 0.5), n + 1)
-            });
-        if n == 0 { f64::NAN } else { below as f64 / n as f64 }
     }
 
     /// The pose axis with the largest residual in transition `t`.

@@ -83,6 +83,11 @@ impl DynamicsPreset {
         self
     }
 
+    /// Epochs of both networks.
+    pub fn total_epochs(&self) -> usize {
+        self.idm.train.epochs + self.fdm.train.epochs
+    }
+
     /// The same preset for robot data recorded every `secs` seconds (the bench's control period).
     pub fn with_control_period(mut self, secs: f64) -> Self {
         self.idm.control_period_secs = secs;

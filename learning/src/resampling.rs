@@ -65,9 +65,10 @@ impl Default for BootstrapSettings {
     }
 }
 
-fn grand_mean(groups: &[Vec<f64>]) -> f64 {
+fn grand_mean(groups: &[&Vec<f64>]) -> f64 {
     let (sum, n) = groups
         .iter()
+        .copied()
         .flatten()
         .fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     if n == 0 { f64::NAN } else { sum / n as f64 }
@@ -88,8 +89,7 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 /// two-stage bootstrap interval. Empty groups are left out; no data gives NaN throughout.
 pub fn hierarchical_bootstrap(groups: &[Vec<f64>], s: &BootstrapSettings) -> Interval {
     let groups: Vec<&Vec<f64>> = groups.iter().filter(|g| !g.is_empty()).collect();
-    let observed: Vec<Vec<f64>> = groups.iter().map(|g| (*g).clone()).collect();
-    let mean = grand_mean(&observed);
+    let mean = grand_mean(&groups);
     if groups.is_empty() || s.resamples == 0 {
         return Interval {
             mean,

@@ -62,17 +62,15 @@ pub struct TerminalProgress {
 }
 
 impl TerminalProgress {
+    /// The bar of `what`, started (and the previous one finished) when it changes.
     fn bar_for(&mut self, what: &str, len: usize) -> &ProgressBar {
-        if self.bar.as_ref().is_none_or(|(w, _)| w != what) {
-            if let Some((_, old)) = self.bar.take() {
-                old.finish();
-            }
-            self.bar = Some((what.to_owned(), progress(len as u64, what)));
+        if self.bar.as_ref().is_some_and(|(w, _)| w != what) {
+            self.finish();
         }
-        match &self.bar {
-            Some((_, bar)) => bar,
-            None => unreachable!("set above"),
-        }
+        &self
+            .bar
+            .get_or_insert_with(|| (what.to_owned(), progress(len as u64, what)))
+            .1
     }
 
     /// Finish the bar in progress.

@@ -14,3 +14,17 @@ pub use bench_identity::{BenchIdentity, BenchKind};
 pub use condition::Condition;
 /// The insertion monitor's verdict on a demonstration or a trial, without its numbers.
 pub use fabco_hw::OutcomeKind;
+
+/// What builds before the typed verdict wrote (store and LeRobot exports) for a take without
+/// one.
+const LEGACY_NOT_INSERTED: &str = "not_inserted";
+
+/// The stored id of an insertion verdict: `Some(None)` for the older builds' "no verdict",
+/// `None` for an unknown id.
+pub fn parse_insertion_outcome(id: &str) -> Option<Option<OutcomeKind>> {
+    if id == LEGACY_NOT_INSERTED {
+        Some(None)
+    } else {
+        OutcomeKind::parse(id).map(Some)
+    }
+}

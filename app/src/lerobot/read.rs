@@ -13,7 +13,7 @@ use fabco_learning::FeasibilityReport;
 use super::columns::Table;
 use super::features::{self as f, Info};
 use super::{LeRobotError, LeRobotResult};
-use crate::domain::{AttemptStatus, Condition, OutcomeKind};
+use crate::domain::{AttemptStatus, Condition, OutcomeKind, parse_insertion_outcome};
 
 /// One episode as read.
 #[derive(Debug, Clone)]
@@ -397,12 +397,10 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
             None => None,
             Some(c) => Some(Condition::parse(c).ok_or_else(|| where_(format!("unknown condition `{c}`")))?),
         };
-        // `not_inserted` is what exports before the typed outcome wrote for a take without one.
         let insertion_outcome = match rows.insertion_outcome[k].as_deref() {
-            None | Some("not_inserted") => None,
-            Some(o) => Some(
-                OutcomeKind::parse(o).ok_or_else(|| where_(format!("unknown insertion_outcome `{o}`")))?,
-            ),
+            None => None,
+            Some(o) => parse_insertion_outcome(o)
+                .ok_or_else(|| where_(format!("unknown insertion_outcome `{o}`")))?,
         };
         let status = match rows.status[k].as_deref() {
             None | Some("accepted") => AttemptStatus::Accepted,

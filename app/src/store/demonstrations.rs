@@ -9,8 +9,8 @@ use rusqlite::types::Value;
 use rusqlite::{OptionalExtension, Transaction, params, params_from_iter};
 
 use super::schema::{POSE6_COLUMNS, POSE7_COLUMNS, RESIDUAL_COLUMNS, TWIST_COLUMNS};
-use super::{Store, StoreError, StoreResult, now_unix_s};
-use crate::domain::{AttemptStatus, Condition, OutcomeKind, StopReason};
+use super::{Store, StoreError, StoreResult, now_unix_s, parse_optional_text, parse_text};
+use crate::domain::{AttemptStatus, Condition, OutcomeKind, StopReason, parse_insertion_outcome};
 
 /// The feasibility that scored an attempt.
 #[derive(Debug, Clone, Copy)]
@@ -137,36 +137,6 @@ pub struct StoredDemonstration {
     /// Its steps.
     pub steps: Vec<StepRow>,
 }
-
-/// A text column parsed into a domain type; an unknown id is an error naming the column.
-fn parse_column<T>(r: &rusqlite::Row<'_>, column: &str, parse: fn(&str) -> Option<T>) -> rusqlite::Result<T> {
-    let text: String = r.get(column)?;
-    parse(&text).ok_or_else(|| {
-        rusqlite::Error::FromSqlConversionFailure(
-            0,
-            rusqlite::types::Type::Text,
-            format!("unknown {column} `{text}`").into(),
-        )
-    })
-}
-
-/// The stored insertion verdict: an outcome's id, or NULL / `not_inserted` (what takes that
-/// never reached a verdict stored before schema 5) for none.
-fn insertion_outcome(text: Option<&str>) -> rusqlite::Result<Option<OutcomeKind>> {
-    match text {
-        None | Some(LEGACY_NOT_INSERTED) => Ok(None),
-        Some(id) => OutcomeKind::parse(id).map(Some).ok_or_else(|| {
-            rusqlite::Error::FromSqlConversionFailure(
-                0,
-                rusqlite::types::Type::Text,
-                format!("unknown insertion_outcome `{id}`").into(),
-            )
-        }),
-    }
-}
-
-/// What a take without a verdict stored as its insertion outcome before schema 5.
-const LEGACY_NOT_INSERTED: &str = "not_inserted";
 
 fn finite_or_null(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
@@ -306,8 +276,8 @@ impl Store {
                 session_id: r.get("session_id")?,
                 attempt: r.get("attempt")?,
                 accepted_index: r.get("accepted_index")?,
-                status: parse_column(r, "status", AttemptStatus::parse)?,
-                stop_reason: parse_column(r, "stop_reason", StopReason::parse)?,
+                status: parse_text(r, "status", AttemptStatus::parse)?,
+                stop_reason: parse_text(r, "stop_reason", StopReason::parse)?,
                 reject_reason: r.get("reject_reason")?,
                 feedback_shown: r.get("feedback_shown")?,
                 mean_w: r.get("mean_w")?,
@@ -331,9 +301,8 @@ impl Store {
                 control_period_s: r.get("control_period_s")?,
                 sigma_w: r.get("sigma_w")?,
                 residual_norm: r.get("residual_norm")?,
-                insertion_outcome: insertion_outcome(
-                    r.get::<_, Option<String>>("insertion_outcome")?.as_deref(),
-                )?,
+                insertion_outcome: parse_optional_text(r, "insertion_outcome", parse_insertion_outcome)?
+                    .flatten(),
             })
         })
         .map_err(|e| self.err(e))?
@@ -433,16 +402,7 @@ impl Store {
                     valid: r.get("valid")?,
                     residual: opt6("residual", &RESIDUAL_COLUMNS)?,
                     idm_action: opt6("idm", &TWIST_COLUMNS)?,
-                    habit: match r.get::<_, Option<String>>("habit")? {
-                        None => None,
-                        Some(h) => Some(HabitKind::parse(&h).ok_or_else(|| {
-                            rusqlite::Error::FromSqlConversionFailure(
-                                0,
-                                rusqlite::types::Type::Text,
-                                format!("unknown habit `{h}`").into(),
-                            )
-                        })?),
-                    },
+                    habit: parse_optional_text(r, "habit", HabitKind::parse)?,
                 })
             })
             .map_err(|e| self.err(e))?

@@ -31,6 +31,37 @@ pub use sessions::{SessionProgress, SessionRow};
 pub use study_import::ImportSummary;
 pub use training_jobs::{EpochRow, JobKind, JobState, TrainingJobRow};
 
+/// A text column parsed into a domain type by its id; an unknown id is an error naming the
+/// column and the value.
+pub(crate) fn parse_text<T>(
+    r: &rusqlite::Row<'_>,
+    column: &str,
+    parse: impl Fn(&str) -> Option<T>,
+) -> rusqlite::Result<T> {
+    let text: String = r.get(column)?;
+    parse(&text).ok_or_else(|| unknown_text(column, &text))
+}
+
+/// [`parse_text`] for a nullable column (NULL reads as `None`).
+pub(crate) fn parse_optional_text<T>(
+    r: &rusqlite::Row<'_>,
+    column: &str,
+    parse: impl Fn(&str) -> Option<T>,
+) -> rusqlite::Result<Option<T>> {
+    match r.get::<_, Option<String>>(column)? {
+        None => Ok(None),
+        Some(text) => parse(&text).map(Some).ok_or_else(|| unknown_text(column, &text)),
+    }
+}
+
+fn unknown_text(column: &str, text: &str) -> rusqlite::Error {
+    rusqlite::Error::FromSqlConversionFailure(
+        0,
+        rusqlite::types::Type::Text,
+        format!("unknown {column} `{text}`").into(),
+    )
+}
+
 /// Errors of the store.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {

@@ -3,7 +3,7 @@
 
 use rusqlite::{OptionalExtension, params};
 
-use super::{Store, StoreError, StoreResult, now_unix_s};
+use super::{Store, StoreError, StoreResult, now_unix_s, parse_text};
 use crate::domain::{BenchIdentity, BenchKind, Condition};
 
 /// A stored session.
@@ -51,26 +51,15 @@ impl SessionProgress {
 }
 
 fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<SessionRow> {
-    let text_as = |column: &str, what: String| {
-        rusqlite::Error::FromSqlConversionFailure(
-            0,
-            rusqlite::types::Type::Text,
-            format!("{column}: {what}").into(),
-        )
-    };
-    let condition: String = r.get("condition")?;
-    let bench: String = r.get("bench")?;
     let target: i64 = r.get("demonstrations_target")?;
     Ok(SessionRow {
         id: r.get("id")?,
         participant_id: r.get("participant_id")?,
-        condition: Condition::parse(&condition)
-            .ok_or_else(|| text_as("condition", format!("unknown condition `{condition}`")))?,
+        condition: parse_text(r, "condition", Condition::parse)?,
         order_index: r.get("order_index")?,
         demonstrations_target: usize::try_from(target).unwrap_or(0),
         bench: BenchIdentity {
-            kind: BenchKind::parse(&bench)
-                .ok_or_else(|| text_as("bench", format!("unknown bench `{bench}`")))?,
+            kind: parse_text(r, "bench", BenchKind::parse)?,
             arm_address: r.get("arm_address")?,
             tracker: r.get("tracker")?,
         },

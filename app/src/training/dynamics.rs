@@ -34,7 +34,7 @@ impl DynamicsJobSettings {
 
     /// Epochs of both networks.
     pub fn total_epochs(&self) -> usize {
-        self.preset.idm.train.epochs + self.preset.fdm.train.epochs
+        self.preset.total_epochs()
     }
 
     /// True when the sizes are the named preset's (so the CLI makes the same models).

@@ -36,11 +36,6 @@ impl DynamicsBuild {
     pub fn cache_key(bench: &BenchConfig, preset: &DynamicsPreset, seed: u64) -> String {
         serde_json::json!({ "bench": bench, "dynamics": preset, "seed": seed }).to_string()
     }
-
-    /// Epochs of both networks.
-    pub fn total_epochs(&self) -> usize {
-        self.preset.idm.train.epochs + self.preset.fdm.train.epochs
-    }
 }
 
 /// A trained pair with the data and split it came from.
@@ -181,7 +176,7 @@ pub fn train_dynamics_pair(
     progress: &mut dyn PipelineProgress,
 ) -> LearningResult<DynamicsSet> {
     let (train, validation) = data.split(preset.validation_fraction, split_seed)?;
-    let all_epochs = (preset.idm.train.epochs + preset.fdm.train.epochs).max(1) as f32;
+    let all_epochs = preset.total_epochs().max(1) as f32;
     let mut train_one =
         |kind: DynamicsKind, settings: &crate::dynamics::DynamicsSettings, epochs_before: usize| {
             let what = kind.stem().to_uppercase();

@@ -108,13 +108,23 @@ pub fn summarize_seeds(results: &[StudyResults], s: &BootstrapSettings) -> SeedS
     let mut rows = Vec::new();
     let mut paired = Vec::new();
     for &scope in &scopes {
-        for method in Method::ALL {
-            let o = outcomes(results, scope, method);
+        // Each method's outcomes once per scope; the comparisons reuse them.
+        let per_method: Vec<(Method, Vec<Vec<f64>>)> = Method::ALL
+            .iter()
+            .map(|&m| (m, outcomes(results, scope, m)))
+            .collect();
+        let of = |m: Method| {
+            per_method
+                .iter()
+                .find(|(k, _)| *k == m)
+                .map(|(_, o)| o.as_slice())
+        };
+        for (method, o) in &per_method {
             rows.push(SeedRow {
                 participant: label(scope),
-                method,
+                method: *method,
                 trials: o.iter().map(Vec::len).sum(),
-                success: hierarchical_bootstrap(&o, s),
+                success: hierarchical_bootstrap(o, s),
             });
         }
         for (a, b) in COMPARISONS {
@@ -122,7 +132,7 @@ pub fn summarize_seeds(results: &[StudyResults], s: &BootstrapSettings) -> SeedS
                 participant: label(scope),
                 a,
                 b,
-                difference: paired_difference(&outcomes(results, scope, a), &outcomes(results, scope, b), s),
+                difference: of(a).zip(of(b)).and_then(|(x, y)| paired_difference(x, y, s)),
             });
         }
     }
