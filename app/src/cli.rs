@@ -46,16 +46,21 @@ pub enum Command {
     /// participants' demonstrations with and without feedback, the four policies, 30 trials
     /// each; prints and writes Table I, the feasibility comparison, its transition and sigma_w.
     Study(StudyArgs),
-    /// The weighting experiment's parts. `detect`: how well w finds each injected habit (the
-    /// wrist past its limit, the hand out of the workspace, a jump, a flick above the
+    /// The weighting experiment. `weighting`: the controlled dose-response experiment (habits
+    /// injected into a share of the demonstrations; arms unweighted, weighted by w, oracle,
+    /// shuffled, dropped; intervals over seeds; report.md, a figure, CSVs). `merge`: join the
+    /// cells of folders run apart (`--cell K`). `detect`: how well w finds each injected habit
+    /// (the wrist past its limit, the hand out of the workspace, a jump, a flick above the
     /// acceleration limit, a feasible pause) in one phase: mean w of the tagged and the clean
-    /// rows and the AUROC, on freshly trained IDM/FDM of a dynamics preset.
+    /// rows and the AUROC.
     Experiment(ExperimentArgs),
     /// A short text session on the simulated bench (no window).
     Demo,
-    /// The results of the study store (the global --store), headless: today the NASA-TLX
-    /// workload table (mean ± SD per subscale and condition, raw and weighted TLX, paired t and
-    /// Wilcoxon signed-rank tests) as workload.md, workload.png and tlx_answers.csv.
+    /// The results of the study store (the global --store), headless: Table I from the newest
+    /// evaluation, feasibility with and without feedback, the feasibility transition and the
+    /// trajectory figures, and the NASA-TLX workload table (mean ± SD per subscale and
+    /// condition, raw and weighted TLX, paired t and Wilcoxon signed-rank tests), as Markdown,
+    /// CSV and PNG files in --out.
     Report(ReportArgs),
     /// The UR5e's digital twin on loopback: an RTDE server, the script port and the dashboard
     /// server, backed by the simulated arm, until interrupted. A bench TOML with
@@ -249,6 +254,10 @@ pub struct ReportArgs {
     /// Scale the table is reported on (answers on the other are converted, ends to ends).
     #[arg(long, value_enum, default_value = "standard")]
     pub scale: TlxScaleArg,
+    /// Report the workload table's SD divided by n (the population SD, as the paper's NASA-TLX
+    /// table is reproduced) instead of n − 1.
+    #[arg(long)]
+    pub population_sd: bool,
 }
 
 /// A NASA-TLX scale.
@@ -317,7 +326,7 @@ impl DynamicsPresetArg {
 pub enum StudyPresetArg {
     /// The paper's sizes (a GPU).
     Paper,
-    /// About 12 minutes on two CPU cores.
+    /// About 3 minutes on two CPU cores once its IDM/FDM are cached (about 10 more the first time).
     Quick,
     /// Seconds.
     Smoke,
@@ -537,8 +546,76 @@ pub struct ExperimentArgs {
 /// The parts of `fabco experiment`.
 #[derive(clap::Subcommand, Debug)]
 pub enum ExperimentWhat {
+    /// The controlled dose-response experiment of the weighting.
+    Weighting(WeightingArgs),
+    /// Join experiment folders run apart (`--cell K` on several machines) into one, and write
+    /// the report when every cell is there.
+    Merge(MergeArgs),
     /// The detection table of the injected habits.
     Detect(DetectArgs),
+}
+
+/// `fabco experiment weighting`.
+#[derive(Args, Debug)]
+pub struct WeightingArgs {
+    /// The design: default (every habit in the approach, doses 0/25/50 %, 10 seeds; about two
+    /// hours on 2 CPU cores, or spread with --cell), full (every habit in every phase, doses
+    /// 0/10/25/50 %; a cluster), smoke (seconds, for tests).
+    #[arg(long, default_value = "default")]
+    pub preset: String,
+    /// The experiment folder: design.toml, cells/, dynamics/, report.md, the figure, CSVs. A
+    /// folder holding another design is refused; one holding this design is resumed.
+    #[arg(long, default_value = "experiment")]
+    pub out: PathBuf,
+    /// Participant files (TOML); the four shipped participants when omitted.
+    #[arg(long, num_args = 1..)]
+    pub participants: Vec<PathBuf>,
+    /// Number of seeds (0, 1, ... N-1) instead of the preset's.
+    #[arg(long)]
+    pub seeds: Option<u64>,
+    /// Habit and phase as KIND:PHASE (repeatable), instead of the preset's; kinds
+    /// wrist_beyond_limit, leave_workspace, jump, acceleration, pause; phases transport,
+    /// approach, insertion.
+    #[arg(long = "factor")]
+    pub factors: Vec<String>,
+    /// Doses (shares of demonstrations in [0, 1], with 0) instead of the preset's: 0,0.25,0.5.
+    #[arg(long, value_delimiter = ',')]
+    pub doses: Vec<f64>,
+    /// Trials per arm and cell instead of the preset's.
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// Demonstrations per participant and cell instead of the preset's.
+    #[arg(long)]
+    pub demonstrations: Option<usize>,
+    /// Policy training epochs instead of the preset's.
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// A habit size instead of the default, as NAME=VALUE (repeatable; the fields of
+    /// `[injected_habits.sizes]`: wrist_beyond_limit_deg, workspace_excursion_m, jump_m,
+    /// acceleration_mps2, pause_secs, excursion_hold_secs, jump_hold_secs).
+    #[arg(long = "size")]
+    pub sizes: Vec<String>,
+    /// The dynamics preset of the IDM/FDM that score w instead of the design preset's.
+    #[arg(long, value_enum)]
+    pub dynamics: Option<DynamicsPresetArg>,
+    /// List the design's cells (index, seed, factor, dose, done or not) and stop.
+    #[arg(long)]
+    pub list_cells: bool,
+    /// Run only cell K (see --list-cells); the report is written once every cell is done
+    /// (or by `fabco experiment merge`).
+    #[arg(long)]
+    pub cell: Option<usize>,
+}
+
+/// `fabco experiment merge`.
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// The folder to merge into (takes the design of the inputs when it has none).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Experiment folders with the same design.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
 }
 
 /// `fabco experiment detect`.
@@ -558,6 +635,14 @@ pub struct DetectArgs {
     /// Participant files (TOML); the four shipped participants when omitted.
     #[arg(long, num_args = 1..)]
     pub participants: Vec<PathBuf>,
+    /// Score with the IDM/FDM of this model-set folder (an experiment's `dynamics/`, say)
+    /// instead of training them for --preset.
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// A habit size instead of the default, as NAME=VALUE (repeatable; see `experiment
+    /// weighting --help`).
+    #[arg(long = "size")]
+    pub sizes: Vec<String>,
 }
 
 /// A phase of the motion (`fabco_hw::sim::InjectionPhase`).
@@ -585,7 +670,7 @@ impl PhaseArg {
 /// `fabco study`.
 #[derive(Args, Debug)]
 pub struct StudyArgs {
-    /// paper (the paper's sizes, for a GPU), quick (~12 min on 2 CPU cores), smoke (seconds).
+    /// paper (the paper's sizes, for a GPU), quick (~3 min on 2 CPU cores with cached IDM/FDM, ~10 more to train them), smoke (seconds).
     #[arg(long, value_enum, default_value = "quick")]
     pub preset: StudyPresetArg,
     /// Master seed (of the robot motion, the demonstrations, the policy initialisation, the
@@ -630,7 +715,8 @@ pub struct StudyArgs {
     #[arg(long, value_enum)]
     pub idm_input: Option<IdmInputArg>,
     /// Also write the synthetic study's participants, sessions and demonstrations into the
-    /// study store named by the global --store (the format the app uses).
+    /// study store (the format the app uses): the global --store, or the default store. Giving
+    /// --store writes there without this flag.
     #[arg(long)]
     pub write_store: bool,
 }

@@ -40,7 +40,16 @@ fn main() -> Result<ExitCode> {
         Some(Command::TrainDynamics(a)) => ok(commands::train_dynamics::run(&bench, &a, backend)),
         Some(Command::EvalDynamics(a)) => ok(commands::eval_dynamics::run(&a, backend)),
         Some(Command::Render(a)) => ok(commands::render::run(&bench, &a)),
-        Some(Command::Study(a)) => ok(commands::study::run(&bench, &a, backend, &store)),
+        Some(Command::Study(a)) => {
+            // Naming a store is asking for the study in it: `--store` writes as `--write-store` does.
+            let write = a.write_store || cli.store.is_some();
+            ok(commands::study::run(
+                &bench,
+                &a,
+                backend,
+                write.then_some(store.as_path()),
+            ))
+        }
         Some(Command::Demo) => ok(commands::demo::run(&bench)),
         Some(Command::StoreSoak(a)) => ok(commands::store_soak::run(&bench, &a, backend, &store)),
         Some(Command::TlxSoak(a)) => ok(commands::tlx_soak::run(&a, &store)),

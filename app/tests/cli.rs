@@ -152,7 +152,7 @@ fn smoke_study_writes_all_four_outputs() {
             "1",
             "--out",
             "study",
-            "--write-store",
+            // Naming a store writes the study there (no --write-store needed).
             "--store",
             "study.sqlite3",
         ],

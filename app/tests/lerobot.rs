@@ -532,4 +532,31 @@ fn damaged_datasets_are_refused_with_a_reason_and_the_store_keeps_its_data() {
     assert_eq!(codes, ["keep"]);
     assert!(target.all_demonstrations().expect("d").is_empty());
     assert!(target.models().expect("m").is_empty());
+    // A failure half-way (the last episode's feasibility does not fit its steps; every episode
+    // before it is written first) leaves nothing of the dataset: the import is one transaction.
+    let mut dataset = read_dataset(&out).expect("read");
+    let last = dataset.episodes.len() - 1;
+    if let Some(report) = dataset.episodes[last].feasibility.as_mut() {
+        report.pose_w.pop();
+    }
+    let err = import_dataset(&mut target, &dataset, &ImportOptions::default()).expect_err("half-way");
+    assert!(err.to_string().contains("feasibility has"), "{err}");
+    let codes: Vec<String> = target
+        .participants()
+        .expect("p")
+        .into_iter()
+        .map(|p| p.code)
+        .collect();
+    assert_eq!(codes, ["keep"], "participants of a failed import stayed");
+    assert!(target.all_demonstrations().expect("d").is_empty());
+    assert!(target.models().expect("m").is_empty());
+    assert!(target.sessions().expect("s").is_empty());
+    // The store still takes the whole dataset afterwards.
+    let dataset = read_dataset(&out).expect("read");
+    let summary = import_dataset(&mut target, &dataset, &ImportOptions::default()).expect("import");
+    assert_eq!(
+        target.all_demonstrations().expect("d").len(),
+        dataset.episodes.len()
+    );
+    assert!(summary.participants > 0);
 }

@@ -125,7 +125,7 @@ fn finishing_needs_every_item_and_a_finished_questionnaire_is_only_revised_as_a_
 
 #[test]
 fn the_workload_table_pairs_participants_and_uses_the_newest_finished_version() {
-    use fabco::tlx::analysis::{answer_rows, workload_markdown, workload_table};
+    use fabco::tlx::analysis::{SdKind, answer_rows, workload_markdown, workload_table, workload_table_with};
     let (_dir, _path, mut s, p1) = store_with_participant();
     let mut ids = vec![p1];
     for code in ["P2", "P3"] {
@@ -191,6 +191,10 @@ fn the_workload_table_pairs_participants_and_uses_the_newest_finished_version() 
         md.contains("| Mental demand | 25.00 ± 5.00 (n 3) | 50.00 ± 5.00 (n 3) |"),
         "{md}"
     );
+    // The population SD (divided by n, as the paper's table is reproduced): 5 · sqrt(2/3).
+    let population = workload_table_with(&all, TlxScale::Standard, SdKind::Population);
+    assert!((population[0].with_feedback.1 - 5.0 * (2.0f64 / 3.0).sqrt()).abs() < 1e-9);
+    assert!((population[0].with_feedback.0 - table[0].with_feedback.0).abs() < 1e-12);
     // One CSV row per answer: 7 questionnaires x 6 ratings.
     assert_eq!(answer_rows(&all).len(), 7 * 6);
 }

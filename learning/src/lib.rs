@@ -22,6 +22,7 @@ pub mod pipeline;
 pub mod policy;
 pub mod presets;
 pub mod resampling;
+mod serde_nan;
 pub mod stats;
 pub mod study;
 pub mod threads;
@@ -40,7 +41,9 @@ pub use feasibility::{
 };
 pub use idm_input::IdmInput;
 pub use mlp::{Mlp, MlpConfig};
-pub use policy::{LabelSource, Method, Policy, PolicyData, PolicySettings};
+pub use policy::{LabelSource, Method, Policy, PolicyData, PolicyFit, PolicySettings};
 pub use presets::DynamicsPreset;
 pub use study::{StudyConfig, StudyPreset, StudyResults, run_study};
-pub use train::{EpochControl, EpochReport, LrSchedule, TrainHistory, TrainSettings, keep_training};
+pub use train::{
+    Checkpoint, EpochControl, EpochReport, LrSchedule, TrainHistory, TrainSettings, keep_training,
+};

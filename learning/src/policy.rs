@@ -25,7 +25,7 @@ use crate::error::{LearningError, LearningResult};
 use crate::feasibility::FeasibilityReport;
 use crate::mlp::{Mlp, MlpConfig};
 use crate::train::{
-    EpochControl, EpochReport, TrainHistory, TrainSettings, WeightedFit, fit_weighted, predict,
+    Checkpoint, EpochControl, EpochReport, TrainHistory, TrainSettings, WeightedFit, fit_weighted, predict,
 };
 
 /// Width of the policy state: interface pose + pipette pose.
@@ -212,6 +212,26 @@ impl PolicyData {
     }
 }
 
+/// How a policy fit uses its rows' weights and which checkpoint it keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PolicyFit {
+    /// Weight the loss (and a best-validation selection) by `PolicyData::weights`.
+    pub weighted: bool,
+    /// Which epoch's weights are kept.
+    pub checkpoint: Checkpoint,
+}
+
+impl PolicyFit {
+    /// The fit of one of the paper's methods: weighted when the method is, the best-validation
+    /// checkpoint.
+    pub fn of(method: Method) -> Self {
+        Self {
+            weighted: method.weighted(),
+            checkpoint: Checkpoint::BestValidation,
+        }
+    }
+}
+
 /// What is stored about a trained policy.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PolicyMeta {
@@ -251,10 +271,34 @@ impl Policy {
         &self.net
     }
 
-    /// Train on `data` (split by demonstration). `action_norm` is the IDM's action range.
+    /// Train on `data` (split by demonstration). `action_norm` is the IDM's action range. The
+    /// weighted methods use `data.weights` and select their checkpoint on the weighted
+    /// validation loss, the others ignore the weights ([`PolicyFit::of`]).
     pub fn train(
         data: &PolicyData,
         method: Method,
+        settings: &PolicySettings,
+        action_norm: &MinMax,
+        backend: &SelectedBackend,
+        on_epoch: &mut dyn FnMut(&EpochReport) -> EpochControl,
+    ) -> LearningResult<Self> {
+        Self::train_with(
+            data,
+            method,
+            PolicyFit::of(method),
+            settings,
+            action_norm,
+            backend,
+            on_epoch,
+        )
+    }
+
+    /// [`Policy::train`] with the use of the weights and the checkpoint given (`method` is only
+    /// recorded).
+    pub fn train_with(
+        data: &PolicyData,
+        method: Method,
+        fit: PolicyFit,
         settings: &PolicySettings,
         action_norm: &MinMax,
         backend: &SelectedBackend,
@@ -306,10 +350,11 @@ impl Policy {
             output_dim: 6,
             sigmoid_output: true,
         };
-        let weighted = method.weighted();
+        let weighted = fit.weighted;
         let job = WeightedFit {
             train_weights: weighted.then_some(train_w.as_slice()),
             val_weights: weighted.then_some(val_w.as_slice()),
+            checkpoint: fit.checkpoint,
             ..WeightedFit::new(&mlp, &train, &val, &settings.train)
         };
         let (net, history) = fit_weighted(&job, &backend.device, on_epoch)?;

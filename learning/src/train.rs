@@ -190,6 +190,20 @@ pub struct WeightedFit<'a> {
     pub settings: &'a TrainSettings,
     /// The optimiser (the paper: Adam with burn's defaults; the rate comes from `settings`).
     pub adam: AdamConfig,
+    /// Which epoch's weights the fit returns.
+    pub checkpoint: Checkpoint,
+}
+
+/// Which epoch's weights a fit returns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Checkpoint {
+    /// The epoch with the lowest validation loss (weighted when validation weights are given).
+    #[default]
+    BestValidation,
+    /// The last epoch, whatever the validation loss (a selection that sees neither weights nor
+    /// validation rows: the weighting experiment's arms all use it).
+    LastEpoch,
 }
 
 impl<'a> WeightedFit<'a> {
@@ -208,6 +222,7 @@ impl<'a> WeightedFit<'a> {
             val_weights: None,
             settings,
             adam: AdamConfig::new(),
+            checkpoint: Checkpoint::BestValidation,
         }
     }
 }
@@ -229,6 +244,7 @@ pub fn fit_weighted(
         val_weights,
         settings,
         ref adam,
+        checkpoint,
     } = *job;
     settings.validate()?;
     check_weights(val_weights, val.len(), "validation")?;
@@ -298,7 +314,10 @@ pub fn fit_weighted(
             Some(w) => weighted_l1(&snapshot, val, w, device),
             None => mean_l1(&snapshot, val, device).map(|l| l.iter().sum::<f64>() / val.target_dim as f64),
         })?;
-        let is_best = val_loss < history.best_val_loss;
+        let is_best = match checkpoint {
+            Checkpoint::BestValidation => val_loss < history.best_val_loss,
+            Checkpoint::LastEpoch => true,
+        };
         if is_best {
             history.best_val_loss = val_loss;
             history.best_epoch = epoch;

@@ -10,7 +10,7 @@ use fabco_hw::BenchConfig;
 use crate::cli::ReportArgs;
 use crate::results;
 use crate::store::Store;
-use crate::tlx::analysis::{workload_markdown, workload_table};
+use crate::tlx::analysis::{SdKind, workload_markdown, workload_table_with};
 use crate::tlx::export::write_workload_files;
 
 /// Run it.
@@ -29,8 +29,17 @@ pub fn run(bench: &BenchConfig, a: &ReportArgs, store_path: &Path) -> Result<()>
     }
     let all = store.questionnaires()?;
     let scale = a.scale.value();
-    println!("{}", workload_markdown(&workload_table(&all, scale), scale));
-    written.extend(write_workload_files(&all, scale, &a.out)?);
+    let sd = if a.population_sd {
+        SdKind::Population
+    } else {
+        SdKind::Sample
+    };
+    println!(
+        "{}",
+        workload_markdown(&workload_table_with(&all, scale, sd), scale)
+    );
+    println!("The spread is the {}.", sd.label());
+    written.extend(write_workload_files(&all, scale, sd, &a.out)?);
     let files = written;
     println!(
         "{} questionnaires -> {}",

@@ -17,9 +17,9 @@ use crate::domain::BenchIdentity;
 use crate::dynamics_models;
 use crate::store::{JobKind, JobState, Store};
 
-/// Run it; `store` is where `--write-store` writes. With `--seeds N` the study runs for seeds
+/// Run it; `store` is where the study is written (`--write-store`, or `--store` given). With `--seeds N` the study runs for seeds
 /// `seed .. seed + N`, each into `<out>/seed<k>`, and the summary over seeds goes into `<out>`.
-pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: &Path) -> Result<()> {
+pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Option<&Path>) -> Result<()> {
     if a.seeds == 0 {
         bail!("--seeds must be at least 1");
     }
@@ -61,7 +61,7 @@ fn run_seed(
     bench: &BenchConfig,
     a: &StudyArgs,
     choice: BackendChoice,
-    store: &Path,
+    store: Option<&Path>,
     seed: u64,
     out: &Path,
 ) -> Result<StudyResults> {
@@ -85,10 +85,11 @@ fn run_seed(
         },
     };
     // Open the store first: a store that cannot take the study stops it before it runs.
-    let mut store = if a.write_store {
-        Some(Store::open(store).with_context(|| format!("opening the study store {}", store.display()))?)
-    } else {
-        None
+    let mut store = match store {
+        Some(path) => {
+            Some(Store::open(path).with_context(|| format!("opening the study store {}", path.display()))?)
+        }
+        None => None,
     };
     let backend = backend::select(choice)?;
     let dynamics_dir = out.join("dynamics");

@@ -1,6 +1,7 @@
 //! LeRobot v3 dataset → store. [`import_dataset`] writes each episode of a dataset that
-//! [`read_dataset`](super::read::read_dataset) read and checked as an attempt (one transaction
-//! each, as the app does).
+//! [`read_dataset`](super::read::read_dataset) read and checked as an attempt, the whole
+//! dataset in one transaction ([`Store::batch`]): an import that fails half-way, or is killed,
+//! leaves nothing of the dataset in the store.
 //!
 //! A dataset this project exported comes back with its participants, conditions, accepted or
 //! redone status and the stored w. A dataset recorded elsewhere needs only a 12-D
@@ -93,13 +94,32 @@ pub fn import_dataset(
             ),
         ));
     }
+    // Everything from here on is one transaction: a failure half-way leaves the store as it was.
+    store.batch(|store| write_dataset(store, dataset, opts, &codes, &rescored))
+}
+
+/// The writes of [`import_dataset`], inside its transaction.
+fn write_dataset(
+    store: &mut Store,
+    dataset: &Dataset,
+    opts: &ImportOptions<'_>,
+    codes: &[String],
+    rescored: &[Option<FeasibilityReport>],
+) -> LeRobotResult<ImportSummary> {
+    let code_of = |e: &DatasetEpisode| {
+        format!(
+            "{}{}",
+            opts.code_prefix,
+            e.participant.as_deref().unwrap_or(&opts.default_participant)
+        )
+    };
     let model_ids = match opts.rescore {
         Some(_) => Vec::new(),
         None => register_dataset_models(store, dataset)?,
     };
     let source = format!("lerobot:{}", dataset.dir.display());
     let mut summary = ImportSummary::default();
-    for code in &codes {
+    for code in codes {
         let p = store.create_participant(&NewParticipant {
             code: code.clone(),
             name: None,
@@ -109,7 +129,7 @@ pub fn import_dataset(
         summary.participants += 1;
         // Sessions in the order the dataset has them (the order they were recorded in).
         let mut order: Vec<Condition> = Vec::new();
-        for e in dataset.episodes.iter().filter(|e| &code_of(e) == code) {
+        for e in dataset.episodes.iter().filter(|e| code_of(e) == *code) {
             let c = e.condition.unwrap_or(Condition::WithoutFeedback);
             if !order.contains(&c) {
                 order.push(c);
@@ -121,7 +141,7 @@ pub fn import_dataset(
                 .iter()
                 .enumerate()
                 .filter(|(_, e)| {
-                    &code_of(e) == code && e.condition.unwrap_or(Condition::WithoutFeedback) == condition
+                    code_of(e) == *code && e.condition.unwrap_or(Condition::WithoutFeedback) == condition
                 })
                 .collect();
             if mine.is_empty() {

@@ -81,6 +81,15 @@ pub fn transition_chart(points: &[TransitionPoint], width: u32, height: u32) -> 
         chart
             .configure_mesh()
             .x_desc("accepted demonstration")
+            // Demonstrations are counted: labels at whole numbers only.
+            .x_labels((points.len() + 1).min(12))
+            .x_label_formatter(&|x| {
+                if x.fract().abs() < 1e-9 && *x >= 1.0 {
+                    format!("{}", x.round() as i64)
+                } else {
+                    String::new()
+                }
+            })
             .y_desc("mean feasibility w")
             .label_style((font, 13))
             .axis_desc_style((font, 14))

@@ -19,6 +19,7 @@ use fabco_hw::BenchConfig;
 use crate::domain::Condition;
 use crate::store::{JobKind, JobState, Store};
 
+pub mod experiment_figure;
 pub mod figures;
 
 /// Table I of one evaluation job.
@@ -209,8 +210,8 @@ pub fn feasibility_markdown(rows: &[FeasibilityRow]) -> String {
         "## Feasibility with vs without feedback (per-demonstration mean w of accepted demonstrations)\n\n| participant | with feedback | without feedback | Welch t | df | p |\n|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        let (a, sa) = r.side(true);
-        let (b, sb) = r.side(false);
+        let with = mean_sd_text(r.side(true), r.with_feedback.len(), 3);
+        let without = mean_sd_text(r.side(false), r.without_feedback.len(), 3);
         let (t, df, p) = r.welch.map_or(("-".into(), "-".into(), "-".into()), |w| {
             (
                 format!("{:.2}", w.t),
@@ -219,10 +220,8 @@ pub fn feasibility_markdown(rows: &[FeasibilityRow]) -> String {
             )
         });
         out.push_str(&format!(
-            "| {} | {a:.3} ± {sa:.3} (n {}) | {b:.3} ± {sb:.3} (n {}) | {t} | {df} | {p} |\n",
-            r.participant,
-            r.with_feedback.len(),
-            r.without_feedback.len()
+            "| {} | {with} | {without} | {t} | {df} | {p} |\n",
+            r.participant
         ));
     }
     out
@@ -350,4 +349,14 @@ pub fn write_study_tables(
         }
     }
     Ok((written, notes))
+}
+
+/// "0.512 ± 0.081 (n 6)"; one value has no SD ("0.213 (n 1)") and none shows "–", so a table
+/// never reads NaN.
+pub fn mean_sd_text((mean, sd): (f64, f64), n: usize, digits: usize) -> String {
+    match n {
+        0 => "–".into(),
+        1 => format!("{mean:.digits$} (n 1)"),
+        _ => format!("{mean:.digits$} ± {sd:.digits$} (n {n})"),
+    }
 }

@@ -6,7 +6,7 @@ use fabco_hw::sim::HabitKind;
 use fabco_hw::{Demonstration, TrackerFrame, TrackingStats};
 use fabco_learning::FeasibilityReport;
 use rusqlite::types::Value;
-use rusqlite::{OptionalExtension, Transaction, params, params_from_iter};
+use rusqlite::{OptionalExtension, params, params_from_iter};
 
 use super::schema::{POSE6_COLUMNS, POSE7_COLUMNS, RESIDUAL_COLUMNS, TWIST_COLUMNS};
 use super::{Store, StoreError, StoreResult, now_unix_s, parse_optional_text, parse_text};
@@ -246,6 +246,10 @@ impl Store {
         check_attempt(a)?;
         let path = self.path.display().to_string();
         let map = |e| super::classify(&path, e);
+        if !self.conn.is_autocommit() {
+            // Inside `Store::batch`: the batch's transaction holds this attempt with the rest.
+            return insert_attempt(&self.conn, a).map_err(map);
+        }
         let tx = self
             .conn
             .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
@@ -421,7 +425,7 @@ fn real(x: f64) -> Value {
     }
 }
 
-fn insert_attempt(tx: &Transaction<'_>, a: &NewAttempt<'_>) -> rusqlite::Result<i64> {
+fn insert_attempt(tx: &rusqlite::Connection, a: &NewAttempt<'_>) -> rusqlite::Result<i64> {
     let attempt: i64 = tx.query_row(
         "SELECT coalesce(max(attempt), 0) + 1 FROM demonstrations WHERE session_id = ?1",
         [a.session_id],

@@ -183,6 +183,30 @@ impl Store {
         Ok(store)
     }
 
+    /// Run `f` as one transaction: everything it writes is committed together, or nothing is
+    /// when it fails (or the process dies before the commit). `save_attempt` inside it joins
+    /// the batch's transaction.
+    pub fn batch<T, E: From<StoreError>>(
+        &mut self,
+        f: impl FnOnce(&mut Self) -> Result<T, E>,
+    ) -> Result<T, E> {
+        self.conn
+            .execute_batch("BEGIN IMMEDIATE")
+            .map_err(|e| self.err(e))?;
+        match f(self) {
+            Ok(v) => {
+                self.conn.execute_batch("COMMIT").map_err(|e| self.err(e))?;
+                Ok(v)
+            }
+            Err(e) => {
+                if let Err(rollback) = self.conn.execute_batch("ROLLBACK") {
+                    log::warn!("{}: rolling back a failed batch: {rollback}", self.path.display());
+                }
+                Err(e)
+            }
+        }
+    }
+
     fn configure(&self) -> StoreResult<()> {
         let c = &self.conn;
         c.busy_timeout(BUSY_TIMEOUT).map_err(|e| self.err(e))?;

@@ -59,8 +59,42 @@ pub fn newest_finished(all: &[QuestionnaireRow]) -> Vec<&QuestionnaireRow> {
     out
 }
 
-/// The workload table from finished questionnaires, reported on `scale`.
+/// Which standard deviation the workload table reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SdKind {
+    /// Divided by n − 1 (the sample SD).
+    #[default]
+    Sample,
+    /// Divided by n (the population SD; what the paper's NASA-TLX table reproduces with).
+    Population,
+}
+
+impl SdKind {
+    /// "SD (n − 1)" / "SD (n)".
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Sample => "SD (n − 1)",
+            Self::Population => "SD (n)",
+        }
+    }
+}
+
+/// The workload table from finished questionnaires, reported on `scale` with the sample SD.
 pub fn workload_table(all: &[QuestionnaireRow], scale: TlxScale) -> Vec<WorkloadRow> {
+    workload_table_with(all, scale, SdKind::Sample)
+}
+
+/// [`workload_table`] with the SD of `sd`.
+pub fn workload_table_with(all: &[QuestionnaireRow], scale: TlxScale, sd: SdKind) -> Vec<WorkloadRow> {
+    let spread = |v: &[f64]| {
+        let (m, s) = mean_sd(v);
+        let n = v.len() as f64;
+        match sd {
+            SdKind::Sample => (m, s),
+            SdKind::Population if v.len() == 1 => (m, 0.0),
+            SdKind::Population => (m, s * ((n - 1.0) / n).sqrt()),
+        }
+    };
     // Each finished questionnaire's eight measures on `scale`, scored once: the six ratings,
     // raw TLX, weighted TLX (None without the pairs).
     let measures: Vec<(&QuestionnaireRow, [Option<f64>; 8])> = newest_finished(all)
@@ -105,8 +139,8 @@ pub fn workload_table(all: &[QuestionnaireRow], scale: TlxScale) -> Vec<Workload
                 measure: measure.clone(),
                 n_with: with.len(),
                 n_without: without.len(),
-                with_feedback: mean_sd(&only(&with)),
-                without_feedback: mean_sd(&only(&without)),
+                with_feedback: spread(&only(&with)),
+                without_feedback: spread(&only(&without)),
                 paired_t: paired_t_test(&a, &b),
                 wilcoxon: wilcoxon_signed_rank(&a, &b),
             }

@@ -7,20 +7,30 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 
 use super::TlxScale;
-use super::analysis::{answer_rows, workload_markdown, workload_table};
+use super::analysis::{SdKind, answer_rows, workload_markdown, workload_table_with};
 use super::chart::workload_chart;
 use crate::store::QuestionnaireRow;
 
 /// Size of the exported figure, pixels.
 pub const FIGURE_SIZE_PX: (u32, u32) = (1100, 560);
 
-/// Write the three files into `dir` (created when missing); returns their paths.
-pub fn write_workload_files(all: &[QuestionnaireRow], scale: TlxScale, dir: &Path) -> Result<Vec<PathBuf>> {
+/// Write the three files into `dir` (created when missing), the table with the SD of `sd`;
+/// returns their paths.
+pub fn write_workload_files(
+    all: &[QuestionnaireRow],
+    scale: TlxScale,
+    sd: SdKind,
+    dir: &Path,
+) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let table = workload_table(all, scale);
+    let table = workload_table_with(all, scale, sd);
     let md_path = dir.join("workload.md");
-    std::fs::write(&md_path, workload_markdown(&table, scale))
-        .with_context(|| format!("writing {}", md_path.display()))?;
+    let text = format!(
+        "{}\nThe spread is the {}.\n",
+        workload_markdown(&table, scale),
+        sd.label()
+    );
+    std::fs::write(&md_path, text).with_context(|| format!("writing {}", md_path.display()))?;
     let png_path = dir.join("workload.png");
     let figure =
         workload_chart(&table, scale, FIGURE_SIZE_PX.0, FIGURE_SIZE_PX.1).map_err(anyhow::Error::msg)?;

@@ -82,25 +82,46 @@ impl Subscale {
         }
     }
 
-    /// The question put to the demonstrator (the project's own wording).
+    /// The question put to the demonstrator: the rating-scale definition of NASA-TLX as
+    /// published (Hart & Staveland 1988; NASA Ames, "NASA Task Load Index (TLX) v1.0"), word for
+    /// word, so that answers compare with other studies.
     pub fn question(self) -> &'static str {
         match self {
             Self::MentalDemand => {
-                "How much thinking, deciding and attention did the demonstrations ask of you?"
+                "How much mental and perceptual activity was required (e.g., thinking, deciding, \
+                 calculating, remembering, looking, searching, etc.)? Was the task easy or \
+                 demanding, simple or complex, exacting or forgiving?"
             }
-            Self::PhysicalDemand => "How much physical activity did moving the interface ask of you?",
-            Self::TemporalDemand => "How much time pressure did you feel while demonstrating?",
-            Self::Performance => "How well do you think you did what you were asked to do?",
-            Self::Effort => "How hard did you have to work to reach the result you got?",
-            Self::Frustration => "How irritated, stressed or discouraged did you feel?",
+            Self::PhysicalDemand => {
+                "How much physical activity was required (e.g., pushing, pulling, turning, \
+                 controlling, activating, etc.)? Was the task easy or demanding, slow or brisk, \
+                 slack or strenuous, restful or laborious?"
+            }
+            Self::TemporalDemand => {
+                "How much time pressure did you feel due to the rate or pace at which the tasks or \
+                 task elements occurred? Was the pace slow and leisurely or rapid and frantic?"
+            }
+            Self::Performance => {
+                "How successful do you think you were in accomplishing the goals of the task set by \
+                 the experimenter (or yourself)? How satisfied were you with your performance in \
+                 accomplishing these goals?"
+            }
+            Self::Effort => {
+                "How hard did you have to work (mentally and physically) to accomplish your level \
+                 of performance?"
+            }
+            Self::Frustration => {
+                "How insecure, discouraged, irritated, stressed and annoyed versus secure, \
+                 gratified, content, relaxed and complacent did you feel during the task?"
+            }
         }
     }
 
     /// The anchors at the low and the high end of the scale.
     pub fn anchors(self) -> (&'static str, &'static str) {
         match self {
-            Self::Performance => ("Good", "Poor"),
-            _ => ("Low", "High"),
+            Self::Performance => ("Perfect", "Failure"),
+            _ => ("Very low", "Very high"),
         }
     }
 }
@@ -289,6 +310,14 @@ mod tests {
             Rating::new(TlxScale::Standard, 0).expect("rating"),
         );
         assert!(r.complete().is_ok());
-        assert_eq!(Subscale::Performance.anchors(), ("Good", "Poor"));
+        assert_eq!(Subscale::Performance.anchors(), ("Perfect", "Failure"));
+        assert_eq!(Subscale::Effort.anchors(), ("Very low", "Very high"));
+        assert!(Subscale::Effort.question().contains("(mentally and physically)"));
+        assert!(Subscale::Frustration.question().contains("versus secure"));
+        assert!(
+            Subscale::Performance
+                .question()
+                .contains("How satisfied were you")
+        );
     }
 }

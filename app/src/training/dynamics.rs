@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use fabco_hw::BenchConfig;
 use fabco_learning::DynamicsPreset;
 use fabco_learning::backend::BackendChoice;
-use fabco_learning::pipeline::{DynamicsBuild, ModelSetDir, build_dynamics_set};
+use fabco_learning::pipeline::{DynamicsBuild, ModelSetDir, build_dynamics_set_into};
 use serde::{Deserialize, Serialize};
 
 use super::{JobContext, JobEnd, JobProgress, TrainingJob};
@@ -128,25 +128,27 @@ fn run(
         collection_seed: settings.seed,
         split_seed: settings.seed,
     };
+    let made_by = settings.made_by(job_id, bench);
     let mut progress = JobProgress::new(ctx, &mut store, job_id);
-    let built = build_dynamics_set(bench, &build, &selected, &mut progress);
-    let result = progress
-        .finish(built)
-        .and_then(|set| {
-            if partial.exists() {
-                std::fs::remove_dir_all(&partial)
-                    .with_context(|| format!("removing {}", partial.display()))?;
-            }
-            set.save(
-                &ModelSetDir::new(&partial),
-                &settings.made_by(job_id, bench),
-                None,
-            )?;
-            Ok(())
-        })
-        .and_then(|()| {
-            std::fs::rename(&partial, &final_dir)
-                .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
-        });
+    let result = if partial.exists() {
+        std::fs::remove_dir_all(&partial).with_context(|| format!("removing {}", partial.display()))
+    } else {
+        Ok(())
+    }
+    .and_then(|()| {
+        let built = build_dynamics_set_into(
+            bench,
+            &build,
+            &selected,
+            &mut progress,
+            &ModelSetDir::new(&partial),
+            &made_by,
+        );
+        progress.finish(built).map(|_set| ())
+    })
+    .and_then(|()| {
+        std::fs::rename(&partial, &final_dir)
+            .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
+    });
     super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
 }

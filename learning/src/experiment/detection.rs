@@ -5,10 +5,8 @@
 //! apart. This table is what the habits' sizes are chosen from (injected rows at mean w < 0.5),
 //! never policy success.
 
-use fabco_hw::sim::{
-    HabitKind, HabitSizes, Injection, InjectionPhase, Participant, ParticipantConfig, capture_take,
-};
-use fabco_hw::{BenchConfig, HwError, TaskScene};
+use fabco_hw::sim::{HabitKind, HabitSizes, Injection, InjectionPhase, Participant, ParticipantConfig};
+use fabco_hw::{BenchConfig, TaskScene};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
@@ -48,6 +46,66 @@ pub struct DetectionRow {
     pub auroc: Option<f64>,
 }
 
+/// The pose rows' w with their ground-truth tags, gathered over demonstrations.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TagScores {
+    w: Vec<f64>,
+    tagged: Vec<bool>,
+}
+
+/// How w separates tagged rows from clean ones.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TagDetection {
+    /// Rows a habit changed.
+    pub injected_rows: usize,
+    /// The other rows.
+    pub clean_rows: usize,
+    /// Mean w of the changed rows (NaN without any).
+    #[serde(with = "crate::serde_nan")]
+    pub mean_w_injected: f64,
+    /// Mean w of the others.
+    #[serde(with = "crate::serde_nan")]
+    pub mean_w_clean: f64,
+    /// AUROC of 1 - w for the changed rows against the others (`None`: a class is empty).
+    pub auroc: Option<f64>,
+}
+
+impl TagScores {
+    /// Add one demonstration: its per-pose w and tags (rows with a NaN w are left out).
+    pub fn push(&mut self, pose_w: &[f64], tags: &[Option<HabitKind>]) {
+        for (wk, tag) in pose_w.iter().zip(tags) {
+            if wk.is_finite() {
+                self.w.push(*wk);
+                self.tagged.push(tag.is_some());
+            }
+        }
+    }
+
+    /// The summary.
+    pub fn summary(&self) -> TagDetection {
+        let mean = |pick: bool| {
+            let v: Vec<f64> = self
+                .w
+                .iter()
+                .zip(&self.tagged)
+                .filter(|(_, t)| **t == pick)
+                .map(|(x, _)| *x)
+                .collect();
+            (v.len(), crate::stats::mean_sd(&v).0)
+        };
+        let (injected_rows, mean_w_injected) = mean(true);
+        let (clean_rows, mean_w_clean) = mean(false);
+        let low_w: Vec<f64> = self.w.iter().map(|x| 1.0 - x).collect();
+        TagDetection {
+            injected_rows,
+            clean_rows,
+            mean_w_injected,
+            mean_w_clean,
+            auroc: auroc(&low_w, &self.tagged),
+        }
+    }
+}
+
 /// Measure every factor of `s` on `participants`.
 pub fn habit_detection(
     bench: &BenchConfig,
@@ -69,54 +127,28 @@ pub fn habit_detection(
             phase,
             sizes: s.sizes,
         };
-        let (mut w, mut tagged) = (Vec::new(), Vec::new());
+        let mut scores = TagScores::default();
         for (j, pc) in participants.iter().enumerate() {
             let mut person = Participant::new(pc.clone(), bench);
             person.restore(pc.best)?;
             let mut rng =
                 rand::rngs::StdRng::seed_from_u64(s.seed ^ ((f as u64) << 32) ^ (0x5EED + j as u64));
             for _ in 0..s.demonstrations {
-                // A take that tracking rejects is made again from a new start (at most 10 tries).
-                let mut tries = 0;
-                let (motion, demo) = loop {
-                    let start = scene.random_demonstration_start(&mut rng);
-                    let motion = person.demonstrate_with(&scene, &start, &mut rng, Some(&injection));
-                    let (_, captured) = capture_take(&motion, bench, rand::Rng::random(&mut rng))?;
-                    match captured {
-                        Ok(d) => break (motion, d),
-                        Err(HwError::DemonstrationRejected(_)) if tries < 9 => tries += 1,
-                        Err(e) => return Err(e.into()),
-                    }
-                };
+                let (motion, demo, _) =
+                    super::takes::take_with_retries(&person, &scene, bench, &mut rng, Some(&injection))?;
                 let report = scorer.score(&demo.interface, Some(&demo.tracked))?;
-                for (wk, tag) in report.pose_w.iter().zip(motion.habit_tags(&demo.time_secs)) {
-                    if wk.is_finite() {
-                        w.push(*wk);
-                        tagged.push(tag.is_some());
-                    }
-                }
+                scores.push(&report.pose_w, &motion.habit_tags(&demo.time_secs));
             }
         }
-        let mean = |pick: bool| {
-            let v: Vec<f64> = w
-                .iter()
-                .zip(&tagged)
-                .filter(|(_, t)| **t == pick)
-                .map(|(x, _)| *x)
-                .collect();
-            (v.len(), crate::stats::mean_sd(&v).0)
-        };
-        let (injected_rows, mean_w_injected) = mean(true);
-        let (clean_rows, mean_w_clean) = mean(false);
-        let low_w: Vec<f64> = w.iter().map(|x| 1.0 - x).collect();
+        let d = scores.summary();
         rows.push(DetectionRow {
             kind,
             phase,
-            injected_rows,
-            clean_rows,
-            mean_w_injected,
-            mean_w_clean,
-            auroc: auroc(&low_w, &tagged),
+            injected_rows: d.injected_rows,
+            clean_rows: d.clean_rows,
+            mean_w_injected: d.mean_w_injected,
+            mean_w_clean: d.mean_w_clean,
+            auroc: d.auroc,
         });
     }
     Ok(rows)

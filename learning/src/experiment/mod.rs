@@ -1,8 +1,11 @@
-//! The weighting experiment on the simulated bench: habits that are infeasible in space or
-//! time injected into demonstrations, and how well w finds them. Today: [`detection`] (the
-//! AUROC of w against the ground-truth tags per habit and phase, the table the habits' sizes
-//! are chosen from). The controlled dose-response design with its arms builds on it.
+//! Experiments on the simulated bench that test the method's claims: [`detection`] (how well w
+//! finds habits injected into demonstrations: the AUROC of w against the ground-truth tags per
+//! habit and phase, the table the habits' sizes are chosen from) and [`weighting`] (the
+//! controlled dose-response experiment of the weighting, with oracle and shuffled controls).
+//! [`takes`] is the simulated take both record demonstrations with.
 
 pub mod detection;
+pub mod takes;
+pub mod weighting;
 
-pub use detection::{DetectionRow, DetectionSettings, habit_detection};
+pub use detection::{DetectionRow, DetectionSettings, TagDetection, TagScores, habit_detection};

@@ -201,6 +201,73 @@ pub fn train_dynamics_pair(
     })
 }
 
+/// The whole build written into `dir` as it goes: the folder is created first, the robot
+/// motion is written as soon as it is collected, then the models and the manifest once both
+/// are trained. A build cut off half-way (killed, cancelled) leaves a folder without a
+/// manifest, which no reader takes for a model set; callers build into a `.partial` folder and
+/// rename it when this returns.
+pub fn build_dynamics_set_into(
+    bench: &BenchConfig,
+    build: &DynamicsBuild,
+    backend: &SelectedBackend,
+    progress: &mut dyn PipelineProgress,
+    dir: &ModelSetDir,
+    made_by: &str,
+) -> LearningResult<DynamicsSet> {
+    std::fs::create_dir_all(dir.path()).map_err(crate::error::io_err(dir.path()))?;
+    let data = collect_robot_motion(
+        bench,
+        build.preset.trajectories,
+        build.collection_seed,
+        COLLECT_SHARE,
+        progress,
+    )?;
+    data.save_csv(&dir.robot_motion_path())?;
+    let set = train_dynamics_pair(
+        data,
+        &build.preset,
+        build.split_seed,
+        backend,
+        COLLECT_SHARE,
+        progress,
+    )?;
+    set.save_models(dir)?;
+    let mut m = set.manifest(made_by);
+    m.robot_motion = Some(ROBOT_MOTION_FILE.into());
+    dir.write_manifest(&m)?;
+    Ok(set)
+}
+
+/// The dynamics set of `preset` with one `seed` for collection and split (the study's and the
+/// experiment's convention), read from `cache` when its manifest has this build's key, else
+/// built and, when `cache` is given, saved there with the key. The flag is true on a cache hit.
+pub fn cached_dynamics_set(
+    bench: &BenchConfig,
+    preset: &DynamicsPreset,
+    seed: u64,
+    backend: &SelectedBackend,
+    progress: &mut dyn PipelineProgress,
+    cache: Option<&ModelSetDir>,
+    made_by: &str,
+) -> LearningResult<(DynamicsSet, bool)> {
+    let key = DynamicsBuild::cache_key(bench, preset, seed);
+    if let Some((idm, fdm, data)) = cache.and_then(|dir| dir.cached(&key, &backend.device)) {
+        progress.stage("reusing the cached robot data and IDM/FDM", 1.0);
+        let set = DynamicsSet::from_parts(idm, fdm, data, preset.validation_fraction, seed)?;
+        return Ok((set, true));
+    }
+    let build = DynamicsBuild {
+        preset: preset.clone(),
+        collection_seed: seed,
+        split_seed: seed,
+    };
+    let set = build_dynamics_set(bench, &build, backend, progress)?;
+    if let Some(dir) = cache {
+        set.save(dir, made_by, Some(key))?;
+    }
+    Ok((set, false))
+}
+
 /// The whole build: collect robot motion on `bench`, split it, train the IDM and the FDM.
 pub fn build_dynamics_set(
     bench: &BenchConfig,

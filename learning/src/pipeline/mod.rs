@@ -14,7 +14,8 @@ pub mod policy_set;
 mod progress;
 
 pub use dynamics_set::{
-    DynamicsBuild, DynamicsSet, build_dynamics_set, collect_robot_motion, train_dynamics_pair,
+    DynamicsBuild, DynamicsSet, build_dynamics_set, build_dynamics_set_into, cached_dynamics_set,
+    collect_robot_motion, train_dynamics_pair,
 };
 pub use model_set::{ModelSetDir, ModelSetManifest, SplitRecord};
 pub use paired_trials::PairedTrials;

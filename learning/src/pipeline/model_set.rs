@@ -193,10 +193,8 @@ impl ModelSetDir {
     /// convention's files, which it replaces.
     pub fn write_manifest(&self, m: &ModelSetManifest) -> LearningResult<()> {
         let path = self.manifest_path();
-        let tmp = self.dir.join(format!("{MANIFEST_FILE}.partial"));
         let text = serde_json::to_string_pretty(m).map_err(|e| malformed(&path, &e))?;
-        std::fs::write(&tmp, text).map_err(io_err(&tmp))?;
-        std::fs::rename(&tmp, &path).map_err(io_err(&path))?;
+        crate::error::write_atomically(&path, text.as_bytes())?;
         for old in [LEGACY_PROVENANCE_FILE, LEGACY_SPLIT_FILE, LEGACY_CACHE_KEY_FILE] {
             let p = self.dir.join(old);
             if p.exists() {

@@ -136,15 +136,17 @@ impl QuestionnaireScreen {
             let row = egui::Vec2::new(ui.available_width(), 36.0);
             ui.allocate_ui_with_layout(row, egui::Layout::left_to_right(egui::Align::Center), |ui| {
                 let (lo, hi) = s.anchors();
-                ui.add_sized([44.0, 20.0], egui::Label::new(lo));
+                ui.add_sized([64.0, 20.0], egui::Label::new(lo));
                 let current = q.ratings.0[s.index()].map(|r| r.position);
                 let (_, new) = ui
                     .add_enabled_ui(!finished, |ui| {
                         rating_scale(ui, &format!("{} rating", s.label()), q.settings.scale, current)
                     })
                     .inner;
-                ui.add_sized([44.0, 20.0], egui::Label::new(hi));
-                if let Some(r) = q.ratings.0[s.index()] {
+                ui.add_sized([64.0, 20.0], egui::Label::new(hi));
+                // The published form has unnumbered tick marks: the value is shown to the
+                // experimenter once the questionnaire is finished, never while rating.
+                if finished && let Some(r) = q.ratings.0[s.index()] {
                     ui.monospace(format!("{}", r.value()));
                 }
                 if let Some(p) = new {

@@ -120,12 +120,8 @@ impl ResultsScreen {
                 ui.end_row();
                 for r in &c.rows {
                     ui.label(&r.measure);
-                    for ((m, sd), n) in [r.side(true), r.side(false)] {
-                        ui.label(if n == 0 {
-                            "-".into()
-                        } else {
-                            format!("{m:.2} ± {sd:.2} (n {n})")
-                        });
+                    for (mean_sd, n) in [r.side(true), r.side(false)] {
+                        ui.label(crate::results::mean_sd_text(mean_sd, n, 2));
                     }
                     ui.label(r.paired_t.map_or("-".into(), |t| format!("{:.2}", t.t)));
                     ui.label(p_text(r.paired_t.map(|t| t.p_two_sided)));
@@ -182,7 +178,12 @@ impl ResultsScreen {
                     for n in notes {
                         log::warn!("{n}");
                     }
-                    files.extend(write_workload_files(&questionnaires, self.scale, dir)?);
+                    files.extend(write_workload_files(
+                        &questionnaires,
+                        self.scale,
+                        crate::tlx::analysis::SdKind::Sample,
+                        dir,
+                    )?);
                     Ok(files)
                 });
             match written {
@@ -279,13 +280,12 @@ fn feasibility_ui(ui: &mut egui::Ui, rows: &[FeasibilityRow]) {
             for r in rows {
                 ui.label(&r.participant);
                 for with in [true, false] {
-                    let (m, sd) = r.side(with);
                     let n = if with {
                         r.with_feedback.len()
                     } else {
                         r.without_feedback.len()
                     };
-                    ui.label(format!("{m:.3} ± {sd:.3} (n {n})"));
+                    ui.label(crate::results::mean_sd_text(r.side(with), n, 3));
                 }
                 ui.label(
                     r.welch
@@ -306,6 +306,16 @@ fn transition_ui(ui: &mut egui::Ui, points: &[TransitionPoint]) {
     ui.strong("Feasibility over the demonstrations (mean over participants, ± SD band)");
     crate::gui::loss_plot::app_plot("transition", 220.0)
         .x_axis_label("accepted demonstration")
+        // Demonstrations are counted: a tick only at whole numbers from 1 on.
+        .x_axis_formatter(|mark, _| {
+            if mark.value >= 1.0 && mark.value.fract() == 0.0 {
+                format!("{}", mark.value as i64)
+            } else {
+                String::new()
+            }
+        })
+        .include_x(0.5)
+        .include_x(points.len() as f64 + 0.5)
         .y_axis_label("mean w")
         .include_y(0.0)
         .include_y(1.0)

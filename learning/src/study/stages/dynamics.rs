@@ -12,7 +12,7 @@ use crate::dynamics::DynamicsEval;
 use crate::error::LearningResult;
 use crate::feasibility::{FeasibilityModel, SigmaCalibration};
 use crate::label_quality::{LabelQualityRow, robot_label_quality};
-use crate::pipeline::{DynamicsBuild, DynamicsSet, ModelSetDir, build_dynamics_set};
+use crate::pipeline::{ModelSetDir, cached_dynamics_set};
 
 /// What stage 1 hands on.
 #[derive(Debug)]
@@ -35,29 +35,16 @@ pub fn dynamics_models(
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<ScoringModels> {
     let p = &cfg.preset;
-    let key = DynamicsBuild::cache_key(bench, &p.dynamics, cfg.seed);
     let cache = cfg.dynamics_cache.as_deref().map(ModelSetDir::new);
-    let cached = cache.as_ref().and_then(|dir| dir.cached(&key, &backend.device));
-    let set = match cached {
-        Some((idm, fdm, data)) => {
-            on_event(StudyEvent::Stage(
-                "reusing the cached robot data and IDM/FDM".into(),
-            ));
-            DynamicsSet::from_parts(idm, fdm, data, p.dynamics.validation_fraction, cfg.seed)?
-        }
-        None => {
-            let build = DynamicsBuild {
-                preset: p.dynamics.clone(),
-                collection_seed: cfg.seed,
-                split_seed: cfg.seed,
-            };
-            let set = build_dynamics_set(bench, &build, backend, &mut StudyProgress(on_event))?;
-            if let Some(dir) = &cache {
-                set.save(dir, &cfg.made_by, Some(key))?;
-            }
-            set
-        }
-    };
+    let (set, _reused) = cached_dynamics_set(
+        bench,
+        &p.dynamics,
+        cfg.seed,
+        backend,
+        &mut StudyProgress(on_event),
+        cache.as_ref(),
+        &cfg.made_by,
+    )?;
     let val = &set.validation;
     let dynamics_eval = vec![set.idm.evaluate(val)?, set.fdm.evaluate(val)?];
     let scorer = FeasibilityModel::new(set.idm, set.fdm, cfg.feasibility)?;

@@ -6,34 +6,40 @@ use fabco_hw::BenchConfig;
 use fabco_hw::sim::{HabitKind, HabitSizes, ParticipantConfig};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::experiment::{DetectionSettings, detection, habit_detection};
-use fabco_learning::pipeline::{DynamicsBuild, build_dynamics_set};
+use fabco_learning::pipeline::{DynamicsBuild, ModelSetDir, build_dynamics_set};
 use fabco_learning::{DynamicsPreset, FeasibilityModel, FeasibilitySettings};
 
-use super::TerminalProgress;
-use crate::cli::{ExperimentArgs, ExperimentWhat};
+use crate::cli::DetectArgs;
+use crate::commands::TerminalProgress;
 
 /// Run it.
-pub fn run(bench: &BenchConfig, a: &ExperimentArgs, choice: BackendChoice) -> Result<()> {
-    let ExperimentWhat::Detect(d) = &a.what;
+pub fn run(bench: &BenchConfig, d: &DetectArgs, choice: BackendChoice) -> Result<()> {
     if d.demonstrations == 0 {
         bail!("--demonstrations must be at least 1");
     }
     let participants = ParticipantConfig::load_or_shipped(&d.participants)?;
-    let preset =
-        DynamicsPreset::by_name(d.preset.preset.name())?.with_control_period(bench.arm.control_period_secs);
+    let sizes = super::edited_sizes(HabitSizes::default(), &d.sizes)?;
     let selected = backend::select(choice)?;
-    let build = DynamicsBuild {
-        preset,
-        collection_seed: d.seed,
-        split_seed: d.seed,
+    let (idm, fdm) = match &d.models {
+        Some(dir) => ModelSetDir::new(dir).load_models(&selected.device)?,
+        None => {
+            let preset = DynamicsPreset::by_name(d.preset.preset.name())?
+                .with_control_period(bench.arm.control_period_secs);
+            let build = DynamicsBuild {
+                preset,
+                collection_seed: d.seed,
+                split_seed: d.seed,
+            };
+            let mut bars = TerminalProgress::default();
+            let set = build_dynamics_set(bench, &build, &selected, &mut bars)?;
+            bars.finish();
+            (set.idm, set.fdm)
+        }
     };
-    let mut bars = TerminalProgress::default();
-    let set = build_dynamics_set(bench, &build, &selected, &mut bars)?;
-    bars.finish();
-    let scorer = FeasibilityModel::new(set.idm, set.fdm, FeasibilitySettings::default())?;
+    let scorer = FeasibilityModel::new(idm, fdm, FeasibilitySettings::default())?;
     let s = DetectionSettings {
         factors: HabitKind::ALL.iter().map(|&k| (k, d.phase.value())).collect(),
-        sizes: HabitSizes::default(),
+        sizes,
         demonstrations: d.demonstrations,
         seed: d.seed,
     };

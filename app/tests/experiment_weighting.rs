@@ -1,0 +1,251 @@
+//! `fabco experiment weighting` as a user runs it: the smoke design end to end (report,
+//! figure, CSVs), a run killed with SIGKILL resumed to the same result as an uninterrupted one,
+//! `--cell` runs merged, and bad input refused before any work.
+
+mod support;
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use support::{fabco_command, fabco_ok};
+
+/// The smoke design with `seeds` seeds into `out`.
+fn smoke_args(out: &str, seeds: &str) -> Vec<String> {
+    [
+        "experiment",
+        "weighting",
+        "--preset",
+        "smoke",
+        "--seeds",
+        seeds,
+        "--out",
+        out,
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
+fn cell_files(dir: &Path) -> usize {
+    std::fs::read_dir(dir.join("cells")).map_or(0, |d| {
+        d.filter_map(Result::ok)
+            .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+            .count()
+    })
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn the_smoke_experiment_writes_its_design_report_figure_and_one_row_per_trial() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let args = smoke_args("exp", "2");
+    let text = fabco_ok(dir.path(), &args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(text.contains("Reading per habit and phase"), "{text}");
+    let exp = dir.path().join("exp");
+    for f in [
+        "design.toml",
+        "report.md",
+        "trials.csv",
+        "cells.csv",
+        "summary.json",
+        "success_vs_dose.png",
+    ] {
+        assert!(exp.join(f).is_file(), "{f} missing:\n{text}");
+    }
+    let report = read(&exp.join("report.md"));
+    assert!(report.contains("| jump | approach |"), "{report}");
+    assert!(report.contains("| pause | approach |"), "{report}");
+    assert!(report.contains("weighted_by_w − unweighted"), "{report}");
+    // 2 seeds × (baseline + 2 factors × 1 dose) cells × 5 arms × 3 trials.
+    let trials = read(&exp.join("trials.csv"));
+    assert_eq!(trials.lines().count(), 1 + 2 * 3 * 5 * 3, "{trials}");
+    let png = fabco_render::export::load_png(&exp.join("success_vs_dose.png")).expect("a PNG");
+    assert!(png.width >= 800 && png.height >= 300);
+    let non_white = png
+        .rgba
+        .chunks(4)
+        .filter(|p| p[0] < 200 || p[1] < 200 || p[2] < 200)
+        .count();
+    assert!(
+        non_white > 5000,
+        "the figure is nearly empty ({non_white} drawn pixels)"
+    );
+    // The same command again reads every cell back and writes the same tables.
+    let again = fabco_ok(dir.path(), &args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(again.contains("0 cells run"), "{again}");
+    assert_eq!(read(&exp.join("trials.csv")), trials);
+}
+
+#[test]
+fn a_killed_experiment_resumes_to_the_result_of_an_uninterrupted_one() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let whole = smoke_args("whole", "6");
+    fabco_ok(dir.path(), &whole.iter().map(String::as_str).collect::<Vec<_>>());
+    let cut = dir.path().join("cut");
+    let mut child = fabco_command(dir.path())
+        .args(smoke_args("cut", "6"))
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let start = Instant::now();
+    while cell_files(&cut) < 2 {
+        assert!(start.elapsed() < Duration::from_secs(300), "no cell was written");
+        if child.try_wait().expect("wait").is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().expect("SIGKILL");
+    let _ = child.wait();
+    let done_when_killed = cell_files(&cut);
+    assert!(
+        done_when_killed < 18 && !cut.join("report.md").exists(),
+        "the run finished before it was killed ({done_when_killed} cells)"
+    );
+    let text = fabco_ok(
+        dir.path(),
+        &smoke_args("cut", "6")
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    assert!(
+        text.contains(&format!("{done_when_killed} read back")),
+        "the resumed run did not reuse the {done_when_killed} finished cells:\n{text}"
+    );
+    for f in ["trials.csv", "cells.csv", "summary.json", "report.md"] {
+        assert_eq!(
+            read(&cut.join(f)),
+            read(&dir.path().join("whole").join(f)),
+            "{f} differs between the resumed and the uninterrupted run"
+        );
+    }
+}
+
+#[test]
+fn cells_run_apart_merge_into_the_whole_experiment() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let listed = fabco_ok(
+        dir.path(),
+        &[
+            "experiment",
+            "weighting",
+            "--preset",
+            "smoke",
+            "--seeds",
+            "1",
+            "--out",
+            "a",
+            "--list-cells",
+        ],
+    );
+    assert_eq!(
+        listed.lines().filter(|l| l.contains("to do")).count(),
+        3,
+        "{listed}"
+    );
+    assert!(
+        !dir.path().join("a").join("design.toml").exists(),
+        "--list-cells runs nothing"
+    );
+    for (k, out) in [(0, "a"), (1, "b"), (2, "b")] {
+        let text = fabco_ok(
+            dir.path(),
+            &[
+                "experiment",
+                "weighting",
+                "--preset",
+                "smoke",
+                "--seeds",
+                "1",
+                "--out",
+                out,
+                "--cell",
+                &k.to_string(),
+            ],
+        );
+        assert!(
+            text.contains("not done yet") || text.contains("Reading"),
+            "{text}"
+        );
+    }
+    // A changed design is refused in a folder that holds another one, naming what differs.
+    let changed = fabco_command(dir.path())
+        .args([
+            "experiment",
+            "weighting",
+            "--preset",
+            "smoke",
+            "--seeds",
+            "1",
+            "--out",
+            "a",
+            "--trials",
+            "4",
+        ])
+        .output()
+        .expect("run");
+    let text = String::from_utf8_lossy(&changed.stderr);
+    assert!(
+        !changed.status.success() && text.contains("differs in: trials"),
+        "{text}"
+    );
+    let merged = fabco_ok(dir.path(), &["experiment", "merge", "--out", "m", "a", "b"]);
+    assert!(merged.contains("0 still missing"), "{merged}");
+    let whole = fabco_ok(
+        dir.path(),
+        &[
+            "experiment",
+            "weighting",
+            "--preset",
+            "smoke",
+            "--seeds",
+            "1",
+            "--out",
+            "w",
+        ],
+    );
+    assert!(whole.contains("3 cells run"), "{whole}");
+    assert_eq!(
+        read(&dir.path().join("m/trials.csv")),
+        read(&dir.path().join("w/trials.csv"))
+    );
+}
+
+#[test]
+fn bad_input_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["experiment", "weighting", "--out", "exp"];
+        if !extra.contains(&"--preset") {
+            args.extend_from_slice(&["--preset", "smoke"]);
+        }
+        args.extend_from_slice(extra);
+        let out = fabco_command(dir.path()).args(&args).output().expect("run");
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(!out.status.success(), "{args:?} should fail:\n{text}");
+        text
+    };
+    assert!(run(&["--doses", "0,1.5"]).contains("in [0, 1]"));
+    assert!(run(&["--doses", "0.25,0.5"]).contains("must include 0"));
+    assert!(run(&["--factor", "wobble:approach"]).contains("unknown habit kind `wobble`"));
+    assert!(run(&["--factor", "jump:hover"]).contains("unknown phase `hover`"));
+    assert!(run(&["--cell", "99"]).contains("cell 99 does not exist: the design has cells 0 to 5"));
+    assert!(run(&["--participants", "missing.toml"]).contains("missing.toml"));
+    assert!(run(&["--preset", "huge"]).contains("unknown design `huge`"));
+    assert!(
+        !dir.path().join("exp").exists(),
+        "nothing may be written for bad input"
+    );
+    std::fs::create_dir_all(dir.path().join("exp")).expect("dir");
+    std::fs::write(dir.path().join("exp/design.toml"), "format = [\n").expect("write");
+    let text = run(&[]);
+    assert!(text.contains("not a weighting-experiment design"), "{text}");
+    assert!(!dir.path().join("exp/cells").exists());
+}

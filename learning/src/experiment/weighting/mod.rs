@@ -1,0 +1,266 @@
+//! `fabco experiment weighting`: a controlled dose-response experiment of the weighting.
+//!
+//! Base demonstrators (the shipped participants, or participant files) demonstrate in their
+//! with-feedback traits. For each factor (a habit and the phase it is injected in) and dose (the
+//! share of the demonstrations carrying it), the arms — unweighted, weighted by w, weighted by
+//! the ground-truth tag (an oracle), w shuffled within each demonstration, injected rows
+//! dropped — train on the same demonstrations with the same policy initialisation and are
+//! rolled out from the same starts. Every arm keeps its last epoch.
+//!
+//! The stages, one file each:
+//! - [`design`]: the design, fixed in `design.toml` before any policy is trained; its cells
+//!   and their cache keys;
+//! - [`cell`]: one cell (demonstrations, w, the arms, their trials), cached as JSON;
+//! - [`arms`]: the rows and weights of each arm;
+//! - [`analysis`]: intervals, paired contrasts, the AUROC and the reading per factor;
+//! - [`report`]: `report.md`, `trials.csv`, `cells.csv`, `summary.json`.
+//!
+//! Cells are independent: a killed run resumes where it stopped (finished cells are read back
+//! by key), `--cell K` runs one cell (a Slurm array, GNU parallel) and [`merge`] joins folders.
+
+pub mod analysis;
+pub mod arms;
+pub mod cell;
+pub mod design;
+pub mod report;
+
+use std::path::{Path, PathBuf};
+
+use fabco_hw::BenchConfig;
+
+pub use analysis::{ExperimentSummary, FactorSummary, Reading, summarize};
+pub use cell::{CellResult, load_cell, run_cell, save_cell};
+pub use design::{Arm, Cell, DESIGN_FILE, Factor, WeightingDesign};
+
+use crate::backend::SelectedBackend;
+use crate::error::{LearningError, LearningResult};
+use crate::feasibility::{FeasibilityModel, FeasibilitySettings};
+use crate::pipeline::{ModelSetDir, PipelineProgress, cached_dynamics_set};
+use crate::presets::DynamicsPreset;
+
+/// What happened to one cell of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellDone<'a> {
+    /// The cell.
+    pub cell: &'a Cell,
+    /// Its result.
+    pub result: &'a CellResult,
+    /// Seconds it took (0 when read back from an earlier run).
+    pub secs: f64,
+    /// Cells this run still has to do after it.
+    pub left: usize,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutcome {
+    /// Cells run now.
+    pub ran: usize,
+    /// Cells read back from an earlier run.
+    pub reused: usize,
+    /// Every cell of the design is done: the summary and the files written.
+    pub summary: Option<(ExperimentSummary, Vec<PathBuf>)>,
+    /// Cells of the design not done yet (after a `--cell` run).
+    pub missing: usize,
+}
+
+/// The cells of `design` that `only` names: all, or the one with that index. An index out of
+/// range is an error naming the range.
+pub fn selected_cells(design: &WeightingDesign, only: Option<usize>) -> LearningResult<Vec<Cell>> {
+    let cells = design.cells();
+    match only {
+        None => Ok(cells),
+        Some(k) if k < cells.len() => Ok(vec![cells[k]]),
+        Some(k) => Err(LearningError::InvalidSetting {
+            field: "cell".into(),
+            reason: format!(
+                "cell {k} does not exist: the design has cells 0 to {}",
+                cells.len() - 1
+            ),
+        }),
+    }
+}
+
+/// The SHA-256 of `bench` as the design records it.
+pub fn bench_digest(bench: &BenchConfig) -> String {
+    design::sha256_hex(serde_json::json!(bench).to_string().as_bytes())
+}
+
+/// One run of an experiment folder.
+#[derive(Debug, Clone, Copy)]
+pub struct WeightingRun<'a> {
+    /// The simulated bench.
+    pub bench: &'a BenchConfig,
+    /// The design.
+    pub design: &'a WeightingDesign,
+    /// Where the models train.
+    pub backend: &'a SelectedBackend,
+    /// The experiment folder.
+    pub out: &'a Path,
+    /// One cell (`--cell K`) or every cell.
+    pub only: Option<usize>,
+    /// What the dynamics folder records as having made it (the command line).
+    pub made_by: &'a str,
+}
+
+/// Run the cells `run.only` selects of the design into `run.out`, reusing finished ones; when
+/// every cell is done, write the report files. The design is checked against the folder's
+/// before anything else is done.
+pub fn run_weighting(
+    run: &WeightingRun<'_>,
+    progress: &mut dyn PipelineProgress,
+    on_cell: &mut dyn FnMut(CellDone<'_>),
+) -> LearningResult<RunOutcome> {
+    let WeightingRun {
+        bench,
+        design,
+        backend,
+        out,
+        only,
+        made_by,
+    } = *run;
+    design.validate()?;
+    if design.bench_sha256 != bench_digest(bench) {
+        return Err(LearningError::InvalidSetting {
+            field: "bench_sha256".into(),
+            reason: "the design was made for another bench configuration".into(),
+        });
+    }
+    let cells = selected_cells(design, only)?;
+    design.fix_in(out)?;
+    let mut pending = Vec::new();
+    let mut reused = 0;
+    for c in &cells {
+        match load_cell(out, c, &design.cell_key(c)) {
+            Some(r) => {
+                reused += 1;
+                on_cell(CellDone {
+                    cell: c,
+                    result: &r,
+                    secs: 0.0,
+                    left: cells.len() - reused,
+                });
+            }
+            None => pending.push(*c),
+        }
+    }
+    if !pending.is_empty() {
+        let preset = DynamicsPreset::by_name(&design.dynamics_preset)?
+            .with_control_period(bench.arm.control_period_secs);
+        let (set, _) = cached_dynamics_set(
+            bench,
+            &preset,
+            design.dynamics_seed,
+            backend,
+            progress,
+            Some(&ModelSetDir::new(out.join("dynamics"))),
+            made_by,
+        )?;
+        let scorer = FeasibilityModel::new(
+            set.idm,
+            set.fdm,
+            FeasibilitySettings {
+                sigma_w: design.sigma_w,
+                ..FeasibilitySettings::default()
+            },
+        )?;
+        let ctx = cell::CellContext {
+            bench,
+            scorer: &scorer,
+            design,
+            backend,
+        };
+        for (i, c) in pending.iter().enumerate() {
+            if progress.cancelled() {
+                return Err(LearningError::Cancelled {
+                    after_epoch: i,
+                    epochs: pending.len(),
+                });
+            }
+            let start = std::time::Instant::now();
+            let r = run_cell(&ctx, c)?;
+            save_cell(out, &r)?;
+            on_cell(CellDone {
+                cell: c,
+                result: &r,
+                secs: start.elapsed().as_secs_f64(),
+                left: pending.len() - i - 1,
+            });
+        }
+    }
+    finish(out, design, pending.len(), reused)
+}
+
+/// Every finished cell of `design` in `out`, in order, and the number missing.
+pub fn finished_cells(out: &Path, design: &WeightingDesign) -> (Vec<CellResult>, usize) {
+    let mut results = Vec::new();
+    let mut missing = 0;
+    for c in design.cells() {
+        match load_cell(out, &c, &design.cell_key(&c)) {
+            Some(r) => results.push(r),
+            None => missing += 1,
+        }
+    }
+    (results, missing)
+}
+
+fn finish(out: &Path, design: &WeightingDesign, ran: usize, reused: usize) -> LearningResult<RunOutcome> {
+    let (results, missing) = finished_cells(out, design);
+    let summary = if missing == 0 {
+        let s = summarize(design, &results)?;
+        let files = report::write_all(out, design, &s, &results)?;
+        Some((s, files))
+    } else {
+        None
+    };
+    Ok(RunOutcome {
+        ran,
+        reused,
+        summary,
+        missing,
+    })
+}
+
+/// Join the finished cells of the experiment folders `inputs` into `out` (which takes their
+/// design when it has none); every folder must hold the same design. Writes the report when
+/// every cell is there.
+pub fn merge(out: &Path, inputs: &[PathBuf]) -> LearningResult<RunOutcome> {
+    let mut design: Option<WeightingDesign> = WeightingDesign::read(out)?;
+    for dir in inputs {
+        let d = WeightingDesign::read(dir)?.ok_or_else(|| LearningError::InvalidSetting {
+            field: "merge".into(),
+            reason: format!("{} has no {DESIGN_FILE}: not an experiment folder", dir.display()),
+        })?;
+        match &design {
+            Some(existing) if *existing != d => {
+                return Err(LearningError::InvalidSetting {
+                    field: "merge".into(),
+                    reason: format!(
+                        "{} holds another design (differs in: {})",
+                        dir.display(),
+                        existing.differences(&d).join(", ")
+                    ),
+                });
+            }
+            Some(_) => {}
+            None => design = Some(d),
+        }
+    }
+    let design = design.ok_or_else(|| LearningError::InvalidSetting {
+        field: "merge".into(),
+        reason: "no experiment folder given".into(),
+    })?;
+    design.fix_in(out)?;
+    let mut copied = 0;
+    for c in design.cells() {
+        let key = design.cell_key(&c);
+        if load_cell(out, &c, &key).is_some() {
+            continue;
+        }
+        if let Some(r) = inputs.iter().find_map(|dir| load_cell(dir, &c, &key)) {
+            save_cell(out, &r)?;
+            copied += 1;
+        }
+    }
+    finish(out, &design, 0, copied)
+}
