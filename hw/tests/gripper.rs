@@ -103,6 +103,13 @@ fn the_driver_opens_closes_and_reads_the_twin_and_refuses_goals_outside_the_boun
     let twin = GripperTwin::start(1).expect("twin");
     let mut g = RhP12Rn::open(&config(&twin)).expect("open");
     assert_eq!(g.ping().expect("ping"), fabco_hw::gripper::twin::MODEL_NUMBER);
+    // The EEPROM answers what a bus scan reads first.
+    let who = g.identity().expect("identity");
+    assert_eq!(who.model_number, 35_073);
+    assert_eq!(who.id, 1);
+    assert_eq!(who.firmware_version, fabco_hw::gripper::twin::FIRMWARE_VERSION);
+    assert_eq!((who.baud_rate_code, who.operating_mode), (1, 5));
+    assert_eq!(who.position_limits, (0, 1150));
     g.set_torque(true).expect("torque");
     g.set_closure(1.0).expect("close");
     wait_for(&mut g, 1150);

@@ -230,3 +230,32 @@ proptest! {
         prop_assert!(matches!(split_frame(&original[..cut]), Ok(None)));
     }
 }
+
+#[test]
+fn a_trailing_comma_in_a_recipe_is_skipped_as_the_controller_skips_it() {
+    // ur_rtde's receive interface sends its output names with a trailing comma.
+    let mut payload = 125.0f64.to_be_bytes().to_vec();
+    payload.extend_from_slice(b"timestamp,actual_TCP_pose,actual_q,");
+    let bytes =
+        fabco_hw::ur::rtde::codec::frame(fabco_hw::ur::rtde::codec::PacketType::SetupOutputs, &payload)
+            .expect("frame");
+    let (frame, _) = split_frame(&bytes).expect("frame").expect("whole");
+    match ClientPacket::decode(&frame).expect("decode") {
+        ClientPacket::SetupOutputs { variables, .. } => {
+            assert_eq!(variables, ["timestamp", "actual_TCP_pose", "actual_q"]);
+        }
+        other => panic!("{other:?}"),
+    }
+    let bytes = fabco_hw::ur::rtde::codec::frame(
+        fabco_hw::ur::rtde::codec::PacketType::SetupInputs,
+        b"input_int_register_24,,",
+    )
+    .expect("frame");
+    let (frame, _) = split_frame(&bytes).expect("frame").expect("whole");
+    assert_eq!(
+        ClientPacket::decode(&frame).expect("decode"),
+        ClientPacket::SetupInputs {
+            variables: vec!["input_int_register_24".into()]
+        }
+    );
+}

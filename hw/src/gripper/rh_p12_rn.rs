@@ -11,12 +11,51 @@ use super::{Gripper, GripperConfig};
 use crate::error::{HwError, HwResult};
 use crate::serial::SerialLine;
 
+/// Model number, 2 bytes (EEPROM).
+pub const MODEL_NUMBER_ADDR: u16 = 0;
+/// Firmware version, 1 byte (EEPROM).
+pub const FIRMWARE_VERSION_ADDR: u16 = 6;
+/// ID, 1 byte (EEPROM).
+pub const ID_ADDR: u16 = 7;
+/// Baud rate code, 1 byte (EEPROM; 1 = 57600 bps).
+pub const BAUD_RATE_ADDR: u16 = 8;
+/// Return delay time, 1 byte, units of 2 µs (EEPROM).
+pub const RETURN_DELAY_ADDR: u16 = 9;
+/// Operating mode, 1 byte (EEPROM; 5 = current-based position control).
+pub const OPERATING_MODE_ADDR: u16 = 11;
+/// Protocol type, 1 byte (EEPROM; 2 = Protocol 2.0).
+pub const PROTOCOL_TYPE_ADDR: u16 = 13;
+/// Temperature limit, 1 byte, °C (EEPROM).
+pub const TEMPERATURE_LIMIT_ADDR: u16 = 31;
+/// Max position limit, 4 bytes, ticks (EEPROM).
+pub const MAX_POSITION_LIMIT_ADDR: u16 = 48;
+/// Min position limit, 4 bytes, ticks (EEPROM).
+pub const MIN_POSITION_LIMIT_ADDR: u16 = 52;
+/// End of the EEPROM area: it is written only with the torque off.
+pub const EEPROM_END: u16 = 64;
 /// Torque enable, 1 byte.
 pub const TORQUE_ENABLE: u16 = 512;
 /// Goal position, 4 bytes, ticks.
 pub const GOAL_POSITION: u16 = 564;
 /// Present position, 4 bytes, ticks.
 pub const PRESENT_POSITION: u16 = 580;
+
+/// What the EEPROM says about the unit (read as a bus scan reads it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GripperIdentity {
+    /// Model number (35073 for the RH-P12-RN(A)).
+    pub model_number: u16,
+    /// Firmware version.
+    pub firmware_version: u8,
+    /// DYNAMIXEL id.
+    pub id: u8,
+    /// Baud rate code.
+    pub baud_rate_code: u8,
+    /// Operating mode.
+    pub operating_mode: u8,
+    /// Position limits, ticks: (min, max).
+    pub position_limits: (i32, i32),
+}
 
 /// The gripper driver.
 #[derive(Debug)]
@@ -105,6 +144,28 @@ impl RhP12Rn {
             &ticks.to_le_bytes(),
         ))
         .map(|_| ())
+    }
+
+    /// The EEPROM's identity and limits, in one read of its first 56 bytes.
+    pub fn identity(&mut self) -> HwResult<GripperIdentity> {
+        let s = self.transact(&dynamixel::read(self.cfg.id, MODEL_NUMBER_ADDR, 56))?;
+        let b = s.params.as_slice();
+        if b.len() != 56 {
+            return Err(err(format!("an EEPROM read of {} bytes instead of 56", b.len())));
+        }
+        let u8_at = |a: u16| b[a as usize];
+        let i32_at = |a: u16| {
+            let a = a as usize;
+            i32::from_le_bytes([b[a], b[a + 1], b[a + 2], b[a + 3]])
+        };
+        Ok(GripperIdentity {
+            model_number: u16::from_le_bytes([b[0], b[1]]),
+            firmware_version: u8_at(FIRMWARE_VERSION_ADDR),
+            id: u8_at(ID_ADDR),
+            baud_rate_code: u8_at(BAUD_RATE_ADDR),
+            operating_mode: u8_at(OPERATING_MODE_ADDR),
+            position_limits: (i32_at(MIN_POSITION_LIMIT_ADDR), i32_at(MAX_POSITION_LIMIT_ADDR)),
+        })
     }
 
     /// Present position, ticks.

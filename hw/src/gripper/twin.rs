@@ -1,6 +1,9 @@
 //! A twin of the RH-P12-RN(A) on a pseudo-terminal: it answers ping, read and write of its
 //! control table as the gripper does (status packets with CRC; a damaged packet gets a CRC
-//! error status) and moves its present position toward the goal while torque is on.
+//! error status; the EEPROM area is written only with the torque off) and moves its present
+//! position toward the goal while torque is on. The EEPROM holds what a bus scan and the
+//! driver read: model number, firmware version, id, baud rate, return delay, operating mode,
+//! protocol type, temperature and position limits.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -8,14 +11,39 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use super::dynamixel::{self, Packet};
-use super::rh_p12_rn::{GOAL_POSITION, PRESENT_POSITION, TORQUE_ENABLE};
+use super::rh_p12_rn::{
+    BAUD_RATE_ADDR, EEPROM_END, FIRMWARE_VERSION_ADDR, GOAL_POSITION, ID_ADDR, MAX_POSITION_LIMIT_ADDR,
+    MIN_POSITION_LIMIT_ADDR, MODEL_NUMBER_ADDR, OPERATING_MODE_ADDR, PRESENT_POSITION, PROTOCOL_TYPE_ADDR,
+    RETURN_DELAY_ADDR, TEMPERATURE_LIMIT_ADDR, TORQUE_ENABLE,
+};
 use crate::error::HwResult;
 use crate::serial::PtyMaster;
 
 /// Model number the twin reports (that of the RH-P12-RN(A)).
 pub const MODEL_NUMBER: u16 = 35_073;
+/// Firmware version the twin reports (in the ping status and at address 6).
+pub const FIRMWARE_VERSION: u8 = 1;
+/// The twin's position limits, ticks (the fingers' range: open 0, closed 1150).
+pub const POSITION_LIMITS: (i32, i32) = (0, 1150);
 /// How fast the twin's fingers move, ticks per second.
 pub const SPEED_TICKS_PER_S: f64 = 2000.0;
+
+/// The control table at power-on: the EEPROM filled, the RAM zero.
+fn initial_table(id: u8) -> Vec<u8> {
+    let mut b = vec![0u8; 1024];
+    let mut put = |a: u16, bytes: &[u8]| b[a as usize..a as usize + bytes.len()].copy_from_slice(bytes);
+    put(MODEL_NUMBER_ADDR, &MODEL_NUMBER.to_le_bytes());
+    put(FIRMWARE_VERSION_ADDR, &[FIRMWARE_VERSION]);
+    put(ID_ADDR, &[id]);
+    put(BAUD_RATE_ADDR, &[1]);
+    put(RETURN_DELAY_ADDR, &[250]);
+    put(OPERATING_MODE_ADDR, &[5]);
+    put(PROTOCOL_TYPE_ADDR, &[2]);
+    put(TEMPERATURE_LIMIT_ADDR, &[80]);
+    put(MAX_POSITION_LIMIT_ADDR, &POSITION_LIMITS.1.to_le_bytes());
+    put(MIN_POSITION_LIMIT_ADDR, &POSITION_LIMITS.0.to_le_bytes());
+    b
+}
 
 struct Table {
     bytes: Vec<u8>,
@@ -78,7 +106,11 @@ fn answer(id: u8, p: &Packet, table: &mut Table) -> Option<Packet> {
         dynamixel::PING => Packet::status(
             id,
             0,
-            vec![MODEL_NUMBER.to_le_bytes()[0], MODEL_NUMBER.to_le_bytes()[1], 1],
+            vec![
+                MODEL_NUMBER.to_le_bytes()[0],
+                MODEL_NUMBER.to_le_bytes()[1],
+                FIRMWARE_VERSION,
+            ],
         ),
         dynamixel::READ => match (addr(p), p.params.get(2..4)) {
             (Some(a), Some(l)) => {
@@ -91,6 +123,10 @@ fn answer(id: u8, p: &Packet, table: &mut Table) -> Option<Packet> {
             _ => Packet::status(id, 5, Vec::new()),
         },
         dynamixel::WRITE => match addr(p) {
+            // The EEPROM is locked while the torque is on (an access error, as the unit answers).
+            Some(a) if a < EEPROM_END as usize && table.bytes[TORQUE_ENABLE as usize] == 1 => {
+                Packet::status(id, 7, Vec::new())
+            }
             Some(a) if a + p.params.len() - 2 <= table.bytes.len() => {
                 table.bytes[a..a + p.params.len() - 2].copy_from_slice(&p.params[2..]);
                 Packet::status(id, 0, Vec::new())
@@ -109,7 +145,7 @@ impl GripperTwin {
         let slave = pty.slave_path().to_path_buf();
         let stop = Arc::new(AtomicBool::new(false));
         let table = Arc::new(Mutex::new(Table {
-            bytes: vec![0; 1024],
+            bytes: initial_table(id),
             moved_at: Instant::now(),
             position: 0.0,
         }));

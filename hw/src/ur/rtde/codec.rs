@@ -311,12 +311,15 @@ fn utf8(bytes: &[u8], field: &'static str) -> RtdeResult<String> {
     })
 }
 
+/// A comma-separated list. Empty names are skipped, as the controller skips them: ur_rtde and
+/// other clients send their variables with a trailing comma (`timestamp,actual_q,`).
 fn names(bytes: &[u8], field: &'static str) -> RtdeResult<Vec<String>> {
     let text = utf8(bytes, field)?;
-    if text.is_empty() {
-        return Ok(Vec::new());
-    }
-    Ok(text.split(',').map(str::to_owned).collect())
+    Ok(text
+        .split(',')
+        .filter(|n| !n.is_empty())
+        .map(str::to_owned)
+        .collect())
 }
 
 fn accepted(payload: &[u8], field: &'static str) -> RtdeResult<bool> {
