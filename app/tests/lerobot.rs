@@ -523,13 +523,7 @@ fn damaged_datasets_are_refused_with_a_reason_and_the_store_keeps_its_data() {
     dataset.episodes[3].feasibility = None;
     let err = import_dataset(&mut target, &dataset, &ImportOptions::default()).expect_err("no w");
     assert!(err.to_string().contains("--models"), "{err}");
-    let codes: Vec<String> = target
-        .participants()
-        .expect("p")
-        .into_iter()
-        .map(|p| p.code)
-        .collect();
-    assert_eq!(codes, ["keep"]);
+    assert_eq!(codes_of(&target), ["keep"]);
     assert!(target.all_demonstrations().expect("d").is_empty());
     assert!(target.models().expect("m").is_empty());
     // A failure half-way (the last episode's feasibility does not fit its steps; every episode
@@ -541,13 +535,11 @@ fn damaged_datasets_are_refused_with_a_reason_and_the_store_keeps_its_data() {
     }
     let err = import_dataset(&mut target, &dataset, &ImportOptions::default()).expect_err("half-way");
     assert!(err.to_string().contains("feasibility has"), "{err}");
-    let codes: Vec<String> = target
-        .participants()
-        .expect("p")
-        .into_iter()
-        .map(|p| p.code)
-        .collect();
-    assert_eq!(codes, ["keep"], "participants of a failed import stayed");
+    assert_eq!(
+        codes_of(&target),
+        ["keep"],
+        "participants of a failed import stayed"
+    );
     assert!(target.all_demonstrations().expect("d").is_empty());
     assert!(target.models().expect("m").is_empty());
     assert!(target.sessions().expect("s").is_empty());
@@ -559,4 +551,13 @@ fn damaged_datasets_are_refused_with_a_reason_and_the_store_keeps_its_data() {
         dataset.episodes.len()
     );
     assert!(summary.participants > 0);
+}
+
+fn codes_of(store: &Store) -> Vec<String> {
+    store
+        .participants()
+        .expect("participants")
+        .into_iter()
+        .map(|p| p.code)
+        .collect()
 }

@@ -29,7 +29,7 @@ fn app(dir: &std::path::Path) -> (Harness<'static, FabcoApp>, i64) {
         AppState::new(app_common::options(dir, BenchConfig::default_sim(), vec![])).expect("state");
     state.tlx_request = Some((pid, Condition::WithFeedback));
     let mut h = app_common::harness(state, [1000.0, 2400.0], false);
-    h.state_mut().show_screen(ScreenId::Questionnaire);
+    h.state_mut().show_screen(ScreenId::QUESTIONNAIRE);
     h.run_steps(3);
     (h, pid)
 }
@@ -154,7 +154,7 @@ fn the_form_shows_answered_and_unanswered_items() {
     .expect("state");
     state.tlx_request = Some((pid, Condition::WithoutFeedback));
     let mut h = app_common::harness(state, [900.0, 820.0], true);
-    h.state_mut().show_screen(ScreenId::Questionnaire);
+    h.state_mut().show_screen(ScreenId::QUESTIONNAIRE);
     h.run_steps(3);
     h.get_by_label("Open questionnaire").click();
     h.run_steps(3);
@@ -202,7 +202,7 @@ fn the_results_screen_shows_the_workload_table_and_exports_it() {
     ))
     .expect("state");
     let mut h = app_common::harness(state, [1150.0, 900.0], true);
-    h.state_mut().show_screen(ScreenId::Results);
+    h.state_mut().show_screen(ScreenId::RESULTS);
     h.run_steps(3);
     snapshot(&mut h, "app_results");
 
@@ -211,7 +211,7 @@ fn the_results_screen_shows_the_workload_table_and_exports_it() {
     assert_eq!(h.query_all_by_label_contains("25.00 ± 7.07 (n 2)").count(), 7);
     assert_eq!(h.query_all_by_label_contains("42.50 ± 3.54 (n 2)").count(), 7);
     let out = dir.path().join("export");
-    h.state_mut().show_screen(ScreenId::Results);
+    h.state_mut().show_screen(ScreenId::RESULTS);
     app_common::retype_the_text_field(&mut h, &out.display().to_string());
     h.get_by_label("Export (Markdown, PNG, CSV)").click();
     h.run_steps(3);

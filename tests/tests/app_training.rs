@@ -38,7 +38,7 @@ fn app_with_previous_models(name: &str) -> (Harness<'static, FabcoApp>, FixedDir
     );
     let state = AppState::new(options).expect("state");
     let mut h = app_common::harness(state, [1100.0, 1400.0], false);
-    h.state_mut().show_screen(ScreenId::Training);
+    h.state_mut().show_screen(ScreenId::TRAINING);
     h.run_steps(3);
     assert_eq!(selected_dir(&h).as_deref(), Some(previous.as_path()));
     (h, dir, previous)
@@ -284,7 +284,7 @@ fn the_training_screen_shows_a_stored_job_with_its_curves() {
     ))
     .expect("state");
     let mut h = app_common::harness(state, [1100.0, 1000.0], true);
-    h.state_mut().show_screen(ScreenId::Training);
+    h.state_mut().show_screen(ScreenId::TRAINING);
     h.run_steps(4);
     assert!(h.query_by_label_contains("IDM 0.0398 (epoch 9)").is_some());
     snapshot(&mut h, "app_training");
@@ -349,7 +349,7 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
     ))
     .expect("state");
     let mut h = app_common::harness(state, [1100.0, 1000.0], true);
-    h.state_mut().show_screen(ScreenId::Training);
+    h.state_mut().show_screen(ScreenId::TRAINING);
     h.run_steps(3);
     assert_eq!(selected_dir(&h).as_deref(), Some(dynamics.as_path()));
     h.get_by_label_contains(&format!(
@@ -412,7 +412,7 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
     }
 
     // Evaluate them (3 paired trials per policy) and read Table I on the Results screen.
-    h.state_mut().show_screen(ScreenId::Evaluate);
+    h.state_mut().show_screen(ScreenId::EVALUATE);
     h.run_steps(3);
     set_field(&mut h, "Trials per policy", "3");
     h.get_by_label("Run the evaluation").click();
@@ -444,7 +444,7 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
         "the Evaluate screen lists the policies"
     );
     snapshot(&mut h, "app_evaluate");
-    h.state_mut().show_screen(ScreenId::Results);
+    h.state_mut().show_screen(ScreenId::RESULTS);
     h.run_steps(3);
     for method in fabco_learning::Method::ALL {
         let of: Vec<_> = rollouts.iter().filter(|(_, m, _)| *m == method).collect();
@@ -467,7 +467,7 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
 /// new folder inside the export folder, each time a new one.
 fn export_the_demonstrations_as_a_lerobot_dataset(h: &mut Harness<'static, FabcoApp>, store: &Store) {
     let out = store.path().with_file_name("report");
-    h.state_mut().show_screen(ScreenId::Results);
+    h.state_mut().show_screen(ScreenId::RESULTS);
     h.run_steps(3);
     app_common::retype_the_text_field(h, &out.display().to_string());
     for folder in ["lerobot", "lerobot-2"] {
@@ -496,7 +496,7 @@ fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
     let bench = BenchConfig::default_sim();
     let twin = UrTwin::start(&bench, &TwinOptions::default()).expect("twin");
     let twin_bench = twin.bench_config(&bench);
-    h.state_mut().show_screen(ScreenId::Setup);
+    h.state_mut().show_screen(ScreenId::SETUP);
     h.run_steps(3);
     h.get_by_label("Arm, motion capture, gripper, encoder").click();
     h.run_steps(2);
@@ -520,7 +520,7 @@ fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
         "the check reports the twin's controller"
     );
 
-    h.state_mut().show_screen(ScreenId::Evaluate);
+    h.state_mut().show_screen(ScreenId::EVALUATE);
     h.run_steps(3);
     set_field(h, "Trials per policy", "2");
     h.get_by_label("Run the evaluation").click();
@@ -591,7 +591,7 @@ fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
 /// the arm goes where the simulator takes the same actions.
 fn replay_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
     use fabco::training::replay::{ReplayActions, motion_of};
-    h.state_mut().show_screen(ScreenId::Sessions);
+    h.state_mut().show_screen(ScreenId::SESSIONS);
     h.run_steps(3);
     h.get_by_label("Replay on the UR5e at 127.0.0.1").click();
     h.run_steps(1);

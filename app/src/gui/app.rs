@@ -4,10 +4,7 @@
 use std::sync::{Arc, Mutex};
 
 use super::frame_stats::FrameStats;
-use super::screens::{
-    DemonstrateScreen, EvaluateScreen, FeedbackScreen, QuestionnaireScreen, ResultsScreen, Screen, ScreenId,
-    SessionsScreen, SetupScreen, TrainingScreen,
-};
+use super::screens::{self, Screen, ScreenId};
 use super::script::{ScriptOutcome, ScriptRunner};
 use super::state::AppState;
 use crate::bench_session::Phase;
@@ -20,18 +17,11 @@ pub struct FabcoApp {
     /// Shared state (public for tests that inspect it).
     pub state: AppState,
     screen: ScreenId,
-    setup: SetupScreen,
-    demonstrate: DemonstrateScreen,
-    feedback: FeedbackScreen,
-    sessions: SessionsScreen,
-    training: TrainingScreen,
-    evaluate: EvaluateScreen,
-    questionnaire: QuestionnaireScreen,
-    results: ResultsScreen,
+    /// Every screen, in the top bar's order (`screens::all`).
+    screens: Vec<Box<dyn Screen>>,
     script: Option<ScriptRunner>,
     script_result: ScriptResult,
     frame_stats: Option<FrameStats>,
-    latency_reported: bool,
 }
 
 impl std::fmt::Debug for FabcoApp {
@@ -51,19 +41,11 @@ impl FabcoApp {
         let frame_stats = state.frame_stats.then(|| FrameStats::start("whole session"));
         Self {
             state,
-            screen: ScreenId::Setup,
-            setup: SetupScreen::default(),
-            demonstrate: DemonstrateScreen::default(),
-            feedback: FeedbackScreen::default(),
-            sessions: SessionsScreen::default(),
-            training: TrainingScreen::default(),
-            evaluate: EvaluateScreen::default(),
-            questionnaire: QuestionnaireScreen::default(),
-            results: ResultsScreen::default(),
+            screen: ScreenId::SETUP,
+            screens: screens::all(),
             script,
             script_result,
             frame_stats,
-            latency_reported: false,
         }
     }
 
@@ -82,21 +64,15 @@ impl FabcoApp {
             ui.horizontal(|ui| {
                 ui.strong("FABCO bench");
                 ui.separator();
-                for (id, title) in [
-                    (ScreenId::Setup, self.setup.title()),
-                    (ScreenId::Bench, "Bench"),
-                    (ScreenId::Sessions, self.sessions.title()),
-                    (ScreenId::Training, self.training.title()),
-                    (ScreenId::Evaluate, self.evaluate.title()),
-                    (ScreenId::Questionnaire, self.questionnaire.title()),
-                    (ScreenId::Results, self.results.title()),
-                ] {
+                let tabs: Vec<(ScreenId, &'static str)> =
+                    self.screens.iter().map(|s| (s.id(), s.title())).collect();
+                for (id, title) in tabs {
                     let recording = self
                         .state
                         .session
                         .as_ref()
                         .is_some_and(|s| matches!(s.phase, Phase::Recording { .. }));
-                    let enabled = !recording || id == ScreenId::Bench;
+                    let enabled = !recording || id == ScreenId::BENCH;
                     if ui
                         .add_enabled(enabled, egui::Button::selectable(self.screen == id, title))
                         .clicked()
@@ -146,27 +122,6 @@ impl FabcoApp {
         self.script = None;
         ctx.send_viewport_cmd(egui::ViewportCommand::Close);
     }
-
-    fn report_latency(&mut self) {
-        let Some(session) = &self.state.session else {
-            return;
-        };
-        match session.review() {
-            Some(r) if !self.latency_reported => {
-                if let Some(t) = r.stop_began {
-                    println!(
-                        "feedback latency: {:.1} ms from the stop of a {}-step take to the coloured path drawn ({} frame(s) later)",
-                        t.elapsed().as_secs_f64() * 1e3,
-                        r.scored.report.as_ref().map_or(0, |rep| rep.pose_w.len()),
-                        self.feedback.frames_shown() + 1
-                    );
-                }
-                self.latency_reported = true;
-            }
-            Some(_) => {}
-            None => self.latency_reported = false,
-        }
-    }
 }
 
 impl eframe::App for FabcoApp {
@@ -188,9 +143,9 @@ impl eframe::App for FabcoApp {
         self.run_script(ctx);
         if let Some(runner) = &self.script {
             if runner.is_training() {
-                self.screen = ScreenId::Training;
+                self.screen = ScreenId::TRAINING;
             } else if self.state.session.is_some() {
-                self.screen = ScreenId::Bench;
+                self.screen = ScreenId::BENCH;
             }
         }
     }
@@ -205,21 +160,13 @@ impl eframe::App for FabcoApp {
             .session
             .as_ref()
             .is_some_and(|s| matches!(s.phase, Phase::Review(_)));
-        let next = match self.screen {
+        let next = match self.screens.iter_mut().find(|s| s.id() == self.screen) {
             // Form screens sit on a central panel (the root ui has no background); the bench
             // screens lay out their own panels.
-            ScreenId::Setup => form_screen(ui, frame, &mut self.setup, &mut self.state),
-            ScreenId::Sessions => form_screen(ui, frame, &mut self.sessions, &mut self.state),
-            ScreenId::Training => form_screen(ui, frame, &mut self.training, &mut self.state),
-            ScreenId::Questionnaire => form_screen(ui, frame, &mut self.questionnaire, &mut self.state),
-            ScreenId::Results => form_screen(ui, frame, &mut self.results, &mut self.state),
-            ScreenId::Evaluate => self.evaluate.ui(ui, frame, &mut self.state),
-            ScreenId::Bench if in_review => self.feedback.ui(ui, frame, &mut self.state),
-            ScreenId::Bench => self.demonstrate.ui(ui, frame, &mut self.state),
+            Some(screen) if screen.own_panels() => screen.ui(ui, frame, &mut self.state),
+            Some(screen) => form_screen(ui, frame, screen.as_mut(), &mut self.state),
+            None => Some(ScreenId::SETUP),
         };
-        if self.state.frame_stats && self.screen == ScreenId::Bench && in_review {
-            self.report_latency();
-        }
         let now_in_review = self
             .state
             .session
@@ -230,8 +177,8 @@ impl eframe::App for FabcoApp {
             ui.ctx().request_repaint();
         }
         crate::gui::operator_window::show(ui.ctx(), &self.state);
-        if let Some((participant_id, condition)) = self.state.tlx_request.take() {
-            self.questionnaire.open_for(participant_id, condition);
+        for screen in &mut self.screens {
+            screen.poll(&mut self.state);
         }
         if let Some(s) = next {
             self.screen = s;

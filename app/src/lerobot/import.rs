@@ -35,13 +35,7 @@ pub fn import_dataset(
     dataset: &Dataset,
     opts: &ImportOptions<'_>,
 ) -> LeRobotResult<ImportSummary> {
-    let code_of = |e: &DatasetEpisode| {
-        format!(
-            "{}{}",
-            opts.code_prefix,
-            e.participant.as_deref().unwrap_or(&opts.default_participant)
-        )
-    };
+    let code_of = |e: &DatasetEpisode| participant_code(opts, e);
     let mut codes: Vec<String> = Vec::new();
     for e in &dataset.episodes {
         let code = code_of(e);
@@ -106,13 +100,7 @@ fn write_dataset(
     codes: &[String],
     rescored: &[Option<FeasibilityReport>],
 ) -> LeRobotResult<ImportSummary> {
-    let code_of = |e: &DatasetEpisode| {
-        format!(
-            "{}{}",
-            opts.code_prefix,
-            e.participant.as_deref().unwrap_or(&opts.default_participant)
-        )
-    };
+    let code_of = |e: &DatasetEpisode| participant_code(opts, e);
     let model_ids = match opts.rescore {
         Some(_) => Vec::new(),
         None => register_dataset_models(store, dataset)?,
@@ -217,6 +205,16 @@ fn write_dataset(
         }
     }
     Ok(summary)
+}
+
+/// The store's participant code of an episode: the prefix and the dataset's participant (or the
+/// default one).
+fn participant_code(opts: &ImportOptions<'_>, e: &DatasetEpisode) -> String {
+    format!(
+        "{}{}",
+        opts.code_prefix,
+        e.participant.as_deref().unwrap_or(&opts.default_participant)
+    )
 }
 
 /// The models named in `meta/fabco.json`, registered by hash, as (kind, id in the exporting

@@ -215,22 +215,9 @@ pub fn build_dynamics_set_into(
     made_by: &str,
 ) -> LearningResult<DynamicsSet> {
     std::fs::create_dir_all(dir.path()).map_err(crate::error::io_err(dir.path()))?;
-    let data = collect_robot_motion(
-        bench,
-        build.preset.trajectories,
-        build.collection_seed,
-        COLLECT_SHARE,
-        progress,
-    )?;
+    let data = collect_for(bench, build, progress)?;
     data.save_csv(&dir.robot_motion_path())?;
-    let set = train_dynamics_pair(
-        data,
-        &build.preset,
-        build.split_seed,
-        backend,
-        COLLECT_SHARE,
-        progress,
-    )?;
+    let set = train_for(data, build, backend, progress)?;
     set.save_models(dir)?;
     let mut m = set.manifest(made_by);
     m.robot_motion = Some(ROBOT_MOTION_FILE.into());
@@ -275,13 +262,30 @@ pub fn build_dynamics_set(
     backend: &SelectedBackend,
     progress: &mut dyn PipelineProgress,
 ) -> LearningResult<DynamicsSet> {
-    let data = collect_robot_motion(
+    let data = collect_for(bench, build, progress)?;
+    train_for(data, build, backend, progress)
+}
+
+fn collect_for(
+    bench: &BenchConfig,
+    build: &DynamicsBuild,
+    progress: &mut dyn PipelineProgress,
+) -> LearningResult<RobotDataset> {
+    collect_robot_motion(
         bench,
         build.preset.trajectories,
         build.collection_seed,
         COLLECT_SHARE,
         progress,
-    )?;
+    )
+}
+
+fn train_for(
+    data: RobotDataset,
+    build: &DynamicsBuild,
+    backend: &SelectedBackend,
+    progress: &mut dyn PipelineProgress,
+) -> LearningResult<DynamicsSet> {
     train_dynamics_pair(
         data,
         &build.preset,

@@ -157,6 +157,14 @@ fn capitalise(s: &str) -> String {
 }
 
 impl Screen for DemonstrateScreen {
+    fn id(&self) -> ScreenId {
+        ScreenId::BENCH
+    }
+
+    fn own_panels(&self) -> bool {
+        true
+    }
+
     fn title(&self) -> &'static str {
         "Demonstrate"
     }
@@ -165,7 +173,7 @@ impl Screen for DemonstrateScreen {
         let now = ui.input(|i| i.time);
         let Some(session) = &mut state.session else {
             ui.label("No session is open: choose a participant and a condition in Setup.");
-            return (ui.button("Go to setup").clicked()).then_some(ScreenId::Setup);
+            return (ui.button("Go to setup").clicked()).then_some(ScreenId::SETUP);
         };
         let mut error = None;
         let mut open_tlx = false;
@@ -177,7 +185,7 @@ impl Screen for DemonstrateScreen {
             });
         if open_tlx {
             state.tlx_request = Some((session.participant.id, session.condition()));
-            return Some(ScreenId::Questionnaire);
+            return Some(ScreenId::QUESTIONNAIRE);
         }
         let recording = matches!(session.phase, Phase::Recording { .. });
         let teleop = session.source.is_teleoperated() && recording;

@@ -354,7 +354,20 @@ impl EvaluateScreen {
     }
 }
 
+impl ScreenId {
+    /// Roll the policies out; rollouts in 3-D.
+    pub const EVALUATE: Self = Self("evaluate");
+}
+
 impl Screen for EvaluateScreen {
+    fn id(&self) -> ScreenId {
+        ScreenId::EVALUATE
+    }
+
+    fn own_panels(&self) -> bool {
+        true
+    }
+
     fn title(&self) -> &'static str {
         "Evaluate"
     }

@@ -28,12 +28,27 @@ pub struct FeedbackScreen {
     pinned: Option<usize>,
     /// Frames since the review appeared (0 = the frame the take stopped).
     frames_shown: usize,
+    latency_reported: bool,
 }
 
 impl FeedbackScreen {
-    /// Frames the current review has been on screen.
-    pub fn frames_shown(&self) -> usize {
-        self.frames_shown
+    /// With `--frame-stats`, once per review: how long after the take stopped its coloured
+    /// path was drawn (call after the frame's `ui`).
+    pub fn report_latency(&mut self, state: &AppState) {
+        if self.latency_reported {
+            return;
+        }
+        if let Some(r) = state.session.as_ref().and_then(BenchSession::review) {
+            if let Some(t) = r.stop_began {
+                println!(
+                    "feedback latency: {:.1} ms from the stop of a {}-step take to the coloured path drawn ({} frame(s) later)",
+                    t.elapsed().as_secs_f64() * 1e3,
+                    r.scored.report.as_ref().map_or(0, |rep| rep.pose_w.len()),
+                    self.frames_shown + 1
+                );
+            }
+            self.latency_reported = true;
+        }
     }
 }
 
@@ -83,16 +98,24 @@ fn diagnosis_ui(ui: &mut egui::Ui, d: &StepDiagnosis) {
 }
 
 impl Screen for FeedbackScreen {
+    fn id(&self) -> ScreenId {
+        ScreenId::BENCH
+    }
+
+    fn own_panels(&self) -> bool {
+        true
+    }
+
     fn title(&self) -> &'static str {
         "Feedback"
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame, state: &mut AppState) -> Option<ScreenId> {
         let Some(session) = &state.session else {
-            return Some(ScreenId::Setup);
+            return Some(ScreenId::SETUP);
         };
         let Some(review) = session.review() else {
-            return Some(ScreenId::Bench);
+            return Some(ScreenId::BENCH);
         };
         let show = session.shows_feedback();
         let rejected = review.is_rejected();
@@ -116,6 +139,7 @@ impl Screen for FeedbackScreen {
             state.scene_view.set_mouse_orbits(true);
             self.pinned = None;
             self.frames_shown = 0;
+            self.latency_reported = false;
         } else {
             self.frames_shown += 1;
         }
@@ -220,7 +244,7 @@ impl Screen for FeedbackScreen {
                     ),
                 };
                 state.notify(false, text);
-                Some(ScreenId::Bench)
+                Some(ScreenId::BENCH)
             }
             Some(Err(e)) => {
                 state.notify(true, format!("not saved: {e:#}"));

@@ -219,7 +219,22 @@ impl QuestionnaireScreen {
     }
 }
 
+impl ScreenId {
+    /// NASA-TLX questionnaires.
+    pub const QUESTIONNAIRE: Self = Self("questionnaire");
+}
+
 impl Screen for QuestionnaireScreen {
+    fn id(&self) -> ScreenId {
+        ScreenId::QUESTIONNAIRE
+    }
+
+    fn poll(&mut self, state: &mut AppState) {
+        if let Some((participant_id, condition)) = state.tlx_request.take() {
+            self.open_for(participant_id, condition);
+        }
+    }
+
     fn title(&self) -> &'static str {
         "NASA-TLX"
     }

@@ -71,7 +71,16 @@ impl ResultsScreen {
     }
 }
 
+impl ScreenId {
+    /// Results of the whole store.
+    pub const RESULTS: Self = Self("results");
+}
+
 impl Screen for ResultsScreen {
+    fn id(&self) -> ScreenId {
+        ScreenId::RESULTS
+    }
+
     fn title(&self) -> &'static str {
         "Results"
     }

@@ -14,7 +14,16 @@ pub struct SessionsScreen {
     replay_pick: Option<i64>,
 }
 
+impl ScreenId {
+    /// Every session and its progress.
+    pub const SESSIONS: Self = Self("sessions");
+}
+
 impl Screen for SessionsScreen {
+    fn id(&self) -> ScreenId {
+        ScreenId::SESSIONS
+    }
+
     fn title(&self) -> &'static str {
         "Sessions"
     }
@@ -99,7 +108,7 @@ impl Screen for SessionsScreen {
         self.replay_ui(ui, state, &sessions, &attempts, &participants);
         if let Some(request) = tlx {
             state.tlx_request = Some(request);
-            return Some(ScreenId::Questionnaire);
+            return Some(ScreenId::QUESTIONNAIRE);
         }
         if let Some((p, condition, target)) = open {
             let source = if p.synthetic_profile_toml.is_some() {
@@ -108,7 +117,7 @@ impl Screen for SessionsScreen {
                 SourceChoice::Teleoperation
             };
             match state.open_session(&p, condition, target, &source) {
-                Ok(()) => return Some(ScreenId::Bench),
+                Ok(()) => return Some(ScreenId::BENCH),
                 Err(e) => state.notify(true, format!("{e:#}")),
             }
         }

@@ -50,12 +50,6 @@ fn profile_name(i: usize) -> String {
 }
 
 impl SetupScreen {
-    /// Select a participant (the form then shows their sessions).
-    pub fn select_participant(&mut self, id: i64) {
-        self.participant_id = Some(id);
-        self.condition = None;
-    }
-
     /// Fill the new-participant form with a free code.
     fn suggest_code(&mut self, existing: &[ParticipantRow]) {
         if self.new_code.is_empty() {
@@ -322,7 +316,7 @@ impl SetupScreen {
         let mut go = None;
         if ui.add_enabled(ready, egui::Button::new(label)).clicked() {
             match state.open_session(&p, condition, self.demonstrations, &self.source) {
-                Ok(()) => go = Some(ScreenId::Bench),
+                Ok(()) => go = Some(ScreenId::BENCH),
                 Err(e) => state.notify(true, format!("{e:#}")),
             }
         }
@@ -340,7 +334,16 @@ fn participant_label(p: &ParticipantRow) -> String {
     }
 }
 
+impl ScreenId {
+    /// Bench, participant, condition, models.
+    pub const SETUP: Self = Self("setup");
+}
+
 impl Screen for SetupScreen {
+    fn id(&self) -> ScreenId {
+        ScreenId::SETUP
+    }
+
     fn title(&self) -> &'static str {
         "Setup"
     }

@@ -455,7 +455,16 @@ impl TrainingScreen {
     }
 }
 
+impl ScreenId {
+    /// Robot data, dynamics models and their curves.
+    pub const TRAINING: Self = Self("training");
+}
+
 impl Screen for TrainingScreen {
+    fn id(&self) -> ScreenId {
+        ScreenId::TRAINING
+    }
+
     fn title(&self) -> &'static str {
         "Training"
     }
