@@ -25,6 +25,13 @@ fn smoke_args(out: &str, seeds: &str) -> Vec<String> {
     .to_vec()
 }
 
+/// Run the smoke design with `seeds` seeds into `out` with `extra` arguments; its output.
+fn smoke_ok(dir: &Path, out: &str, seeds: &str, extra: &[&str]) -> String {
+    let mut args = smoke_args(out, seeds);
+    args.extend(extra.iter().map(|a| (*a).to_owned()));
+    fabco_ok(dir, &args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
 fn cell_files(dir: &Path) -> usize {
     std::fs::read_dir(dir.join("cells")).map_or(0, |d| {
         d.filter_map(Result::ok)
@@ -127,20 +134,7 @@ fn a_killed_experiment_resumes_to_the_result_of_an_uninterrupted_one() {
 #[test]
 fn cells_run_apart_merge_into_the_whole_experiment() {
     let dir = tempfile::tempdir().expect("tmp");
-    let listed = fabco_ok(
-        dir.path(),
-        &[
-            "experiment",
-            "weighting",
-            "--preset",
-            "smoke",
-            "--seeds",
-            "1",
-            "--out",
-            "a",
-            "--list-cells",
-        ],
-    );
+    let listed = smoke_ok(dir.path(), "a", "1", &["--list-cells"]);
     assert_eq!(
         listed.lines().filter(|l| l.contains("to do")).count(),
         3,
@@ -151,21 +145,7 @@ fn cells_run_apart_merge_into_the_whole_experiment() {
         "--list-cells runs nothing"
     );
     for (k, out) in [(0, "a"), (1, "b"), (2, "b")] {
-        let text = fabco_ok(
-            dir.path(),
-            &[
-                "experiment",
-                "weighting",
-                "--preset",
-                "smoke",
-                "--seeds",
-                "1",
-                "--out",
-                out,
-                "--cell",
-                &k.to_string(),
-            ],
-        );
+        let text = smoke_ok(dir.path(), out, "1", &["--cell", &k.to_string()]);
         assert!(
             text.contains("not done yet") || text.contains("Reading"),
             "{text}"
@@ -194,19 +174,7 @@ fn cells_run_apart_merge_into_the_whole_experiment() {
     );
     let merged = fabco_ok(dir.path(), &["experiment", "merge", "--out", "m", "a", "b"]);
     assert!(merged.contains("0 still missing"), "{merged}");
-    let whole = fabco_ok(
-        dir.path(),
-        &[
-            "experiment",
-            "weighting",
-            "--preset",
-            "smoke",
-            "--seeds",
-            "1",
-            "--out",
-            "w",
-        ],
-    );
+    let whole = smoke_ok(dir.path(), "w", "1", &[]);
     assert!(whole.contains("3 cells run"), "{whole}");
     assert_eq!(
         read(&dir.path().join("m/trials.csv")),

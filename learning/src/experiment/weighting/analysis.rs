@@ -153,8 +153,8 @@ fn same_dose(a: f64, b: f64) -> bool {
 
 /// Summarise `results`, which must hold every cell of `design`.
 pub fn summarize(design: &WeightingDesign, results: &[CellResult]) -> LearningResult<ExperimentSummary> {
-    let missing: Vec<usize> = design
-        .cells()
+    let cells = design.cells();
+    let missing: Vec<usize> = cells
         .iter()
         .filter(|c| {
             !results
@@ -167,7 +167,7 @@ pub fn summarize(design: &WeightingDesign, results: &[CellResult]) -> LearningRe
         return Err(LearningError::NotEnoughData(format!(
             "{} of {} cells are not done yet (for example cell {})",
             missing.len(),
-            design.cells().len(),
+            cells.len(),
             missing[0]
         )));
     }

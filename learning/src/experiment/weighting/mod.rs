@@ -129,21 +129,22 @@ pub fn run_weighting(
     let cells = selected_cells(design, only)?;
     design.fix_in(out)?;
     let mut pending = Vec::new();
-    let mut reused = 0;
+    let mut done = Vec::with_capacity(cells.len());
     for c in &cells {
         match load_cell(out, c, &design.cell_key(c)) {
             Some(r) => {
-                reused += 1;
                 on_cell(CellDone {
                     cell: c,
                     result: &r,
                     secs: 0.0,
-                    left: cells.len() - reused,
+                    left: cells.len() - done.len() - 1,
                 });
+                done.push(r);
             }
             None => pending.push(*c),
         }
     }
+    let reused = done.len();
     if !pending.is_empty() {
         let preset = DynamicsPreset::by_name(&design.dynamics_preset)?
             .with_control_period(bench.arm.control_period_secs);
@@ -186,29 +187,41 @@ pub fn run_weighting(
                 secs: start.elapsed().as_secs_f64(),
                 left: pending.len() - i - 1,
             });
+            done.push(r);
         }
     }
-    finish(out, design, pending.len(), reused)
+    // A run of every cell holds the whole design in memory; `--cell` reads the others back.
+    let results = if only.is_none() {
+        done.sort_by_key(|r| r.cell.index);
+        done
+    } else {
+        finished_cells(out, design)
+    };
+    finish(out, design, &results, pending.len(), reused)
 }
 
-/// Every finished cell of `design` in `out`, in order, and the number missing.
-pub fn finished_cells(out: &Path, design: &WeightingDesign) -> (Vec<CellResult>, usize) {
-    let mut results = Vec::new();
-    let mut missing = 0;
-    for c in design.cells() {
-        match load_cell(out, &c, &design.cell_key(&c)) {
-            Some(r) => results.push(r),
-            None => missing += 1,
-        }
-    }
-    (results, missing)
+/// Every finished cell of `design` in `out`, in order (missing ones left out).
+pub fn finished_cells(out: &Path, design: &WeightingDesign) -> Vec<CellResult> {
+    design
+        .cells()
+        .iter()
+        .filter_map(|c| load_cell(out, c, &design.cell_key(c)))
+        .collect()
 }
 
-fn finish(out: &Path, design: &WeightingDesign, ran: usize, reused: usize) -> LearningResult<RunOutcome> {
-    let (results, missing) = finished_cells(out, design);
+/// The outcome of a run that ended with `results` (in design order): the report files when
+/// every cell is there.
+fn finish(
+    out: &Path,
+    design: &WeightingDesign,
+    results: &[CellResult],
+    ran: usize,
+    reused: usize,
+) -> LearningResult<RunOutcome> {
+    let missing = design.cells().len() - results.len();
     let summary = if missing == 0 {
-        let s = summarize(design, &results)?;
-        let files = report::write_all(out, design, &s, &results)?;
+        let s = summarize(design, results)?;
+        let files = report::write_all(out, design, &s, results)?;
         Some((s, files))
     } else {
         None
@@ -262,5 +275,5 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> LearningResult<RunOutcome> {
             copied += 1;
         }
     }
-    finish(out, &design, 0, copied)
+    finish(out, &design, &finished_cells(out, &design), 0, copied)
 }
