@@ -4,7 +4,7 @@
   check_exports.py --dataset DIR --store S.sqlite3 [--model F.safetensors --probe F.json ...]
 
 The dataset (LeRobot v3) is read with pyarrow and pandas: its schema, row counts, episode
-index ranges, and observation.feasibility against the store's w (read with sqlite3). Each
+index ranges, and fabco.feasibility against the store's w (read with sqlite3). Each
 safetensors file is read with the `safetensors` package and run with numpy on the probe's
 inputs; the outputs must match the Rust network's. Exits non-zero on the first mismatch.
 """
@@ -49,11 +49,17 @@ def check_dataset(root: Path, store: Path):
             want = {"float32": pa.float32(), "int64": pa.int64(), "bool": pa.bool_()}[feat["dtype"]]
             check(t == want, f"{name}: {t}, expected {want}")
     check(data.num_rows == info["total_frames"], f"{data.num_rows} rows, info says {info['total_frames']}")
+    # What LeRobot's policies take: every `observation*` / `action*` feature is a float (its
+    # normaliser sees them all), the environment state is there for ACT and friends.
+    for name, feat in info["features"].items():
+        if name.startswith("observation") or name.startswith("action"):
+            check(feat["dtype"] == "float32", f"{name} is {feat['dtype']}, a policy input or target must be float32")
+    check(info["features"].get("observation.environment_state", {}).get("shape") == [7], "observation.environment_state")
 
     episodes = pd.read_parquet(root / "meta/episodes/chunk-000/file-000.parquet")
     check(len(episodes) == info["total_episodes"], "episode count")
     check(list(episodes["episode_index"]) == list(range(len(episodes))), "episode_index order")
-    frames = data.select(["index", "episode_index", "frame_index", "timestamp", "observation.feasibility"]).to_pandas()
+    frames = data.select(["index", "episode_index", "frame_index", "timestamp", "fabco.feasibility"]).to_pandas()
     check(list(frames["index"]) == list(range(len(frames))), "index is not 0..N-1")
     for _, e in episodes.iterrows():
         rows = frames[frames["episode_index"] == e["episode_index"]]
@@ -74,11 +80,11 @@ def check_dataset(root: Path, store: Path):
         for key in ["min", "max", "mean", "std", "count", "q01", "q10", "q50", "q90", "q99"]:
             check(key in stats[name], f"stats.json: {name} has no {key}")
         check(stats[name]["count"] == [info["total_frames"]], f"stats count of {name}")
-    w_all = data.column("observation.feasibility").to_numpy()
-    check(abs(stats["observation.feasibility"]["mean"][0] - float(np.mean(w_all.astype(np.float64)))) < 1e-9, "mean w")
-    check(abs(stats["observation.feasibility"]["q50"][0] - float(np.quantile(w_all.astype(np.float64), 0.5))) < 1e-9, "median w")
+    w_all = data.column("fabco.feasibility").to_numpy()
+    check(abs(stats["fabco.feasibility"]["mean"][0] - float(np.mean(w_all.astype(np.float64)))) < 1e-9, "mean w")
+    check(abs(stats["fabco.feasibility"]["q50"][0] - float(np.quantile(w_all.astype(np.float64), 0.5))) < 1e-9, "median w")
 
-    # observation.feasibility equals the store's w, step by step.
+    # fabco.feasibility equals the store's w, step by step.
     db = sqlite3.connect(f"file:{store}?mode=ro", uri=True)
     worst = 0.0
     for _, e in episodes.iterrows():
@@ -87,7 +93,7 @@ def check_dataset(root: Path, store: Path):
                 "SELECT w FROM demonstration_steps WHERE demonstration_id = ? ORDER BY step",
                 (int(e["store_demonstration_id"]),))],
             dtype=np.float64)
-        got = frames[frames["episode_index"] == e["episode_index"]]["observation.feasibility"].to_numpy()
+        got = frames[frames["episode_index"] == e["episode_index"]]["fabco.feasibility"].to_numpy()
         check(len(stored) == len(got), f"episode {e['episode_index']}: store has {len(stored)} steps")
         check(np.array_equal(stored.astype(np.float32), got), f"episode {e['episode_index']}: w differs from the store")
         worst = max(worst, float(np.abs(stored - got.astype(np.float64)).max()))

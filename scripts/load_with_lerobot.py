@@ -8,7 +8,7 @@ print("num_episodes", ds.num_episodes, "num_frames", ds.num_frames, "fps", ds.fp
 item = ds[5]
 for k, v in item.items():
     print(k, getattr(v, "shape", None), getattr(v, "dtype", type(v)), v if getattr(v, "numel", lambda: 99)() <= 1 or isinstance(v, str) else "")
-print("meta.stats keys", sorted(ds.meta.stats["observation.feasibility"].keys()))
+print("meta.stats keys", sorted(ds.meta.stats["fabco.feasibility"].keys()))
 print("episodes cols", ds.meta.episodes.column_names[:10], "...")
 # delta timestamps: previous/next frames around each
 ds2 = LeRobotDataset("fabco/smoke", root=root, delta_timestamps={"observation.state": [-0.1, 0.0, 0.1], "action": [0.0]})

@@ -47,10 +47,8 @@ fn main() {
             hidden: hidden.to_vec(),
             train: TrainSettings {
                 epochs: 1,
-                batch_size: 256,
-                learning_rate: 1e-3,
                 seed,
-                lr_schedule: fabco_learning::train::LrSchedule::Constant,
+                ..TrainSettings::default()
             },
             fdm_target: FdmTarget::Delta,
             idm_input: fabco_learning::IdmInput::FdResidual,

@@ -128,19 +128,14 @@ pub struct ExportLerobotArgs {
     pub participants: Vec<String>,
     /// Only this condition.
     #[arg(long, value_enum)]
-    pub condition: Option<ConditionArg>,
+    pub condition: Option<crate::domain::Condition>,
     /// Leave out the demonstrations the demonstrator chose to redo.
     #[arg(long)]
     pub accepted_only: bool,
-}
-
-/// A study condition on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ConditionArg {
-    /// Feasibility shown after each demonstration.
-    WithFeedback,
-    /// No feasibility shown.
-    WithoutFeedback,
+    /// Leave out whole episodes whose mean feasibility w is below W (in [0, 1]), for training a
+    /// stock policy on the feasible part.
+    #[arg(long, value_name = "W")]
+    pub min_feasibility: Option<f64>,
 }
 
 /// `fabco import`.
@@ -220,6 +215,10 @@ pub struct TwinArgs {
     /// Tick the arm once per input package instead of in real time (deterministic).
     #[arg(long)]
     pub stepped: bool,
+    /// Delay every dashboard reply and RTDE handshake reply by this many milliseconds (a slow
+    /// controller or network, for trying the app's Setup screen against one).
+    #[arg(long, default_value_t = 0)]
+    pub reply_delay_ms: u64,
     /// Write a whole bench configuration that points at the twin to this file.
     #[arg(long)]
     pub write_bench: Option<PathBuf>,
@@ -253,30 +252,11 @@ pub struct ReportArgs {
     pub out: PathBuf,
     /// Scale the table is reported on (answers on the other are converted, ends to ends).
     #[arg(long, value_enum, default_value = "standard")]
-    pub scale: TlxScaleArg,
+    pub scale: crate::tlx::TlxScale,
     /// Report the workload table's SD divided by n (the population SD, as the paper's NASA-TLX
     /// table is reproduced) instead of n − 1.
     #[arg(long)]
     pub population_sd: bool,
-}
-
-/// A NASA-TLX scale.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum TlxScaleArg {
-    /// 0-100 in steps of 5.
-    Standard,
-    /// 0-9.5 in steps of 0.5 (the FABCO paper).
-    Paper,
-}
-
-impl TlxScaleArg {
-    /// The library's value.
-    pub fn value(self) -> crate::tlx::TlxScale {
-        match self {
-            Self::Standard => crate::tlx::TlxScale::Standard,
-            Self::Paper => crate::tlx::TlxScale::Paper,
-        }
-    }
 }
 
 /// `fabco tlx-soak` (hidden; the questionnaire durability test).
@@ -341,46 +321,6 @@ impl StudyPresetArg {
             Self::Smoke => "smoke",
         }
     }
-}
-
-/// Norm of the feasibility residual.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum NormArg {
-    /// Sum of absolute values (default).
-    L1,
-    /// Euclidean.
-    L2,
-}
-
-/// The IDM's representation (`fabco_learning::IdmInput`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum IdmInputArg {
-    /// Three absolute poses, min-max over the workspace -> action (the paper as written).
-    Literal,
-    /// The current pose and the two one-step differences, each on its own range -> action.
-    Differences,
-    /// As `differences`, predicting a clamped correction to the finite-difference twist.
-    FdResidual,
-}
-
-impl IdmInputArg {
-    /// The library's value.
-    pub fn value(self) -> fabco_learning::IdmInput {
-        match self {
-            Self::Literal => fabco_learning::IdmInput::Literal,
-            Self::Differences => fabco_learning::IdmInput::Differences,
-            Self::FdResidual => fabco_learning::IdmInput::FdResidual,
-        }
-    }
-}
-
-/// Where the policies' action labels come from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum LabelsArg {
-    /// The IDM's actions (the method).
-    Idm,
-    /// The demonstrated velocities (a diagnostic upper bound no real bench has).
-    FiniteDifference,
 }
 
 /// `fabco app`.
@@ -462,7 +402,7 @@ pub struct TrainArgs {
     /// The IDM's representation (default: the preset's, fd-residual; `literal` is the paper as
     /// written).
     #[arg(long, value_enum)]
-    pub idm_input: Option<IdmInputArg>,
+    pub idm_input: Option<fabco_learning::IdmInput>,
     /// Learning-rate schedule of both models (default: the preset's).
     #[arg(long, value_enum)]
     pub lr_schedule: Option<LrScheduleArg>,
@@ -605,6 +545,10 @@ pub struct WeightingArgs {
     /// (or by `fabco experiment merge`).
     #[arg(long)]
     pub cell: Option<usize>,
+    /// Cells run at once, one thread each (default: the number of CPU cores). The results do
+    /// not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
 }
 
 /// `fabco experiment merge`.
@@ -625,7 +569,7 @@ pub struct DetectArgs {
     pub preset: PresetArg,
     /// The phase the habits are injected in.
     #[arg(long, value_enum, default_value = "approach")]
-    pub phase: PhaseArg,
+    pub phase: fabco_hw::sim::InjectionPhase,
     /// Demonstrations per participant and habit.
     #[arg(long, default_value_t = 5)]
     pub demonstrations: usize,
@@ -645,28 +589,6 @@ pub struct DetectArgs {
     pub sizes: Vec<String>,
 }
 
-/// A phase of the motion (`fabco_hw::sim::InjectionPhase`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PhaseArg {
-    /// Carrying the pipette to the vial.
-    Transport,
-    /// The descent from 60 mm above the opening to the rim.
-    Approach,
-    /// Below the rim.
-    Insertion,
-}
-
-impl PhaseArg {
-    /// The library's phase.
-    pub fn value(self) -> fabco_hw::sim::InjectionPhase {
-        match self {
-            Self::Transport => fabco_hw::sim::InjectionPhase::Transport,
-            Self::Approach => fabco_hw::sim::InjectionPhase::Approach,
-            Self::Insertion => fabco_hw::sim::InjectionPhase::Insertion,
-        }
-    }
-}
-
 /// `fabco study`.
 #[derive(Args, Debug)]
 pub struct StudyArgs {
@@ -681,6 +603,11 @@ pub struct StudyArgs {
     /// Table I over seeds with hierarchical bootstrap intervals into `<out>`.
     #[arg(long, default_value_t = 1)]
     pub seeds: usize,
+    /// Train the robot motion and IDM/FDM once with this seed and share them across the
+    /// study seeds (in `<out>/dynamics`), instead of one model set per seed: the intervals
+    /// then cover the demonstrations, the policy initialisation and the trial starts.
+    #[arg(long)]
+    pub dynamics_seed: Option<u64>,
     /// Participant files (TOML); the four shipped participants when omitted.
     #[arg(long, num_args = 1..)]
     pub participants: Vec<PathBuf>,
@@ -692,7 +619,7 @@ pub struct StudyArgs {
     pub sigma_w: f64,
     /// Norm of the feasibility residual.
     #[arg(long, value_enum, default_value = "l1")]
-    pub norm: NormArg,
+    pub norm: fabco_learning::feasibility::ResidualNorm,
     /// Demonstrations per participant and condition (default: the preset's).
     #[arg(long)]
     pub demonstrations: Option<usize>,
@@ -709,11 +636,11 @@ pub struct StudyArgs {
     pub retrain_dynamics: bool,
     /// Action labels of the policies.
     #[arg(long, value_enum, default_value = "idm")]
-    pub labels: LabelsArg,
+    pub labels: fabco_learning::LabelSource,
     /// The IDM's representation (default: the preset's, fd-residual; `literal` is the paper as
     /// written).
     #[arg(long, value_enum)]
-    pub idm_input: Option<IdmInputArg>,
+    pub idm_input: Option<fabco_learning::IdmInput>,
     /// Also write the synthetic study's participants, sessions and demonstrations into the
     /// study store (the format the app uses): the global --store, or the default store. Giving
     /// --store writes there without this flag.

@@ -58,7 +58,7 @@ fn main() -> Result<ExitCode> {
         Some(Command::CheckBench(a)) => ok(commands::check_bench::run(&bench, &a)),
         Some(Command::UpgradeModels(a)) => ok(commands::upgrade_models::run(&a)),
         Some(Command::Experiment(a)) => ok(commands::experiment::run(&bench, &a, backend)),
-        Some(Command::Export(a)) => ok(commands::export::run(&a, &store)),
+        Some(Command::Export(a)) => ok(commands::export::run(&a, &bench, &store)),
         Some(Command::Import(a)) => ok(commands::import::run(&a, &store)),
     }
 }

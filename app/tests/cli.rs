@@ -502,6 +502,45 @@ fn a_study_over_two_seeds_writes_table_one_with_intervals_and_one_row_per_trial(
         csv.starts_with("seed,participant,method,trial,success,outcome"),
         "{csv}"
     );
+    assert!(out.contains("Every seed varies the robot motion"), "{out}");
+    for seed in ["seed5", "seed6"] {
+        assert!(
+            dir.path().join("multi").join(seed).join("dynamics").is_dir(),
+            "{seed}: its own IDM/FDM"
+        );
+    }
+    // With --dynamics-seed the seeds share one IDM/FDM, and the tables say so.
+    let shared = fabco(
+        &[
+            "study",
+            "--preset",
+            "smoke",
+            "--seeds",
+            "2",
+            "--dynamics-seed",
+            "0",
+            "--trials",
+            "2",
+            "--out",
+            "shared",
+        ],
+        dir.path(),
+    );
+    assert!(
+        shared.contains("the robot motion and the IDM/FDM are seed 0's"),
+        "{shared}"
+    );
+    let top = dir.path().join("shared");
+    assert!(
+        top.join("dynamics/model_set.json").is_file(),
+        "one shared model set"
+    );
+    assert!(!top.join("seed0/dynamics").exists() && !top.join("seed1/dynamics").exists());
+    let report = std::fs::read_to_string(top.join("seed1/report.md")).expect("report");
+    assert!(
+        report.contains("Robot motion and IDM/FDM of seed 0, shared"),
+        "{report}"
+    );
     // Zero seeds is refused before anything runs.
     let bad = support::fabco_command(dir.path())
         .args(["study", "--preset", "smoke", "--seeds", "0", "--out", "none"])

@@ -86,6 +86,22 @@ fn the_smoke_experiment_writes_its_design_report_figure_and_one_row_per_trial() 
 }
 
 #[test]
+fn cells_run_two_at_a_time_give_the_result_of_one_at_a_time() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let one = smoke_ok(dir.path(), "one", "2", &["--jobs", "1"]);
+    assert!(one.contains("1 cells at once"), "{one}");
+    let two = smoke_ok(dir.path(), "two", "2", &["--jobs", "2"]);
+    assert!(two.contains("2 cells at once"), "{two}");
+    for f in ["trials.csv", "cells.csv", "summary.json", "report.md"] {
+        assert_eq!(
+            read(&dir.path().join("one").join(f)),
+            read(&dir.path().join("two").join(f)),
+            "{f} differs between one and two cells at once"
+        );
+    }
+}
+
+#[test]
 fn a_killed_experiment_resumes_to_the_result_of_an_uninterrupted_one() {
     let dir = tempfile::tempdir().expect("tmp");
     let whole = smoke_args("whole", "6");
@@ -207,6 +223,7 @@ fn bad_input_is_refused_before_any_work() {
     assert!(run(&["--cell", "99"]).contains("cell 99 does not exist: the design has cells 0 to 5"));
     assert!(run(&["--participants", "missing.toml"]).contains("missing.toml"));
     assert!(run(&["--preset", "huge"]).contains("unknown design `huge`"));
+    assert!(run(&["--jobs", "0"]).contains("--jobs must be at least 1"));
     assert!(
         !dir.path().join("exp").exists(),
         "nothing may be written for bad input"

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use fabco::domain::{AttemptStatus, Condition, StopReason};
 use fabco::lerobot::columns::Table;
-use fabco::lerobot::export::{ExportFilter, export_dataset};
+use fabco::lerobot::export::{EnvironmentState, ExportFilter, export_dataset};
 use fabco::lerobot::features::{self as f, FEATURES, Info};
 use fabco::lerobot::import::{ImportOptions, import_dataset};
 use fabco::lerobot::read::read_dataset;
@@ -144,6 +144,11 @@ fn exported_demos(s: &Store, accepted_only: bool) -> Vec<fabco::store::StoredDem
     out
 }
 
+/// The environment state of the simulated bench.
+fn env() -> EnvironmentState {
+    EnvironmentState::of_bench(&BenchConfig::default_sim())
+}
+
 fn f32_eq(a: f64, b: f64) -> bool {
     (a as f32).to_bits() == (b as f32).to_bits()
 }
@@ -153,7 +158,7 @@ fn the_dataset_has_lerobots_layout_and_the_stores_feasibility() {
     let dir = tempfile::tempdir().expect("tmp");
     let store = filled_store(dir.path());
     let out = dir.path().join("ds");
-    let summary = export_dataset(&store, &ExportFilter::default(), &out).expect("export");
+    let summary = export_dataset(&store, &ExportFilter::default(), &env(), &out).expect("export");
     // 2 participants x 2 sessions x 2 accepted + P1's 2 redone; rejected ones have no steps.
     assert_eq!(summary.episodes, 10);
     assert_eq!(summary.skipped_unscored, 0);
@@ -197,6 +202,20 @@ fn the_dataset_has_lerobots_layout_and_the_stores_feasibility() {
     let state = data.vectors(f::STATE, 12).expect("state");
     let action = data.vectors(f::ACTION, 6).expect("action");
     let action_valid = data.bool(f::ACTION_VALID).expect("action.valid");
+    let environment = data.vectors(f::ENVIRONMENT_STATE, 7).expect("environment state");
+    // LeRobot feeds every `observation.*` and `action*` feature to a policy: no bool there.
+    for spec in FEATURES {
+        let policy_facing = spec.key.starts_with("observation") || spec.key.starts_with("action");
+        assert!(
+            !(policy_facing && spec.dtype == f::Dtype::Bool),
+            "{} is a bool a policy would see",
+            spec.key
+        );
+    }
+    assert!(
+        !f::FEASIBILITY.starts_with("observation"),
+        "w is not a policy input"
+    );
     let valid = data.bool(f::FEASIBILITY_VALID).expect("valid");
     let index = data.i64("index").expect("index");
     let episode = data.i64("episode_index").expect("episode");
@@ -219,8 +238,10 @@ fn the_dataset_has_lerobots_layout_and_the_stores_feasibility() {
                 let a = st.idm_action.expect("label");
                 assert!((0..6).all(|k| f32_eq(action[row * 6 + k], a[k])));
             } else {
-                assert!(action[row * 6..row * 6 + 6].iter().all(|x| *x == 0.0));
+                // The last frame holds the action before it, as LeRobot's recorders do.
+                assert_eq!(action[row * 6..row * 6 + 6], action[(row - 1) * 6..row * 6]);
             }
+            assert!((0..7).all(|k| f32_eq(environment[row * 7 + k], env().0[k])));
             row += 1;
         }
     }
@@ -251,7 +272,7 @@ fn the_dataset_has_lerobots_layout_and_the_stores_feasibility() {
     assert_eq!(participant[0].as_deref(), Some("P1"));
     assert_eq!(participant[9].as_deref(), Some("P2"));
     // Per-episode statistics, as LeRobot keeps them.
-    assert!(episodes.has("stats/observation.feasibility/q50") && episodes.has("stats/action/count"));
+    assert!(episodes.has("stats/fabco.feasibility/q50") && episodes.has("stats/action/count"));
 
     let tasks = Table::read(&out.join(TASKS_FILE)).expect("tasks");
     assert_eq!(tasks.strings("task").expect("task")[0].as_deref(), Some(f::TASK));
@@ -276,7 +297,7 @@ fn filters_choose_participants_conditions_and_accepted_only() {
     let dir = tempfile::tempdir().expect("tmp");
     let store = filled_store(dir.path());
     let count = |filter: ExportFilter, name: &str| {
-        export_dataset(&store, &filter, &dir.path().join(name)).map(|s| s.episodes)
+        export_dataset(&store, &filter, &env(), &dir.path().join(name)).map(|s| s.episodes)
     };
     assert_eq!(
         count(
@@ -294,13 +315,48 @@ fn filters_choose_participants_conditions_and_accepted_only() {
             ExportFilter {
                 participants: vec!["P1".into()],
                 condition: Some(Condition::WithFeedback),
-                accepted_only: false
+                accepted_only: false,
+                min_feasibility: None,
             },
             "b"
         )
         .expect("b"),
         3
     );
+    // --min-feasibility keeps the episodes whose mean w reaches it, and refuses a bound
+    // outside [0, 1] before writing anything.
+    let means: Vec<f64> = exported_demos(&store, false)
+        .iter()
+        .map(|d| d.row.mean_w.expect("mean w"))
+        .collect();
+    let mut sorted = means.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let kept = means.iter().filter(|w| **w >= median).count();
+    assert!(kept > 0 && kept < means.len(), "a bound that splits the episodes");
+    let cut = ExportFilter {
+        min_feasibility: Some(median),
+        ..ExportFilter::default()
+    };
+    let s = export_dataset(&store, &cut, &env(), &dir.path().join("w")).expect("w");
+    assert_eq!((s.episodes, s.below_min_feasibility), (kept, means.len() - kept));
+    let episodes = Table::read(&dir.path().join("w").join(EPISODES_FILE)).expect("episodes");
+    assert!(
+        episodes
+            .f64("mean_feasibility")
+            .expect("mean")
+            .iter()
+            .all(|w| *w >= median)
+    );
+    for bad in [-0.1, 1.5, f64::NAN] {
+        let filter = ExportFilter {
+            min_feasibility: Some(bad),
+            ..ExportFilter::default()
+        };
+        let err = count(filter, "bad").expect_err("out of range");
+        assert!(err.to_string().contains("outside [0, 1]"), "{err}");
+        assert!(!dir.path().join("bad").exists() && !dir.path().join("bad.partial").exists());
+    }
     let err = count(
         ExportFilter {
             participants: vec!["P9".into()],
@@ -327,7 +383,7 @@ fn export_then_import_gives_the_same_demonstrations_and_w() {
     let dir = tempfile::tempdir().expect("tmp");
     let store = filled_store(dir.path());
     let out = dir.path().join("ds");
-    export_dataset(&store, &ExportFilter::default(), &out).expect("export");
+    export_dataset(&store, &ExportFilter::default(), &env(), &out).expect("export");
     let dataset = read_dataset(&out).expect("read");
     assert_eq!(dataset.episodes.len(), 10);
     let mut back = Store::open(&dir.path().join("back.sqlite3")).expect("open");
@@ -379,7 +435,7 @@ fn export_then_import_gives_the_same_demonstrations_and_w() {
 
     // Exporting the imported store again gives the same frames, bit for bit.
     let again = dir.path().join("again");
-    export_dataset(&back, &ExportFilter::default(), &again).expect("export again");
+    export_dataset(&back, &ExportFilter::default(), &env(), &again).expect("export again");
     let d1 = Table::read(&out.join("data/chunk-000/file-000.parquet")).expect("d1");
     let d2 = Table::read(&again.join("data/chunk-000/file-000.parquet")).expect("d2");
     for spec in FEATURES {
@@ -443,7 +499,7 @@ fn damage(out: &Path, what: &str) {
             std::fs::write(&p, serde_json::to_string(&info).expect("json")).expect("write");
         }
         "no-episodes" => std::fs::remove_file(out.join(EPISODES_FILE)).expect("rm"),
-        "nan-state" | "short-episode" => {
+        "nan-state" | "short-episode" | "bool-w" => {
             let t = Table::read(&path).expect("data");
             let mut c = fabco::lerobot::columns::Columns::default();
             let keep = if what == "short-episode" {
@@ -461,6 +517,9 @@ fn damage(out: &Path, what: &str) {
                             .map(|v| Some(*v))
                             .collect(),
                     ),
+                    (f::Dtype::Float32, 1) if what == "bool-w" && spec.key == f::FEASIBILITY => {
+                        c.bool(spec.key, vec![true; keep]);
+                    }
                     (f::Dtype::Float32, 1) => c.f32(
                         spec.key,
                         t.f64(spec.key).expect("f")[..keep]
@@ -506,19 +565,20 @@ fn damaged_datasets_are_refused_with_a_reason_and_the_store_keeps_its_data() {
         ("no-episodes", "no episodes parquet"),
         ("nan-state", "the state is not finite"),
         ("short-episode", "the episodes table says"),
+        ("bool-w", "not a number"),
     ]
     .into_iter()
     .enumerate()
     {
         let out = dir.path().join(format!("ds{k}"));
-        export_dataset(&store, &ExportFilter::default(), &out).expect("export");
+        export_dataset(&store, &ExportFilter::default(), &env(), &out).expect("export");
         damage(&out, what);
         let err = read_dataset(&out).expect_err(what);
         assert!(err.to_string().contains(says), "{what}: {err}");
     }
     // A dataset from elsewhere without w needs models to score it; nothing is written.
     let out = dir.path().join("foreign");
-    export_dataset(&store, &ExportFilter::default(), &out).expect("export");
+    export_dataset(&store, &ExportFilter::default(), &env(), &out).expect("export");
     let mut dataset = read_dataset(&out).expect("read");
     dataset.episodes[3].feasibility = None;
     let err = import_dataset(&mut target, &dataset, &ImportOptions::default()).expect_err("no w");

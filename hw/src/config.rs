@@ -59,6 +59,46 @@ pub struct RobotConfig {
     pub ur5e: crate::ur::Ur5eConfig,
 }
 
+/// What the layers above ask of the bench's arm, instead of matching on its kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ArmCapabilities {
+    /// A person must say go before each trial or motion: a real arm moves in a room with
+    /// people (its twin is treated as the arm it stands in for).
+    pub needs_operator_go: bool,
+    /// The arm is simulated in this process and steps in lockstep with the caller, faster than
+    /// real time (rollouts need no connection and no clock).
+    pub steps_in_lockstep: bool,
+    /// One controller serves one motion at a time: a job on the arm (robot data, rollouts)
+    /// leaves it busy for anything else.
+    pub one_motion_at_a_time: bool,
+}
+
+impl RobotConfig {
+    /// What this arm can and needs.
+    pub fn capabilities(&self) -> ArmCapabilities {
+        match self.kind {
+            RobotKind::Simulated => ArmCapabilities {
+                needs_operator_go: false,
+                steps_in_lockstep: true,
+                one_motion_at_a_time: false,
+            },
+            RobotKind::Ur5e => ArmCapabilities {
+                needs_operator_go: true,
+                steps_in_lockstep: false,
+                one_motion_at_a_time: true,
+            },
+        }
+    }
+
+    /// The arm in a few words: "simulated UR5e", "UR5e at 192.168.1.10".
+    pub fn describe(&self) -> String {
+        match self.kind {
+            RobotKind::Simulated => "simulated UR5e".to_owned(),
+            RobotKind::Ur5e => format!("UR5e at {}", self.ur5e.host),
+        }
+    }
+}
+
 /// The arm of the bench.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -534,5 +574,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("bench.toml") && err.contains("dls_dampign"), "{err}");
+    }
+
+    #[test]
+    fn the_simulator_steps_alone_while_a_ur5e_waits_for_its_operator() {
+        let mut robot = BenchConfig::default_sim().robot;
+        let sim = robot.capabilities();
+        assert!(sim.steps_in_lockstep && !sim.needs_operator_go && !sim.one_motion_at_a_time);
+        assert_eq!(robot.describe(), "simulated UR5e");
+        robot.kind = RobotKind::Ur5e;
+        robot.ur5e.host = "192.168.1.10".into();
+        let ur = robot.capabilities();
+        assert!(!ur.steps_in_lockstep && ur.needs_operator_go && ur.one_motion_at_a_time);
+        assert_eq!(robot.describe(), "UR5e at 192.168.1.10");
     }
 }

@@ -44,25 +44,9 @@ pub enum HwError {
     /// The pose tracker sent something unusable.
     #[error("pose tracker: {0}")]
     Tracker(String),
-    /// The RTDE exchange with the controller failed (bytes, recipe, socket).
+    /// The UR5e driver failed (its RTDE exchange, connection, a stop, arming, dashboard).
     #[error(transparent)]
-    Rtde(#[from] crate::ur::rtde::RtdeError),
-    /// The connection to the robot's controller was lost or never made.
-    #[error("robot connection: {0}")]
-    RobotConnection(String),
-    /// The robot stopped: a protective or emergency stop, the watchdog, or the program ended.
-    #[error("robot stopped ({reason}); safety mode {safety_mode}, robot mode {robot_mode}")]
-    RobotStopped {
-        /// Why, in words.
-        reason: String,
-        /// The controller's safety mode when it happened.
-        safety_mode: crate::ur::SafetyMode,
-        /// The controller's robot mode when it happened.
-        robot_mode: crate::ur::RobotMode,
-    },
-    /// The driver refuses commands until the operator re-arms it.
-    #[error("robot not armed: {0}; re-arm from the app (Bench setup) once the cause is cleared")]
-    RobotNotArmed(String),
+    Ur(#[from] crate::ur::UrError),
     /// The motion-capture calibration cannot be made or is refused.
     #[error("calibration: {0}")]
     Calibration(String),
@@ -72,9 +56,6 @@ pub enum HwError {
     /// The gripper refused or failed a command.
     #[error("gripper: {0}")]
     Gripper(String),
-    /// The dashboard server refused or failed a command.
-    #[error("robot dashboard: {0}")]
-    Dashboard(String),
     /// A dimension did not match what was expected.
     #[error("wrong dimension for {what}: expected {expected}, got {got}")]
     Dimension {
@@ -85,6 +66,12 @@ pub enum HwError {
         /// Received length.
         got: usize,
     },
+}
+
+impl From<crate::ur::rtde::RtdeError> for HwError {
+    fn from(e: crate::ur::rtde::RtdeError) -> Self {
+        Self::Ur(crate::ur::UrError::Rtde(e))
+    }
 }
 
 /// Result alias of the bench layer.

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use fabco_hw::ur::program::{self, ProgramParams, STATE_WATCHDOG};
 use fabco_hw::ur::rtde::{RtdeClient, RtdeError, Value};
-use fabco_hw::ur::{Dashboard, RobotMode, SafetyMode, TwinClock, TwinOptions, UrArm, UrTwin};
+use fabco_hw::ur::{Dashboard, RobotMode, SafetyMode, TwinClock, TwinOptions, UrArm, UrError, UrTwin};
 use fabco_hw::{BenchConfig, HwError, RandomMotion, RobotArm, SafeArm, Twist, open_bench, sim_bench};
 use rand::SeedableRng;
 
@@ -200,11 +200,16 @@ fn a_protective_stop_is_reported_and_refuses_commands_until_rearmed() {
     twin.inject_safety_stop(SafetyMode::ProtectiveStop);
     arm.send_twist(twist).expect("the stop is seen on the next cycle");
     match arm.step() {
-        Err(HwError::RobotStopped { safety_mode, .. }) => assert_eq!(safety_mode, SafetyMode::ProtectiveStop),
+        Err(HwError::Ur(UrError::Stopped { safety_mode, .. })) => {
+            assert_eq!(safety_mode, SafetyMode::ProtectiveStop)
+        }
         other => panic!("expected a protective stop, got {other:?}"),
     }
-    assert!(matches!(arm.send_twist(twist), Err(HwError::RobotNotArmed(_))));
-    assert!(matches!(arm.step(), Err(HwError::RobotNotArmed(_))));
+    assert!(matches!(
+        arm.send_twist(twist),
+        Err(HwError::Ur(UrError::NotArmed(_)))
+    ));
+    assert!(matches!(arm.step(), Err(HwError::Ur(UrError::NotArmed(_)))));
     // No motion after the stop, however long the controller runs.
     let before = twin.with_state(|s| s.arm.joints_rad());
     twin.with_state(|s| (0..50).for_each(|_| s.tick()));
@@ -251,10 +256,13 @@ fn a_disconnect_mid_trajectory_is_an_error_and_the_arm_stops() {
         }
     }
     assert!(
-        matches!(failed, Some(HwError::RobotConnection(_))),
+        matches!(failed, Some(HwError::Ur(UrError::Connection(_)))),
         "expected a lost connection, got {failed:?}"
     );
-    assert!(matches!(arm.send_twist(twist), Err(HwError::RobotNotArmed(_))));
+    assert!(matches!(
+        arm.send_twist(twist),
+        Err(HwError::Ur(UrError::NotArmed(_)))
+    ));
     // The controller's watchdog stops the arm without the host.
     std::thread::sleep(Duration::from_millis(1000));
     let (trips, q0) = twin.with_state(|s| (s.watchdog_trips_secs.len(), s.arm.joints_rad()));
@@ -283,7 +291,7 @@ fn a_host_that_stops_stepping_trips_the_watchdog_and_the_driver_says_so() {
     std::thread::sleep(Duration::from_millis(1000));
     assert_eq!(twin.with_state(|s| s.watchdog_trips_secs.len()), 1);
     match arm.step() {
-        Err(HwError::RobotStopped { reason, .. }) => assert!(reason.contains("watchdog"), "{reason}"),
+        Err(HwError::Ur(UrError::Stopped { reason, .. })) => assert!(reason.contains("watchdog"), "{reason}"),
         other => panic!("expected the watchdog, got {other:?}"),
     }
     arm.rearm().expect("rearm");
@@ -298,7 +306,7 @@ fn a_powered_off_arm_is_refused_until_the_dashboard_powers_it() {
     dash.power_off().expect("power off");
     assert_eq!(dash.robot_mode().expect("mode"), RobotMode::PowerOff);
     match UrArm::connect(&cfg) {
-        Err(HwError::RobotNotArmed(reason)) => assert!(reason.contains("POWER_OFF"), "{reason}"),
+        Err(HwError::Ur(UrError::NotArmed(reason))) => assert!(reason.contains("POWER_OFF"), "{reason}"),
         other => panic!("expected a refusal, got {other:?}"),
     }
     dash.power_on().expect("power on");
@@ -339,18 +347,20 @@ fn an_emergency_stop_is_reported_and_rearming_waits_for_its_release() {
     arm.step().expect("step");
     twin.inject_safety_stop(SafetyMode::RobotEmergencyStop);
     match arm.step() {
-        Err(HwError::RobotStopped { safety_mode, .. }) => {
+        Err(HwError::Ur(UrError::Stopped { safety_mode, .. })) => {
             assert_eq!(safety_mode, SafetyMode::RobotEmergencyStop)
         }
         other => panic!("expected an emergency stop, got {other:?}"),
     }
     match arm.inner_mut().rearm() {
-        Err(HwError::RobotNotArmed(reason)) => assert!(reason.contains("ROBOT_EMERGENCY_STOP"), "{reason}"),
+        Err(HwError::Ur(UrError::NotArmed(reason))) => {
+            assert!(reason.contains("ROBOT_EMERGENCY_STOP"), "{reason}")
+        }
         other => panic!("re-arming during an emergency stop must be refused, got {other:?}"),
     }
     assert!(matches!(
         arm.send_twist(Twist::ZERO),
-        Err(HwError::RobotNotArmed(_))
+        Err(HwError::Ur(UrError::NotArmed(_)))
     ));
     // Released at the robot (the twin's safety mode back to normal): re-arming works.
     twin.with_state(|s| s.safety_mode = SafetyMode::Normal);

@@ -39,10 +39,8 @@ fn bench_feasibility(c: &mut Criterion) {
             hidden: hidden.clone(),
             train: TrainSettings {
                 epochs: 1,
-                batch_size: 256,
-                learning_rate: 1e-3,
                 seed,
-                lr_schedule: fabco_learning::train::LrSchedule::Constant,
+                ..TrainSettings::default()
             },
             fdm_target: FdmTarget::Delta,
             idm_input: fabco_learning::IdmInput::FdResidual,

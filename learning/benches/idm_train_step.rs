@@ -35,9 +35,7 @@ fn steps_per_sec(config: &MlpConfig, choice: BackendChoice, steps: usize, warmup
     let settings = TrainSettings {
         epochs: 1,
         batch_size: batch,
-        learning_rate: 1e-3,
-        seed: 0,
-        lr_schedule: fabco_learning::train::LrSchedule::Constant,
+        ..TrainSettings::default()
     };
     let warm = random_samples(batch * warmup, config.input_dim, config.output_dim, 1);
     fit(

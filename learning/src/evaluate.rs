@@ -10,8 +10,7 @@
 
 use fabco_hw::sim::PoseNoise;
 use fabco_hw::{
-    BenchConfig, Outcome, Pose, Pose6, RobotArm, RobotKind, TaskScene, TaskStart, Twist, open_bench,
-    sim_bench,
+    BenchConfig, Outcome, Pose, Pose6, RobotArm, TaskScene, TaskStart, Twist, open_bench, sim_bench,
 };
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -288,19 +287,27 @@ pub fn evaluate_policy_on_bench<'g>(
     gate: Option<&mut (dyn TrialGate + 'g)>,
     on_step: &mut dyn FnMut(EvalProgress),
 ) -> LearningResult<Vec<Rollout>> {
-    match (bench.robot.kind, gate) {
-        (RobotKind::Simulated, _) => evaluate_policy_observed(policy, bench, starts, seed, on_step),
-        (RobotKind::Ur5e, Some(gate)) => {
-            let mut arm = open_bench(bench)?;
-            evaluate_policy_on_arm(policy, bench, &mut arm, starts, seed, gate, on_step)
-        }
-        (RobotKind::Ur5e, None) => Err(LearningError::InvalidSetting {
-            field: "robot.kind".into(),
-            reason: "rollouts on the UR5e need an operator to confirm each trial (`fabco study` asks on the \
-                     terminal)"
-                .into(),
-        }),
+    let can = bench.robot.capabilities();
+    if can.steps_in_lockstep {
+        return evaluate_policy_observed(policy, bench, starts, seed, on_step);
     }
+    let mut unattended = Unattended;
+    let gate: &mut dyn TrialGate = match gate {
+        Some(gate) => gate,
+        None if can.needs_operator_go => {
+            return Err(LearningError::InvalidSetting {
+                field: "robot.kind".into(),
+                reason: format!(
+                    "rollouts on the {} need an operator to confirm each trial (`fabco study` asks on the \
+                     terminal)",
+                    bench.robot.describe()
+                ),
+            });
+        }
+        None => &mut unattended,
+    };
+    let mut arm = open_bench(bench)?;
+    evaluate_policy_on_arm(policy, bench, &mut arm, starts, seed, gate, on_step)
 }
 
 /// A recorded motion played back on an arm: where the arm went against where it was asked.

@@ -31,6 +31,7 @@ pub const PAPER_SIGMA_W: f64 = 0.15;
 /// Norm of the residual vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum ResidualNorm {
     /// Sum of absolute values (default).
     #[default]

@@ -24,6 +24,7 @@ use crate::error::{LearningError, LearningResult};
 /// The IDM's representation (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum IdmInput {
     /// Three absolute poses in, the action out (the paper as written; models saved before
     /// this setting existed are read as this).

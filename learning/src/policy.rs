@@ -99,9 +99,34 @@ pub struct PolicySettings {
     pub validation_fraction: f64,
 }
 
+impl Default for PolicySettings {
+    /// The paper's policy (hidden 256, 128; Adam at 1e-3, batch 256, 2000 epochs from seed 7),
+    /// a fifth of the demonstrations held out.
+    fn default() -> Self {
+        Self {
+            hidden: PAPER_POLICY_HIDDEN.to_vec(),
+            train: TrainSettings {
+                epochs: 2000,
+                seed: 7,
+                ..TrainSettings::default()
+            },
+            validation_fraction: 0.2,
+        }
+    }
+}
+
+impl PolicySettings {
+    /// The paper's policy trained for `epochs`.
+    pub fn with_epochs(mut self, epochs: usize) -> Self {
+        self.train.epochs = epochs;
+        self
+    }
+}
+
 /// Where the action labels of policy learning come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum LabelSource {
     /// The IDM's action for each demonstrated transition (the method of the paper).
     #[default]

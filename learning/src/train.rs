@@ -28,6 +28,20 @@ pub struct TrainSettings {
     pub lr_schedule: LrSchedule,
 }
 
+impl Default for TrainSettings {
+    /// The paper's optimiser settings (Adam, learning rate 1e-3, batch 256, constant rate) for
+    /// 100 epochs from seed 0; presets name their epochs and seed.
+    fn default() -> Self {
+        Self {
+            epochs: 100,
+            batch_size: 256,
+            learning_rate: 1e-3,
+            seed: 0,
+            lr_schedule: LrSchedule::Constant,
+        }
+    }
+}
+
 /// The learning rate over the epochs.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "kind")]

@@ -21,9 +21,8 @@ fn tiny_settings(epochs: usize) -> DynamicsSettings {
         train: TrainSettings {
             epochs,
             batch_size: 64,
-            learning_rate: 1e-3,
             seed: 3,
-            lr_schedule: fabco_learning::train::LrSchedule::Constant,
+            ..TrainSettings::default()
         },
         fdm_target: FdmTarget::Delta,
         idm_input: fabco_learning::IdmInput::FdResidual,

@@ -38,10 +38,9 @@ pub fn small_dynamics(trajectories: usize, seed: u64) -> SmallDynamics {
         hidden: vec![128, 128],
         train: TrainSettings {
             epochs: 25,
-            batch_size: 256,
             learning_rate: 2e-3,
             seed,
-            lr_schedule: fabco_learning::train::LrSchedule::Constant,
+            ..TrainSettings::default()
         },
         fdm_target: FdmTarget::Delta,
         idm_input: fabco_learning::IdmInput::FdResidual,

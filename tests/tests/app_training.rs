@@ -308,6 +308,7 @@ fn study_store(dir: &Path) -> (PathBuf, PathBuf) {
     let cfg = StudyConfig {
         preset,
         seed: 0,
+        dynamics_seed: None,
         participants: vec![participant],
         feasibility: FeasibilitySettings::default(),
         dynamics_cache: Some(dynamics.clone()),
@@ -513,12 +514,19 @@ fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
     h.state_mut().state.bench.robot.ur5e = twin_bench.robot.ur5e.clone();
     h.run_steps(2);
     h.get_by_label("Check connection").click();
-    h.run_steps(2);
-    assert!(
-        h.query_by_label_contains("connected: controller 5.15.0, robot mode RUNNING, safety mode NORMAL")
-            .is_some(),
-        "the check reports the twin's controller"
-    );
+    // The check runs on a worker: the window draws on while it waits for the controller.
+    let asked = std::time::Instant::now();
+    while h
+        .query_by_label_contains("connected: controller 5.15.0, robot mode RUNNING, safety mode NORMAL")
+        .is_none()
+    {
+        assert!(
+            asked.elapsed() < std::time::Duration::from_secs(30),
+            "the check reports the twin's controller"
+        );
+        h.run_steps(1);
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
 
     h.state_mut().show_screen(ScreenId::EVALUATE);
     h.run_steps(3);

@@ -229,7 +229,7 @@ fn weighted_loss_with_unit_weights_equals_the_unweighted_loss() {
         batch_size: 64,
         learning_rate: 1e-2,
         seed: 3,
-        lr_schedule: fabco_learning::train::LrSchedule::Constant,
+        ..TrainSettings::default()
     };
     let dev = burn::tensor::Device::flex();
     let ones = vec![1.0_f32; s.len()];
@@ -312,10 +312,9 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
         hidden: vec![64, 32],
         train: TrainSettings {
             epochs: 30,
-            batch_size: 256,
             learning_rate: 3e-3,
             seed: 1,
-            lr_schedule: fabco_learning::train::LrSchedule::Constant,
+            ..TrainSettings::default()
         },
         validation_fraction: 0.25,
     };

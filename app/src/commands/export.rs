@@ -9,20 +9,26 @@ use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::export::{export_safetensors, probe};
 use fabco_learning::{DynamicsKind, DynamicsModel, Policy};
 
-use crate::cli::{ConditionArg, ExportArgs, ExportLerobotArgs, ExportModelArgs, ExportWhat};
-use crate::domain::Condition;
-use crate::lerobot::export::{ExportFilter, export_dataset};
+use crate::cli::{ExportArgs, ExportLerobotArgs, ExportModelArgs, ExportWhat};
+use crate::lerobot::export::{EnvironmentState, ExportFilter, export_dataset};
 use crate::store::Store;
 
 /// Run it.
-pub fn run(a: &ExportArgs, store_path: &Path) -> Result<()> {
+pub fn run(a: &ExportArgs, bench: &fabco_hw::BenchConfig, store_path: &Path) -> Result<()> {
     match &a.what {
         ExportWhat::Model(m) => model(m),
-        ExportWhat::Lerobot(l) => lerobot(l, store_path),
+        ExportWhat::Lerobot(l) => lerobot(l, bench, store_path),
     }
 }
 
-fn lerobot(a: &ExportLerobotArgs, store_path: &Path) -> Result<()> {
+fn lerobot(a: &ExportLerobotArgs, bench: &fabco_hw::BenchConfig, store_path: &Path) -> Result<()> {
+    let filter = ExportFilter {
+        participants: a.participants.clone(),
+        condition: a.condition,
+        accepted_only: a.accepted_only,
+        min_feasibility: a.min_feasibility,
+    };
+    filter.validate()?;
     if !store_path.exists() {
         bail!(
             "{}: no study store there (choose one with --store)",
@@ -30,15 +36,7 @@ fn lerobot(a: &ExportLerobotArgs, store_path: &Path) -> Result<()> {
         );
     }
     let store = Store::open(store_path)?;
-    let filter = ExportFilter {
-        participants: a.participants.clone(),
-        condition: a.condition.map(|c| match c {
-            ConditionArg::WithFeedback => Condition::WithFeedback,
-            ConditionArg::WithoutFeedback => Condition::WithoutFeedback,
-        }),
-        accepted_only: a.accepted_only,
-    };
-    let s = export_dataset(&store, &filter, &a.out)?;
+    let s = export_dataset(&store, &filter, &EnvironmentState::of_bench(bench), &a.out)?;
     println!(
         "wrote {} (LeRobot v3.0): {} episodes, {} frames{}",
         s.dir.display(),
@@ -48,8 +46,14 @@ fn lerobot(a: &ExportLerobotArgs, store_path: &Path) -> Result<()> {
             format!("; {} attempts without scored steps left out", s.skipped_unscored)
         } else {
             String::new()
-        }
+        },
     );
+    if let Some(w) = a.min_feasibility {
+        println!(
+            "{} episodes with mean w below {w} left out",
+            s.below_min_feasibility
+        );
+    }
     Ok(())
 }
 

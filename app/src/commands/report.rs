@@ -28,7 +28,7 @@ pub fn run(bench: &BenchConfig, a: &ReportArgs, store_path: &Path) -> Result<()>
         eprintln!("fabco report: {n}");
     }
     let all = store.questionnaires()?;
-    let scale = a.scale.value();
+    let scale = a.scale;
     let sd = if a.population_sd {
         SdKind::Population
     } else {

@@ -6,13 +6,13 @@ use anyhow::{Context, Result, bail};
 use fabco_hw::BenchConfig;
 use fabco_hw::sim::ParticipantConfig;
 use fabco_learning::backend::{self, BackendChoice};
-use fabco_learning::feasibility::{FeasibilitySettings, ResidualNorm};
+use fabco_learning::feasibility::FeasibilitySettings;
 use fabco_learning::resampling::BootstrapSettings;
 use fabco_learning::study::{StudyEvent, summarize_seeds};
-use fabco_learning::{LabelSource, StudyConfig, StudyPreset, StudyResults, run_study};
+use fabco_learning::{StudyConfig, StudyPreset, StudyResults, run_study};
 
 use super::{command_line, progress};
-use crate::cli::{LabelsArg, NormArg, StudyArgs};
+use crate::cli::StudyArgs;
 use crate::domain::BenchIdentity;
 use crate::dynamics_models;
 use crate::store::{JobKind, JobState, Store};
@@ -29,7 +29,7 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
         .clone()
         .unwrap_or_else(|| Path::new("runs").join(format!("study-{preset_name}")));
     if a.seeds == 1 {
-        run_seed(bench, a, choice, store, a.seed, &out)?;
+        run_seed(bench, a, choice, store, a.seed, &out, &out)?;
         return Ok(());
     }
     let mut all = Vec::with_capacity(a.seeds);
@@ -43,6 +43,7 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
             store,
             seed,
             &out.join(format!("seed{seed}")),
+            &out,
         )?);
     }
     let summary = summarize_seeds(&all, &BootstrapSettings::default());
@@ -56,7 +57,8 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
     Ok(())
 }
 
-/// One seed of the study into `out`.
+/// One seed of the study into `out`; with `--dynamics-seed` its IDM/FDM are the shared ones in
+/// `<top>/dynamics`.
 fn run_seed(
     bench: &BenchConfig,
     a: &StudyArgs,
@@ -64,11 +66,12 @@ fn run_seed(
     store: Option<&Path>,
     seed: u64,
     out: &Path,
+    top: &Path,
 ) -> Result<StudyResults> {
     let mut preset = StudyPreset::by_name(a.preset.name())?;
     preset.dynamics = preset.dynamics.with_control_period(bench.arm.control_period_secs);
     if let Some(input) = a.idm_input {
-        preset.dynamics = preset.dynamics.with_idm_input(input.value());
+        preset.dynamics = preset.dynamics.with_idm_input(input);
     }
     if let Some(n) = a.demonstrations {
         preset.demonstrations_per_condition = n;
@@ -79,10 +82,7 @@ fn run_seed(
     let participants = ParticipantConfig::load_or_shipped(&a.participants)?;
     let feasibility = FeasibilitySettings {
         sigma_w: a.sigma_w,
-        norm: match a.norm {
-            NormArg::L1 => ResidualNorm::L1,
-            NormArg::L2 => ResidualNorm::L2,
-        },
+        norm: a.norm,
     };
     // Open the store first: a store that cannot take the study stops it before it runs.
     let mut store = match store {
@@ -92,8 +92,10 @@ fn run_seed(
         None => None,
     };
     let backend = backend::select(choice)?;
-    let dynamics_dir = out.join("dynamics");
-    if a.retrain_dynamics && dynamics_dir.exists() {
+    let dynamics_dir = if a.dynamics_seed.is_some() { top } else { out }.join("dynamics");
+    // A shared model set is made again once, before the first seed.
+    let first_use = a.dynamics_seed.is_none() || seed == a.seed;
+    if a.retrain_dynamics && first_use && dynamics_dir.exists() {
         std::fs::remove_dir_all(&dynamics_dir)
             .with_context(|| format!("removing {}", dynamics_dir.display()))?;
     }
@@ -104,27 +106,25 @@ fn run_seed(
     let cfg = StudyConfig {
         preset,
         seed,
+        dynamics_seed: a.dynamics_seed,
         participants,
         feasibility,
         dynamics_cache: Some(dynamics_dir.clone()),
-        labels: match a.labels {
-            LabelsArg::Idm => LabelSource::Idm,
-            LabelsArg::FiniteDifference => LabelSource::FiniteDifference,
-        },
+        labels: a.labels,
         made_by: command_line(),
     };
     // On a real arm every trial waits for the operator; the simulator needs no one.
     let mut terminal;
     let mut unattended = fabco_learning::Unattended;
-    let gate: Option<&mut dyn fabco_learning::TrialGate> = match (bench.robot.kind, a.unattended) {
-        (fabco_hw::RobotKind::Simulated, _) => None,
-        (fabco_hw::RobotKind::Ur5e, true) => Some(&mut unattended),
-        (fabco_hw::RobotKind::Ur5e, false) => {
-            terminal =
-                crate::operator_gate::TerminalGate::new(&format!("UR5e at {}", bench.robot.ur5e.host))?;
-            Some(&mut terminal)
-        }
-    };
+    let gate: Option<&mut dyn fabco_learning::TrialGate> =
+        match (bench.robot.capabilities().needs_operator_go, a.unattended) {
+            (false, _) => None,
+            (true, true) => Some(&mut unattended),
+            (true, false) => {
+                terminal = crate::operator_gate::TerminalGate::new(&bench.robot.describe())?;
+                Some(&mut terminal)
+            }
+        };
     let bar = progress(1, "study");
     let mut current = String::new();
     let results = run_study(bench, &cfg, &backend, gate, &mut |e| match e {

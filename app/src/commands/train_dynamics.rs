@@ -15,7 +15,7 @@ pub fn run(bench: &BenchConfig, a: &TrainArgs, choice: BackendChoice) -> Result<
     let mut preset =
         DynamicsPreset::by_name(a.preset.preset.name())?.with_control_period(bench.arm.control_period_secs);
     if let Some(input) = a.idm_input {
-        preset = preset.with_idm_input(input.value());
+        preset = preset.with_idm_input(input);
     }
     for settings in [&mut preset.idm, &mut preset.fdm] {
         if let Some(e) = a.epochs {

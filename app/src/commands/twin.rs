@@ -33,6 +33,7 @@ pub fn run(bench: &BenchConfig, a: &TwinArgs) -> Result<()> {
         } else {
             TwinClock::RealTime
         },
+        reply_delay: Duration::from_millis(a.reply_delay_ms),
         ..TwinOptions::default()
     };
     let twin = std::sync::Arc::new(UrTwin::start(bench, &options)?);

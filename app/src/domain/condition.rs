@@ -1,7 +1,7 @@
 //! The study's two conditions and their counterbalanced order.
 
 /// The study's two conditions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum Condition {
     /// The demonstrator sees the feasibility-coloured path after each demonstration.
     WithFeedback,

@@ -6,18 +6,22 @@
 //! The choice is `AppState::bench.robot`, which the Training screen's robot data and the
 //! Evaluate screen's rollouts use. Below it: the motion capture (simulated or OptiTrack over
 //! NatNet, with the Calibrate step), the gripper and the finger encoder, each with a check
-//! through its driver.
+//! through its driver. Every call to the hardware runs on a worker ([`BenchTask`]): the window
+//! keeps drawing while a controller or a port is slow to answer.
 
 use fabco_hw::RobotKind;
 use fabco_hw::ur::{Dashboard, UrArm};
 
+use fabco_hw::BenchConfig;
+
+use crate::gui::bench_task::BenchTask;
 use crate::gui::state::AppState;
 
 /// The form's state: what the last check or command said, the calibration.
 #[derive(Debug)]
 pub struct BenchSelector {
-    status: Option<(bool, String)>,
-    sensing: Option<(bool, String)>,
+    arm: BenchTask,
+    sensing: BenchTask,
     calibration: Option<crate::training::calibration::CalibrationRun>,
     /// The largest residual a calibration may have, millimetres.
     pub bound_mm: f64,
@@ -28,8 +32,8 @@ pub struct BenchSelector {
 impl Default for BenchSelector {
     fn default() -> Self {
         Self {
-            status: None,
-            sensing: None,
+            arm: BenchTask::default(),
+            sensing: BenchTask::default(),
             calibration: None,
             bound_mm: 5.0,
             calibration_verdict: None,
@@ -38,8 +42,8 @@ impl Default for BenchSelector {
     }
 }
 
-fn dashboard(state: &AppState) -> anyhow::Result<Dashboard> {
-    let u = &state.bench.robot.ur5e;
+fn dashboard(bench: &BenchConfig) -> anyhow::Result<Dashboard> {
+    let u = &bench.robot.ur5e;
     Ok(Dashboard::connect(
         u.address(u.dashboard_port),
         std::time::Duration::from_secs_f64(u.timeout_secs),
@@ -47,8 +51,8 @@ fn dashboard(state: &AppState) -> anyhow::Result<Dashboard> {
 }
 
 /// Connect, send the control program, read the state, disconnect: what a job will meet.
-fn check(state: &AppState) -> anyhow::Result<String> {
-    let arm = UrArm::connect(&state.bench)?;
+fn check(bench: &BenchConfig) -> anyhow::Result<String> {
+    let arm = UrArm::connect(bench)?;
     let v = arm
         .controller_version()
         .map_or_else(|| "?".into(), |v| format!("{}.{}.{}", v.major, v.minor, v.bugfix));
@@ -66,8 +70,8 @@ fn check(state: &AppState) -> anyhow::Result<String> {
 }
 
 /// Clear what stops the arm (a protective stop, the pop-up), then check again.
-fn rearm(state: &AppState) -> anyhow::Result<String> {
-    let mut d = dashboard(state)?;
+fn rearm(bench: &BenchConfig) -> anyhow::Result<String> {
+    let mut d = dashboard(bench)?;
     let mode = d.safety_status()?;
     if mode == fabco_hw::ur::SafetyMode::ProtectiveStop {
         d.unlock_protective_stop()?;
@@ -75,7 +79,35 @@ fn rearm(state: &AppState) -> anyhow::Result<String> {
         anyhow::bail!("safety mode {mode}: release the stop at the robot first");
     }
     d.close_safety_popup()?;
-    check(state)
+    check(bench)
+}
+
+/// One of the dashboard's operator commands.
+type DashboardCommand = fn(&mut Dashboard) -> fabco_hw::HwResult<()>;
+
+/// The operator's dashboard buttons: label, what the spinner says, the command, what it says
+/// when it went through.
+const DASHBOARD_BUTTONS: [(&str, &str, DashboardCommand, &str); 3] = [
+    ("Power on", "powering on", Dashboard::power_on, "powering on"),
+    (
+        "Release brakes",
+        "releasing the brakes",
+        Dashboard::brake_release,
+        "releasing the brakes",
+    ),
+    (
+        "Stop program",
+        "stopping the program",
+        Dashboard::stop,
+        "program stopped",
+    ),
+];
+
+/// A dashboard command with what it says when it went through.
+fn dashboard_command(bench: &BenchConfig, command: DashboardCommand, done: &str) -> anyhow::Result<String> {
+    let mut d = dashboard(bench)?;
+    command(&mut d)?;
+    Ok(done.to_owned())
 }
 
 impl BenchSelector {
@@ -85,10 +117,7 @@ impl BenchSelector {
         ui.heading("Bench");
         let b = &state.bench;
         let mut parts = vec![
-            match b.robot.kind {
-                RobotKind::Simulated => "simulated UR5e".to_owned(),
-                RobotKind::Ur5e => format!("UR5e at {}", b.robot.ur5e.host),
-            },
+            b.robot.describe(),
             match b.mocap.tracker {
                 TrackerKind::Simulated => "simulated motion capture".to_owned(),
                 TrackerKind::Natnet => format!("OptiTrack at {}", b.mocap.natnet.server),
@@ -159,36 +188,28 @@ impl BenchSelector {
             }
         });
         if state.bench.robot != before {
-            self.status = None;
+            self.arm.clear();
         }
-        if state.bench.robot.kind == RobotKind::Simulated {
+        if state.bench.robot.capabilities().steps_in_lockstep {
             return;
         }
         if let Err(e) = state.bench.robot.ur5e.validate() {
             ui.colored_label(ui.visuals().error_fg_color, e.to_string());
             return;
         }
-        ui.add_enabled_ui(!busy, |ui| {
+        let ctx = ui.ctx().clone();
+        ui.add_enabled_ui(!busy && !self.arm.is_running(), |ui| {
             ui.horizontal_wrapped(|ui| {
+                let b = state.bench.clone();
                 if ui.button("Check connection").clicked() {
-                    self.status = Some(as_status(check(state)));
+                    self.arm.start(&ctx, "checking the connection", move || check(&b));
                 }
-                if ui.button("Power on").clicked() {
-                    self.status =
-                        Some(as_status(dashboard(state).and_then(|mut d| {
-                            Ok(d.power_on().map(|()| "powering on".to_owned())?)
-                        })));
-                }
-                if ui.button("Release brakes").clicked() {
-                    self.status = Some(as_status(dashboard(state).and_then(|mut d| {
-                        Ok(d.brake_release().map(|()| "releasing the brakes".to_owned())?)
-                    })));
-                }
-                if ui.button("Stop program").clicked() {
-                    self.status =
-                        Some(as_status(dashboard(state).and_then(|mut d| {
-                            Ok(d.stop().map(|()| "program stopped".to_owned())?)
-                        })));
+                for (label, doing, command, done) in DASHBOARD_BUTTONS {
+                    if ui.button(label).clicked() {
+                        let b = state.bench.clone();
+                        self.arm
+                            .start(&ctx, doing, move || dashboard_command(&b, command, done));
+                    }
                 }
                 if ui
                     .button("Re-arm")
@@ -197,21 +218,12 @@ impl BenchSelector {
                     )
                     .clicked()
                 {
-                    self.status = Some(as_status(rearm(state)));
+                    let b = state.bench.clone();
+                    self.arm.start(&ctx, "re-arming", move || rearm(&b));
                 }
             });
         });
-        match &self.status {
-            Some((true, text)) => {
-                ui.label(text);
-            }
-            Some((false, text)) => {
-                ui.colored_label(ui.visuals().error_fg_color, text);
-            }
-            None => {
-                ui.label("Not checked yet.");
-            }
-        }
+        self.arm.ui(ui, Some("Not checked yet."));
         ui.label("Robot data (Training) and rollouts (Evaluate, one trial at a time after your go) run on this arm.");
     }
 
@@ -289,23 +301,33 @@ impl BenchSelector {
             state.bench.encoder.clone(),
         ) != before
         {
-            self.sensing = None;
+            self.sensing.clear();
         }
         let natnet = state.bench.mocap.tracker == TrackerKind::Natnet;
-        ui.add_enabled_ui(!busy, |ui| {
+        let ctx = ui.ctx().clone();
+        ui.add_enabled_ui(!busy && !self.sensing.is_running(), |ui| {
             ui.horizontal_wrapped(|ui| {
+                let b = state.bench.clone();
                 if natnet && ui.button("Check tracking").clicked() {
-                    self.sensing = Some(as_status(crate::bench_check::tracker(&state.bench, 0.5)));
+                    self.sensing.start(&ctx, "reading the motion capture", move || {
+                        crate::bench_check::tracker(&b, 0.5)
+                    });
                 }
+                let b = state.bench.clone();
                 if state.bench.gripper.enabled && ui.button("Check gripper").clicked() {
-                    self.sensing = Some(as_status(crate::bench_check::gripper(&state.bench)));
+                    self.sensing.start(&ctx, "asking the gripper", move || {
+                        crate::bench_check::gripper(&b)
+                    });
                 }
+                let b = state.bench.clone();
                 if state.bench.encoder.enabled && ui.button("Check encoder").clicked() {
-                    self.sensing = Some(as_status(crate::bench_check::encoder(&state.bench, 0.2)));
+                    self.sensing.start(&ctx, "reading the finger encoder", move || {
+                        crate::bench_check::encoder(&b, 0.2)
+                    });
                 }
             });
         });
-        show_status(ui, self.sensing.as_ref());
+        self.sensing.ui(ui, None);
         if natnet {
             self.calibration_ui(ui, state, busy);
         }

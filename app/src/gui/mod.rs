@@ -4,6 +4,7 @@
 
 pub mod app;
 pub mod bench_selector;
+pub mod bench_task;
 pub mod colour_bar;
 pub mod frame_stats;
 pub mod loss_plot;

@@ -314,14 +314,6 @@ impl AppState {
         demonstrations: usize,
         source: &SourceChoice,
     ) -> Result<()> {
-        if self
-            .session
-            .as_ref()
-            .is_some_and(|s| matches!(s.phase, crate::bench_session::Phase::Recording { .. }))
-        {
-            bail!("a take is being recorded; stop it first");
-        }
-        let models = self.selected_models()?;
         let participant = self.store.participant(participant.id)?;
         let source: Box<dyn DemonstrationSource> = match source {
             SourceChoice::Synthetic => {
@@ -342,6 +334,27 @@ impl AppState {
             SourceChoice::Teleoperation => Box::new(TeleopSource::new(&self.bench)?),
             SourceChoice::MotionCapture => Box::new(crate::demonstrate::MocapSource::connect(&self.bench)?),
         };
+        self.open_session_from(&participant, condition, demonstrations, source)
+    }
+
+    /// Open (or resume) `participant`'s session in `condition` with a source made already (the
+    /// Setup screen connects the motion capture on a worker, then calls this).
+    pub fn open_session_from(
+        &mut self,
+        participant: &ParticipantRow,
+        condition: Condition,
+        demonstrations: usize,
+        source: Box<dyn DemonstrationSource>,
+    ) -> Result<()> {
+        if self
+            .session
+            .as_ref()
+            .is_some_and(|s| matches!(s.phase, crate::bench_session::Phase::Recording { .. }))
+        {
+            bail!("a take is being recorded; stop it first");
+        }
+        let models = self.selected_models()?;
+        let participant = self.store.participant(participant.id)?;
         let session = BenchSession::open(
             &mut self.store,
             &self.bench,

@@ -26,6 +26,39 @@ pub struct ExportFilter {
     pub condition: Option<Condition>,
     /// Leave out demonstrations the demonstrator chose to redo.
     pub accepted_only: bool,
+    /// Leave out whole episodes whose mean w is below this (in [0, 1]): a stock policy trained
+    /// on the feasible part. Episodes, not frames, so no episode has holes in time.
+    pub min_feasibility: Option<f64>,
+}
+
+impl ExportFilter {
+    /// Check the filter before any work.
+    pub fn validate(&self) -> LeRobotResult<()> {
+        if let Some(w) = self.min_feasibility
+            && !(0.0..=1.0).contains(&w)
+        {
+            return Err(LeRobotError::Invalid {
+                path: "--min-feasibility".into(),
+                reason: format!("{w} is outside [0, 1] (nothing was written)"),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What a policy should see of the task's environment, the same in every frame: the vial
+/// opening's pose (position in the frame of the states, m; rotation vector, rad) and its
+/// diameter, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvironmentState(pub [f64; 7]);
+
+impl EnvironmentState {
+    /// The environment of `bench`'s task scene.
+    pub fn of_bench(bench: &fabco_hw::BenchConfig) -> Self {
+        let scene = fabco_hw::TaskScene::new(bench);
+        let c = scene.opening_centre_m();
+        Self([c.x, c.y, c.z, 0.0, 0.0, 0.0, scene.scene.vial_opening_diameter_m])
+    }
 }
 
 /// What an export wrote.
@@ -39,6 +72,8 @@ pub struct ExportSummary {
     pub frames: usize,
     /// Attempts left out because they have no scored steps (rejected by tracking).
     pub skipped_unscored: usize,
+    /// Episodes left out by `--min-feasibility`.
+    pub below_min_feasibility: usize,
 }
 
 /// One episode before writing.
@@ -61,6 +96,8 @@ struct Provenance<'a> {
     participants: &'a [String],
     condition: Option<&'static str>,
     accepted_only: bool,
+    min_feasibility: Option<f64>,
+    episodes_below_min_feasibility: usize,
     control_period_s: f64,
     models: Vec<ModelRef>,
     columns: HashMap<&'static str, &'static str>,
@@ -74,7 +111,9 @@ struct ModelRef {
     path: String,
 }
 
-fn collect_episodes(store: &Store, filter: &ExportFilter) -> LeRobotResult<(Vec<Episode>, usize)> {
+/// The episodes `filter` keeps, the attempts without scored steps, and the episodes below its
+/// `min_feasibility`.
+fn collect_episodes(store: &Store, filter: &ExportFilter) -> LeRobotResult<(Vec<Episode>, usize, usize)> {
     let mut participants = store.participants()?;
     participants.sort_by(|a, b| a.code.cmp(&b.code));
     for code in &filter.participants {
@@ -88,7 +127,7 @@ fn collect_episodes(store: &Store, filter: &ExportFilter) -> LeRobotResult<(Vec<
     let mut sessions = store.sessions()?;
     sessions.sort_by_key(|s| s.order_index);
     let mut out = Vec::new();
-    let mut skipped = 0usize;
+    let (mut skipped, mut below) = (0usize, 0usize);
     for p in participants
         .iter()
         .filter(|p| filter.participants.is_empty() || filter.participants.contains(&p.code))
@@ -113,6 +152,12 @@ fn collect_episodes(store: &Store, filter: &ExportFilter) -> LeRobotResult<(Vec<
                     skipped += 1;
                     continue;
                 }
+                if let Some(min) = filter.min_feasibility
+                    && demo.row.mean_w.is_none_or(|w| w < min)
+                {
+                    below += 1;
+                    continue;
+                }
                 let period_s = demo
                     .row
                     .control_period_s
@@ -126,20 +171,27 @@ fn collect_episodes(store: &Store, filter: &ExportFilter) -> LeRobotResult<(Vec<
             }
         }
     }
-    Ok((out, skipped))
+    Ok((out, skipped, below))
 }
 
 /// The frames of the episodes, one value vector per feature (in [`FEATURES`] order).
-fn frame_values(episodes: &[Episode], fps: u32) -> Vec<FeatureValues> {
+fn frame_values(episodes: &[Episode], fps: u32, environment: &EnvironmentState) -> Vec<FeatureValues> {
     let mut cols: Vec<FeatureValues> = vec![Vec::new(); FEATURES.len()];
     let mut index = 0i64;
     for (e, ep) in episodes.iter().enumerate() {
         let n = ep.demo.steps.len();
+        let mut held = [0.0; 6];
         for (t, st) in ep.demo.steps.iter().enumerate() {
             let action = st.idm_action.filter(|_| t + 1 < n);
-            let row: [Vec<f64>; 13] = [
+            // The last frame (no next pose, no label) holds the command before it, as a
+            // LeRobot recorder writes the last action it sent.
+            if let Some(a) = action {
+                held = a;
+            }
+            let row: [Vec<f64>; 14] = [
                 st.interface.iter().chain(&st.pipette).copied().collect(),
-                action.unwrap_or([0.0; 6]).to_vec(),
+                environment.0.to_vec(),
+                held.to_vec(),
                 vec![f64::from(u8::from(action.is_some()))],
                 vec![st.w.unwrap_or(0.0)],
                 st.residual.unwrap_or([0.0; 6]).to_vec(),
@@ -363,8 +415,15 @@ fn common_fps(episodes: &[Episode]) -> LeRobotResult<u32> {
     Ok(fps as u32)
 }
 
-/// Export `store`'s demonstrations chosen by `filter` into a new dataset folder `out`.
-pub fn export_dataset(store: &Store, filter: &ExportFilter, out: &Path) -> LeRobotResult<ExportSummary> {
+/// Export `store`'s demonstrations chosen by `filter` into a new dataset folder `out`, every
+/// frame with `environment`.
+pub fn export_dataset(
+    store: &Store,
+    filter: &ExportFilter,
+    environment: &EnvironmentState,
+    out: &Path,
+) -> LeRobotResult<ExportSummary> {
+    filter.validate()?;
     if out.exists()
         && std::fs::read_dir(out)
             .map_err(|e| LeRobotError::io(out, e))?
@@ -376,15 +435,22 @@ pub fn export_dataset(store: &Store, filter: &ExportFilter, out: &Path) -> LeRob
             "exists and is not empty; choose a new folder (nothing was written)",
         ));
     }
-    let (episodes, skipped) = collect_episodes(store, filter)?;
+    let (episodes, skipped, below) = collect_episodes(store, filter)?;
     if episodes.is_empty() {
         return Err(LeRobotError::invalid(
             store.path(),
-            "no scored demonstrations match (nothing was written)",
+            format!(
+                "no scored demonstrations match{} (nothing was written)",
+                if below > 0 {
+                    format!(" ({below} below --min-feasibility)")
+                } else {
+                    String::new()
+                }
+            ),
         ));
     }
     let fps = common_fps(&episodes)?;
-    let mut cols = frame_values(&episodes, fps);
+    let mut cols = frame_values(&episodes, fps, environment);
     as_stored(&mut cols);
     let frames = episodes.iter().map(|e| e.demo.steps.len()).sum::<usize>();
 
@@ -428,6 +494,8 @@ pub fn export_dataset(store: &Store, filter: &ExportFilter, out: &Path) -> LeRob
             participants: &filter.participants,
             condition: filter.condition.map(Condition::as_str),
             accepted_only: filter.accepted_only,
+            min_feasibility: filter.min_feasibility,
+            episodes_below_min_feasibility: below,
             control_period_s: 1.0 / f64::from(fps),
             models: models
                 .into_iter()
@@ -450,5 +518,6 @@ pub fn export_dataset(store: &Store, filter: &ExportFilter, out: &Path) -> LeRob
         episodes: episodes.len(),
         frames,
         skipped_unscored: skipped,
+        below_min_feasibility: below,
     })
 }

@@ -23,19 +23,36 @@ pub const TASK: &str = "insert the pipette into the vial";
 
 /// The 12-D state: the interface pose, then the pipette-tip pose (robot base frame).
 pub const STATE: &str = "observation.state";
+/// What a policy should see of the task's environment: the vial opening's pose (in the frame of
+/// `observation.state`; the vial stands upright, so its rotation vector is zero) and the
+/// opening's diameter. LeRobot's policies take it as `OBS_ENV_STATE`.
+pub const ENVIRONMENT_STATE: &str = "observation.environment_state";
 /// The IDM's action label (TCP twist, robot base frame).
 pub const ACTION: &str = "action";
-/// Whether the frame has an action label (every frame but the last of an episode).
-pub const ACTION_VALID: &str = "action.valid";
+// The project's per-frame annotations sit outside LeRobot's `observation.` and `action`
+// namespaces: LeRobot feeds every feature there to a policy (and its normaliser), and neither
+// w nor a flag exists when a policy runs on the robot.
+/// Whether the frame has an action label of its own (every frame but the last of an episode,
+/// which repeats the action before it, as LeRobot's recorders hold the last command).
+pub const ACTION_VALID: &str = "fabco.action_valid";
 /// w_t of the frame (the feasibility of the transition leaving it; the last frame repeats the
 /// one entering it).
-pub const FEASIBILITY: &str = "observation.feasibility";
+pub const FEASIBILITY: &str = "fabco.feasibility";
 /// Per-axis residual |FDM(p_t, IDM(..)) - p_{t+1}| over the axis range (dimensionless).
-pub const RESIDUAL: &str = "observation.feasibility_residual";
+pub const RESIDUAL: &str = "fabco.feasibility_residual";
 /// False where w is 0 because the transition touches an untracked step.
-pub const FEASIBILITY_VALID: &str = "observation.feasibility_valid";
+pub const FEASIBILITY_VALID: &str = "fabco.feasibility_valid";
 /// False where motion capture lost the interface (the pose is held, not measured).
-pub const TRACKED: &str = "observation.tracked";
+pub const TRACKED: &str = "fabco.tracked";
+/// The names the annotations had in datasets exported before they left the `observation.` and
+/// `action` namespaces (new, old): still read on import.
+pub const FORMER_NAMES: [(&str, &str); 5] = [
+    (ACTION_VALID, "action.valid"),
+    (FEASIBILITY, "observation.feasibility"),
+    (RESIDUAL, "observation.feasibility_residual"),
+    (FEASIBILITY_VALID, "observation.feasibility_valid"),
+    (TRACKED, "observation.tracked"),
+];
 /// Finger opening of the hand-held interface, metres.
 pub const GRIPPER: &str = "observation.gripper_opening";
 
@@ -53,6 +70,16 @@ pub const STATE_NAMES: [&str; 12] = [
     "pipette.rx_rad",
     "pipette.ry_rad",
     "pipette.rz_rad",
+];
+/// Names of the environment-state dimensions.
+pub const ENVIRONMENT_NAMES: [&str; 7] = [
+    "vial_opening.x_m",
+    "vial_opening.y_m",
+    "vial_opening.z_m",
+    "vial_opening.rx_rad",
+    "vial_opening.ry_rad",
+    "vial_opening.rz_rad",
+    "vial_opening.diameter_m",
 ];
 /// Names of the action dimensions.
 pub const ACTION_NAMES: [&str; 6] = ["vx_mps", "vy_mps", "vz_mps", "wx_radps", "wy_radps", "wz_radps"];
@@ -109,8 +136,9 @@ const fn spec(
 }
 
 /// Every feature in column order: the project's, then LeRobot's index features.
-pub const FEATURES: [FeatureSpec; 13] = [
+pub const FEATURES: [FeatureSpec; 14] = [
     spec(STATE, Dtype::Float32, 12, Some(&STATE_NAMES)),
+    spec(ENVIRONMENT_STATE, Dtype::Float32, 7, Some(&ENVIRONMENT_NAMES)),
     spec(ACTION, Dtype::Float32, 6, Some(&ACTION_NAMES)),
     spec(ACTION_VALID, Dtype::Bool, 1, None),
     spec(FEASIBILITY, Dtype::Float32, 1, None),

@@ -96,11 +96,15 @@ pub fn column_docs() -> HashMap<&'static str, &'static str> {
         ),
         (
             features::ACTION,
-            "the IDM's action label: TCP twist in the base frame, m/s and rad/s (zero on an episode's last frame)",
+            "the IDM's action label: TCP twist in the base frame, m/s and rad/s (an episode's last frame holds the one before it)",
+        ),
+        (
+            features::ENVIRONMENT_STATE,
+            "the vial opening: position (m) and rotation vector (rad) in the frame of observation.state, then its diameter (m)",
         ),
         (
             features::ACTION_VALID,
-            "the frame has an action label (all but an episode's last frame)",
+            "the frame has an action label of its own (all but an episode's last frame, which repeats the one before)",
         ),
         (
             features::FEASIBILITY,

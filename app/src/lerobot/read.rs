@@ -268,24 +268,30 @@ fn read_data_file(path: &Path) -> LeRobotResult<DataFile> {
     for rows in rows_of.values_mut() {
         rows.sort_by_key(|r| frame_index[*r]);
     }
-    let has = |name: &str| table.has(name);
-    let feasibility = if has(f::FEASIBILITY) {
+    // A feature under its name, or under the name it had in older exports.
+    let name = |key: &'static str| -> Option<&'static str> {
+        if table.has(key) {
+            return Some(key);
+        }
+        f::FORMER_NAMES
+            .iter()
+            .find(|(new, old)| *new == key && table.has(old))
+            .map(|(_, old)| *old)
+    };
+    let has = |key: &str| table.has(key);
+    let feasibility = if let Some(w) = name(f::FEASIBILITY) {
         Some(FeasibilityColumns {
-            w: table.f64(f::FEASIBILITY)?,
-            residual: has(f::RESIDUAL)
-                .then(|| table.vectors(f::RESIDUAL, 6))
-                .transpose()?,
+            w: table.f64(w)?,
+            residual: name(f::RESIDUAL).map(|k| table.vectors(k, 6)).transpose()?,
             action: table.vectors(f::ACTION, 6)?,
-            valid: has(f::FEASIBILITY_VALID)
-                .then(|| table.bool(f::FEASIBILITY_VALID))
-                .transpose()?,
+            valid: name(f::FEASIBILITY_VALID).map(|k| table.bool(k)).transpose()?,
         })
     } else {
         None
     };
     Ok(DataFile {
         state: table.vectors(f::STATE, 12)?,
-        tracked: has(f::TRACKED).then(|| table.bool(f::TRACKED)).transpose()?,
+        tracked: name(f::TRACKED).map(|k| table.bool(k)).transpose()?,
         gripper: has(f::GRIPPER).then(|| table.f64(f::GRIPPER)).transpose()?,
         feasibility,
         rows_of,

@@ -127,7 +127,7 @@ impl Subscale {
 }
 
 /// A rating scale (see the module documentation).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum TlxScale {
     /// 0-100 in steps of 5.

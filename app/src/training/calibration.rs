@@ -7,7 +7,7 @@ use std::sync::Arc;
 use anyhow::Result;
 use fabco_hw::calibration::{RigidFit, calibration_poses, collect_pairs, fit_rigid};
 use fabco_hw::natnet::NatNetClient;
-use fabco_hw::{BenchConfig, GraspOffset, RobotKind, TaskScene, TaskStart, open_bench};
+use fabco_hw::{BenchConfig, GraspOffset, TaskScene, TaskStart, open_bench};
 use fabco_learning::TrialGate;
 use glam::DVec3;
 
@@ -32,7 +32,7 @@ fn run(bench: &BenchConfig, ctx: &RunContext<RigidFit>, operator: &OperatorPanel
     let centre = DVec3::from_array(bench.workspace.centre_in_base_m);
     let marker = |tcp: &fabco_hw::Pose| scene.pipette_pose(tcp, &GraspOffset::NOMINAL).position_m + centre;
     let mut gate = operator.gate(ctx, "calibration".into());
-    let real = bench.robot.kind == RobotKind::Ur5e;
+    let real = bench.robot.capabilities().needs_operator_go;
     if real
         && !gate.confirm(
             0,

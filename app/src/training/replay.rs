@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use anyhow::{Result, bail};
-use fabco_hw::{BenchConfig, Pose, RobotKind, Twist, open_bench};
+use fabco_hw::{BenchConfig, Pose, Twist, open_bench};
 use fabco_learning::{Replay, Unattended, replay_on_arm};
 
 use super::arm_run::ArmRun;
@@ -87,7 +87,7 @@ impl ReplayRun {
         let run = ArmRun::spawn("fabco-replay", repaint, move |ctx| {
             ctx.stage(format!("opening the arm for demonstration {id}"));
             let mut arm = open_bench(&bench)?;
-            Ok(if bench.robot.kind == RobotKind::Simulated {
+            Ok(if !bench.robot.capabilities().needs_operator_go {
                 replay_on_arm(&mut arm, &poses, &actions, &mut Unattended)?
             } else {
                 let mut gate = operator.gate(ctx, format!("replay of demonstration {id}"));

@@ -6,7 +6,7 @@
 //! reads the robot's state, so the controller-side watchdog stops the arm as soon as the host's
 //! control loop stops calling `step`. A lost connection, a protective or emergency stop, the
 //! watchdog or an ended program disarms the driver: every later command is refused with
-//! [`HwError::RobotNotArmed`] until [`UrArm::rearm`] (the operator, from the app).
+//! [`UrError::NotArmed`] until [`UrArm::rearm`] (the operator, from the app).
 //!
 //! Always drive it behind [`crate::SafeArm`] (see [`crate::open_bench`]): the limits hold
 //! whatever a model outputs.
@@ -19,6 +19,7 @@ use glam::DVec3;
 
 use super::config::Ur5eConfig;
 use super::dashboard::Dashboard;
+use super::error::UrError;
 use super::frames::{base_from_workspace, workspace_from_base};
 use super::modes::{RobotMode, RuntimeState, SafetyMode};
 use super::program::{self, ProgramParams, STATE_RUNNING, STATE_WATCHDOG};
@@ -56,7 +57,11 @@ pub struct RobotState {
 
 impl RobotState {
     fn from_values(v: &[Value]) -> HwResult<Self> {
-        let bad = |what: &str| HwError::RobotConnection(format!("data package: `{what}` has the wrong type"));
+        let bad = |what: &str| {
+            HwError::Ur(UrError::Connection(format!(
+                "data package: `{what}` has the wrong type"
+            )))
+        };
         let f = |i: usize, what: &str| v.get(i).and_then(Value::as_f64).ok_or_else(|| bad(what));
         let v6 = |i: usize, what: &str| v.get(i).and_then(Value::as_vector6d).ok_or_else(|| bad(what));
         let int = |i: usize, what: &str| v.get(i).and_then(Value::as_i64).ok_or_else(|| bad(what));
@@ -182,27 +187,31 @@ impl UrArm {
         let addr = self.cfg.address(self.cfg.script_port);
         let a = addr
             .to_socket_addrs()
-            .map_err(|e| HwError::RobotConnection(format!("resolving {addr}: {e}")))?
+            .map_err(|e| HwError::Ur(UrError::Connection(format!("resolving {addr}: {e}"))))?
             .next()
-            .ok_or_else(|| HwError::RobotConnection(format!("{addr} resolved to nothing")))?;
+            .ok_or_else(|| HwError::Ur(UrError::Connection(format!("{addr} resolved to nothing"))))?;
         let mut s = TcpStream::connect_timeout(&a, self.timeout())
-            .map_err(|e| HwError::RobotConnection(format!("script port {addr}: {e}")))?;
+            .map_err(|e| HwError::Ur(UrError::Connection(format!("script port {addr}: {e}"))))?;
         s.write_all(program::script(&self.params).as_bytes())
             .and_then(|()| s.shutdown(std::net::Shutdown::Write))
-            .map_err(|e| HwError::RobotConnection(format!("sending the control program to {addr}: {e}")))
+            .map_err(|e| {
+                HwError::Ur(UrError::Connection(format!(
+                    "sending the control program to {addr}: {e}"
+                )))
+            })
     }
 
     fn start_program(&mut self) -> HwResult<()> {
         let s = self
             .latest
-            .ok_or_else(|| HwError::RobotConnection("no data from the controller".into()))?;
+            .ok_or_else(|| HwError::Ur(UrError::Connection("no data from the controller".into())))?;
         if s.robot_mode != RobotMode::Running || !s.safety_mode.allows_motion() {
             let reason = format!(
                 "the arm is in robot mode {} and safety mode {}: power it on, release the brakes and clear any stop",
                 s.robot_mode, s.safety_mode
             );
             self.disarmed = Some(reason.clone());
-            return Err(HwError::RobotNotArmed(reason));
+            return Err(HwError::Ur(UrError::NotArmed(reason)));
         }
         self.send_program()?;
         let deadline = Instant::now() + 3 * self.timeout();
@@ -217,7 +226,7 @@ impl UrArm {
                     s.runtime_state, s.program_state
                 );
                 self.disarmed = Some(reason.clone());
-                return Err(HwError::RobotNotArmed(reason));
+                return Err(HwError::Ur(UrError::NotArmed(reason)));
             }
         }
         self.command = Twist::ZERO;
@@ -233,9 +242,9 @@ impl UrArm {
         match dash.safety_status()? {
             SafetyMode::ProtectiveStop => dash.unlock_protective_stop()?,
             m if !m.allows_motion() => {
-                return Err(HwError::RobotNotArmed(format!(
+                return Err(HwError::Ur(UrError::NotArmed(format!(
                     "safety mode {m}: release the stop at the robot first"
-                )));
+                ))));
             }
             _ => {}
         }
@@ -256,7 +265,7 @@ impl UrArm {
         }
         let reason = format!("connection lost: {e}");
         self.disarm(reason.clone());
-        HwError::RobotConnection(reason)
+        HwError::Ur(UrError::Connection(reason))
     }
 
     fn disarm(&mut self, reason: String) {
@@ -268,7 +277,7 @@ impl UrArm {
     /// connection drop it.
     fn exchange_raw(&mut self, mode: i32, values: [f64; 6]) -> HwResult<RobotState> {
         let Some(c) = self.rtde.as_mut() else {
-            return Err(HwError::RobotNotArmed("not connected".into()));
+            return Err(HwError::Ur(UrError::NotArmed("not connected".into())));
         };
         self.counter = self.counter.wrapping_add(1);
         let mut inputs = vec![
@@ -313,7 +322,7 @@ impl UrArm {
     /// One cycle while armed: stops of any kind disarm and are errors.
     fn exchange(&mut self, mode: i32, values: [f64; 6]) -> HwResult<RobotState> {
         if let Some(reason) = &self.disarmed {
-            return Err(HwError::RobotNotArmed(reason.clone()));
+            return Err(HwError::Ur(UrError::NotArmed(reason.clone())));
         }
         let s = self.exchange_raw(mode, values)?;
         self.check(s).map(|()| s)
@@ -321,10 +330,12 @@ impl UrArm {
 
     /// A state that stops the arm disarms the driver and is an error.
     fn check(&mut self, s: RobotState) -> HwResult<()> {
-        let stopped = |reason: &str| HwError::RobotStopped {
-            reason: reason.to_owned(),
-            safety_mode: s.safety_mode,
-            robot_mode: s.robot_mode,
+        let stopped = |reason: &str| {
+            HwError::Ur(UrError::Stopped {
+                reason: reason.to_owned(),
+                safety_mode: s.safety_mode,
+                robot_mode: s.robot_mode,
+            })
         };
         let err = if !s.safety_mode.allows_motion() {
             Some(stopped(&format!("safety stop: {}", s.safety_mode)))
@@ -364,7 +375,7 @@ impl RobotArm for UrArm {
     fn tcp_pose(&self) -> HwResult<Pose> {
         let s = self
             .latest
-            .ok_or_else(|| HwError::RobotConnection("no data from the controller yet".into()))?;
+            .ok_or_else(|| HwError::Ur(UrError::Connection("no data from the controller yet".into())))?;
         let pose = workspace_from_base(s.tcp_in_base, self.centre_in_base_m);
         pose.validate()?;
         Ok(pose)
@@ -373,7 +384,7 @@ impl RobotArm for UrArm {
     fn send_twist(&mut self, twist: Twist) -> HwResult<Twist> {
         if let Some(reason) = &self.disarmed {
             self.command = Twist::ZERO;
-            return Err(HwError::RobotNotArmed(reason.clone()));
+            return Err(HwError::Ur(UrError::NotArmed(reason.clone())));
         }
         self.command = Twist::ZERO;
         self.command = twist.checked("twist command")?;
@@ -385,7 +396,7 @@ impl RobotArm for UrArm {
         let start = self
             .latest
             .map(|s| s.timestamp_secs)
-            .ok_or_else(|| HwError::RobotConnection("no data from the controller yet".into()))?;
+            .ok_or_else(|| HwError::Ur(UrError::Connection("no data from the controller yet".into())))?;
         let deadline =
             Instant::now() + Duration::from_secs_f64(self.control_period_secs) + 2 * self.timeout();
         loop {
@@ -396,7 +407,7 @@ impl RobotArm for UrArm {
             if Instant::now() > deadline {
                 let reason = "the controller's clock did not advance".to_owned();
                 self.disarm(reason.clone());
-                return Err(HwError::RobotConnection(reason));
+                return Err(HwError::Ur(UrError::Connection(reason)));
             }
         }
     }
@@ -417,7 +428,7 @@ impl RobotArm for UrArm {
             if Instant::now() > deadline {
                 let reason = format!("the move to {target:?} did not finish within {budget:?}");
                 self.disarm(reason.clone());
-                return Err(HwError::RobotNotArmed(reason));
+                return Err(HwError::Ur(UrError::NotArmed(reason)));
             }
         }
         self.exchange(program::mode::STOP, [0.0; 6]).map(|_| ())

@@ -4,6 +4,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
 use std::time::Duration;
 
+use super::error::UrError;
 use super::modes::{RobotMode, SafetyMode};
 use crate::error::{HwError, HwResult};
 
@@ -20,7 +21,7 @@ pub struct Dashboard {
 }
 
 fn err(reason: impl std::fmt::Display) -> HwError {
-    HwError::Dashboard(reason.to_string())
+    HwError::Ur(UrError::Dashboard(reason.to_string()))
 }
 
 impl Dashboard {

@@ -4,6 +4,7 @@
 //! * [`program`]: the URScript control program and its register protocol;
 //! * [`arm`]: [`UrArm`], the driver behind [`crate::RobotArm`];
 //! * [`dashboard`]: the dashboard server's operator commands;
+//! * [`error`]: [`UrError`], what goes wrong with this arm (inside [`crate::HwError::Ur`]);
 //! * [`twin`]: [`UrTwin`], an RTDE server, script port and dashboard server on loopback,
 //!   backed by the simulator;
 //! * [`config`], [`modes`], [`frames`]: its settings, the controller's modes, base ↔ workspace.
@@ -11,6 +12,7 @@
 pub mod arm;
 pub mod config;
 pub mod dashboard;
+pub mod error;
 pub mod frames;
 pub mod modes;
 pub mod program;
@@ -20,6 +22,7 @@ pub mod twin;
 pub use arm::{RobotState, UrArm};
 pub use config::Ur5eConfig;
 pub use dashboard::Dashboard;
+pub use error::UrError;
 pub use modes::{RobotMode, RuntimeState, SafetyMode};
 pub use twin::{TwinClock, TwinOptions, UrTwin};
 

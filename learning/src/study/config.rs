@@ -8,9 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{LearningError, LearningResult};
 use crate::feasibility::FeasibilitySettings;
-use crate::policy::{LabelSource, PAPER_POLICY_HIDDEN, PolicySettings};
+use crate::policy::{LabelSource, PolicySettings};
 use crate::presets::DynamicsPreset;
-use crate::train::TrainSettings;
 
 /// Sizes of a study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,41 +32,54 @@ pub struct StudyPreset {
 pub const STUDY_PRESET_NAMES: [&str; 3] = ["paper", "quick", "smoke"];
 
 impl StudyPreset {
-    /// `paper`: the paper's sizes (a GPU); `quick`: ~15 min on 2 CPU cores; `smoke`: seconds.
+    /// The paper's sizes (a GPU): 50 demonstrations per condition, 2000 policy epochs, 30 trials.
+    pub fn paper() -> Self {
+        Self {
+            name: "paper".into(),
+            dynamics: DynamicsPreset::paper(),
+            demonstrations_per_condition: 50,
+            policy: PolicySettings::default(),
+            trials: 30,
+            max_attempts: 10,
+        }
+    }
+
+    /// About 15 minutes on 2 CPU cores: the paper's demonstrations and trials, 300 policy epochs.
+    pub fn quick() -> Self {
+        Self {
+            name: "quick".into(),
+            dynamics: DynamicsPreset::quick(),
+            policy: PolicySettings::default().with_epochs(300),
+            ..Self::paper()
+        }
+    }
+
+    /// Seconds: 6 demonstrations, 4 policy epochs, 4 trials.
+    pub fn smoke() -> Self {
+        Self {
+            name: "smoke".into(),
+            dynamics: DynamicsPreset::smoke(),
+            demonstrations_per_condition: 6,
+            policy: PolicySettings::default().with_epochs(4),
+            trials: 4,
+            max_attempts: 10,
+        }
+    }
+
+    /// The preset named `name` (one of [`STUDY_PRESET_NAMES`]).
     pub fn by_name(name: &str) -> LearningResult<Self> {
-        if !STUDY_PRESET_NAMES.contains(&name) {
-            return Err(LearningError::InvalidSetting {
+        match name {
+            "paper" => Ok(Self::paper()),
+            "quick" => Ok(Self::quick()),
+            "smoke" => Ok(Self::smoke()),
+            _ => Err(LearningError::InvalidSetting {
                 field: "preset".into(),
                 reason: format!(
                     "unknown study preset `{name}` (use {})",
                     STUDY_PRESET_NAMES.join(", ")
                 ),
-            });
+            }),
         }
-        let dynamics = DynamicsPreset::by_name(name)?;
-        let (demos, epochs, trials) = match name {
-            "paper" => (50, 2000, 30),
-            "quick" => (50, 300, 30),
-            _ => (6, 4, 4),
-        };
-        Ok(Self {
-            name: name.to_owned(),
-            dynamics,
-            demonstrations_per_condition: demos,
-            policy: PolicySettings {
-                hidden: PAPER_POLICY_HIDDEN.to_vec(),
-                train: TrainSettings {
-                    epochs,
-                    batch_size: 256,
-                    learning_rate: 1e-3,
-                    seed: 7,
-                    lr_schedule: crate::train::LrSchedule::Constant,
-                },
-                validation_fraction: 0.2,
-            },
-            trials,
-            max_attempts: 10,
-        })
     }
 }
 
@@ -78,6 +90,11 @@ pub struct StudyConfig {
     pub preset: StudyPreset,
     /// Master seed.
     pub seed: u64,
+    /// The seed of the robot motion and the IDM/FDM when it is not the master seed (`None`:
+    /// the master seed). Fixing it lets several study seeds share one model set: their
+    /// intervals then cover the demonstrations, the policies' initialisation and the trial
+    /// starts, not the dynamics models.
+    pub dynamics_seed: Option<u64>,
     /// The participants.
     pub participants: Vec<ParticipantConfig>,
     /// Feasibility settings (sigma_w 0.15, L1).

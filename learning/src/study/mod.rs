@@ -76,6 +76,7 @@ pub fn run_study(
     Ok(StudyResults {
         preset: p.name.clone(),
         seed: cfg.seed,
+        dynamics_seed: cfg.dynamics_seed,
         backend: backend.description.clone(),
         feasibility: cfg.feasibility,
         labels: cfg.labels,

@@ -32,6 +32,12 @@ impl StudyResults {
             "# FABCO simulated study (preset `{}`, seed {}, backend {})\n",
             self.preset, self.seed, self.backend
         );
+        if let Some(k) = self.dynamics_seed {
+            let _ = writeln!(
+                s,
+                "Robot motion and IDM/FDM of seed {k}, shared by every study seed (`--dynamics-seed`).\n"
+            );
+        }
         let _ = writeln!(
             s,
             "IDM representation: `{}`, {}.\n",

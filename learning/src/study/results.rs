@@ -174,6 +174,9 @@ pub struct StudyResults {
     pub preset: String,
     /// Seed.
     pub seed: u64,
+    /// The seed of the robot motion and IDM/FDM when fixed apart from the study seed.
+    #[serde(default)]
+    pub dynamics_seed: Option<u64>,
     /// Backend used.
     pub backend: String,
     /// Feasibility settings used.

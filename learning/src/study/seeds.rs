@@ -57,6 +57,8 @@ pub struct SeedSummary {
     pub seeds: Vec<u64>,
     /// The preset.
     pub preset: String,
+    /// The seed of the one IDM/FDM every study seed shared (`--dynamics-seed`), if they did.
+    pub dynamics_seed: Option<u64>,
     /// Per participant and method, then over all participants.
     pub rows: Vec<SeedRow>,
     /// The paired differences.
@@ -139,6 +141,10 @@ pub fn summarize_seeds(results: &[StudyResults], s: &BootstrapSettings) -> SeedS
     SeedSummary {
         seeds: results.iter().map(|r| r.seed).collect(),
         preset: results.first().map(|r| r.preset.clone()).unwrap_or_default(),
+        dynamics_seed: results
+            .first()
+            .and_then(|r| r.dynamics_seed)
+            .filter(|k| results.iter().all(|r| r.dynamics_seed == Some(*k))),
         rows,
         paired,
         bootstrap: *s,
@@ -148,8 +154,14 @@ pub fn summarize_seeds(results: &[StudyResults], s: &BootstrapSettings) -> SeedS
 impl SeedSummary {
     /// The tables in Markdown.
     pub fn markdown(&self) -> String {
+        let varies = match self.dynamics_seed {
+            None => "Every seed varies the robot motion, the demonstrations, the policy initialisation and the trial starts.".to_owned(),
+            Some(k) => format!(
+                "Every seed varies the demonstrations, the policy initialisation and the trial starts; the robot motion and the IDM/FDM are seed {k}'s for all of them (`--dynamics-seed`), so the intervals do not cover the dynamics models."
+            ),
+        };
         let mut out = format!(
-            "# Table I over {} seeds (preset {}, seeds {:?})\n\nSuccess rate (%), mean over seeds and trials with a 95 % interval from the hierarchical bootstrap (seeds, then trials; {} resamples). Every seed varies the robot motion, the demonstrations, the policy initialisation and the trial starts.\n\n| Participant |",
+            "# Table I over {} seeds (preset {}, seeds {:?})\n\nSuccess rate (%), mean over seeds and trials with a 95 % interval from the hierarchical bootstrap (seeds, then trials; {} resamples). {varies}\n\n| Participant |",
             self.seeds.len(),
             self.preset,
             self.seeds,

@@ -38,7 +38,7 @@ pub fn run(bench: &BenchConfig, d: &DetectArgs, choice: BackendChoice) -> Result
     };
     let scorer = FeasibilityModel::new(idm, fdm, FeasibilitySettings::default())?;
     let s = DetectionSettings {
-        factors: HabitKind::ALL.iter().map(|&k| (k, d.phase.value())).collect(),
+        factors: HabitKind::ALL.iter().map(|&k| (k, d.phase)).collect(),
         sizes,
         demonstrations: d.demonstrations,
         seed: d.seed,
@@ -46,7 +46,7 @@ pub fn run(bench: &BenchConfig, d: &DetectArgs, choice: BackendChoice) -> Result
     let rows = habit_detection(bench, &scorer, &participants, &s)?;
     println!(
         "Habits injected in the {} phase, {} demonstrations per participant ({} participants), sizes {:?}\n",
-        d.phase.value().as_str(),
+        d.phase.as_str(),
         d.demonstrations,
         participants.len(),
         s.sizes

@@ -52,6 +52,9 @@ pub fn design_from(bench: &BenchConfig, a: &WeightingArgs) -> Result<WeightingDe
 
 /// Run it.
 pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Result<()> {
+    if a.jobs == Some(0) {
+        anyhow::bail!("--jobs must be at least 1");
+    }
     let design = design_from(bench, a)?;
     weighting::selected_cells(&design, a.cell)?;
     design.check_against(&a.out)?;
@@ -68,20 +71,24 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
         out: &a.out,
         only: a.cell,
         made_by: &made_by,
+        jobs: a
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)),
     };
     println!(
-        "Weighting experiment ({} design) in {}: {} cells, {} arms, {} seeds",
+        "Weighting experiment ({} design) in {}: {} cells, {} arms, {} seeds, {} cells at once",
         design.preset,
         a.out.display(),
         design.cells().len(),
         design.arms.len(),
-        design.seeds.len()
+        design.seeds.len(),
+        run.jobs
     );
     let started = Instant::now();
     let mut ran_secs = Vec::new();
     let mut bars = TerminalProgress::default();
     let outcome = weighting::run_weighting(&run, &mut bars, &mut |done: CellDone<'_>| {
-        print_cell(&done, &mut ran_secs);
+        print_cell(&done, run.jobs, &mut ran_secs);
     })?;
     bars.finish();
     let wall = started.elapsed().as_secs_f64();
@@ -112,8 +119,9 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
     Ok(())
 }
 
-/// One line per finished cell: its w, each arm's success and the time left.
-fn print_cell(done: &CellDone<'_>, ran_secs: &mut Vec<f64>) {
+/// One line per finished cell: its w, each arm's success and the time left (`jobs` cells at
+/// once).
+fn print_cell(done: &CellDone<'_>, jobs: usize, ran_secs: &mut Vec<f64>) {
     let r = done.result;
     if done.secs > 0.0 {
         ran_secs.push(done.secs);
@@ -133,7 +141,7 @@ fn print_cell(done: &CellDone<'_>, ran_secs: &mut Vec<f64>) {
         format!(
             "{:.1} s, about {:.1} min left",
             done.secs,
-            mean * done.left as f64 / 60.0
+            mean * done.left as f64 / jobs.max(1) as f64 / 60.0
         )
     };
     println!(

@@ -167,7 +167,8 @@ impl ResultsScreen {
         });
         if dataset {
             let dir = next_free(&std::path::Path::new(&self.export_dir).join("lerobot"));
-            match export_dataset(&state.store, &ExportFilter::default(), &dir) {
+            let environment = crate::lerobot::export::EnvironmentState::of_bench(&state.bench);
+            match export_dataset(&state.store, &ExportFilter::default(), &environment, &dir) {
                 Ok(s) => state.notify(
                     false,
                     format!(

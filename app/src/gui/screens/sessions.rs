@@ -160,7 +160,7 @@ impl SessionsScreen {
             .replay
             .as_ref()
             .is_some_and(crate::training::replay::ReplayRun::is_running);
-        let arm_busy = state.bench.robot.kind == fabco_hw::RobotKind::Ur5e
+        let arm_busy = state.bench.robot.capabilities().one_motion_at_a_time
             && state
                 .training
                 .as_ref()
@@ -183,10 +183,7 @@ impl SessionsScreen {
                 .labelled_by(l.id);
         });
         self.replay_pick = Some(chosen);
-        let arm = match state.bench.robot.kind {
-            fabco_hw::RobotKind::Simulated => "the simulated UR5e".to_owned(),
-            fabco_hw::RobotKind::Ur5e => format!("the UR5e at {}", state.bench.robot.ur5e.host),
-        };
+        let arm = format!("the {}", state.bench.robot.describe());
         if ui
             .add_enabled(
                 !running && !arm_busy,

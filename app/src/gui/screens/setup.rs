@@ -25,6 +25,26 @@ pub struct SetupScreen {
     condition: Option<Condition>,
     demonstrations: usize,
     source: SourceChoice,
+    /// The motion capture being connected on a worker for a session to open.
+    connecting: Option<PendingMocap>,
+}
+
+/// A session waiting for its motion-capture connection (made on a worker thread so the window
+/// keeps drawing while Motive is slow to answer).
+struct PendingMocap {
+    participant: ParticipantRow,
+    condition: Condition,
+    demonstrations: usize,
+    answer:
+        std::sync::mpsc::Receiver<Result<crate::demonstrate::MocapSource, crate::demonstrate::SourceError>>,
+}
+
+impl std::fmt::Debug for PendingMocap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PendingMocap")
+            .field("participant", &self.participant.code)
+            .finish_non_exhaustive()
+    }
 }
 
 impl Default for SetupScreen {
@@ -39,6 +59,7 @@ impl Default for SetupScreen {
             condition: None,
             demonstrations: 50,
             source: SourceChoice::Synthetic,
+            connecting: None,
         }
     }
 }
@@ -312,18 +333,84 @@ impl SetupScreen {
             },
             None => "Start session".to_owned(),
         };
-        let ready = state.selected_model.is_some();
-        let mut go = None;
+        let ready = state.selected_model.is_some() && self.connecting.is_none();
+        let mut go = self.poll_connecting(state);
         if ui.add_enabled(ready, egui::Button::new(label)).clicked() {
-            match state.open_session(&p, condition, self.demonstrations, &self.source) {
-                Ok(()) => go = Some(ScreenId::BENCH),
-                Err(e) => state.notify(true, format!("{e:#}")),
+            if self.source == SourceChoice::MotionCapture {
+                self.connect_mocap(ui.ctx(), state, p.clone(), condition);
+            } else {
+                match state.open_session(&p, condition, self.demonstrations, &self.source) {
+                    Ok(()) => go = Some(ScreenId::BENCH),
+                    Err(e) => state.notify(true, format!("{e:#}")),
+                }
             }
+        }
+        if self.connecting.is_some() {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.label("connecting to the motion capture…");
+            });
         }
         if !ready {
             ui.label("Train or choose dynamics models first.");
         }
         go
+    }
+}
+
+impl SetupScreen {
+    /// Connect the motion capture on a worker; the session opens when it answers.
+    fn connect_mocap(
+        &mut self,
+        ctx: &egui::Context,
+        state: &mut AppState,
+        participant: ParticipantRow,
+        condition: Condition,
+    ) {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (bench, ctx) = (state.bench.clone(), ctx.clone());
+        let spawned = std::thread::Builder::new()
+            .name("fabco-mocap-connect".into())
+            .spawn(move || {
+                let _ = tx.send(crate::demonstrate::MocapSource::connect(&bench));
+                ctx.request_repaint();
+            });
+        match spawned {
+            Ok(_) => {
+                self.connecting = Some(PendingMocap {
+                    participant,
+                    condition,
+                    demonstrations: self.demonstrations,
+                    answer: rx,
+                });
+            }
+            Err(e) => state.notify(true, format!("cannot start the connection's worker thread: {e}")),
+        }
+    }
+
+    /// Open the session whose motion capture answered; the bench screen when it opened.
+    fn poll_connecting(&mut self, state: &mut AppState) -> Option<ScreenId> {
+        let pending = self.connecting.as_ref()?;
+        let answer = match pending.answer.try_recv() {
+            Ok(a) => a,
+            Err(std::sync::mpsc::TryRecvError::Empty) => return None,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                self.connecting = None;
+                state.notify(true, "the motion capture's connection ended without an answer");
+                return None;
+            }
+        };
+        let p = self.connecting.take()?;
+        let opened = answer.map_err(anyhow::Error::from).and_then(|source| {
+            state.open_session_from(&p.participant, p.condition, p.demonstrations, Box::new(source))
+        });
+        match opened {
+            Ok(()) => Some(ScreenId::BENCH),
+            Err(e) => {
+                state.notify(true, format!("{e:#}"));
+                None
+            }
+        }
     }
 }
 

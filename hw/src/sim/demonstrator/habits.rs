@@ -84,6 +84,7 @@ impl HabitKind {
 /// Where in the motion a habit is injected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum InjectionPhase {
     /// Carrying the pipette to the vial.
     Transport,

@@ -15,6 +15,7 @@ pub(crate) fn serve(shared: &Arc<Shared>, stream: TcpStream) {
     let Ok(mut writer) = stream.try_clone() else {
         return;
     };
+    std::thread::sleep(shared.reply_delay);
     if writer
         .write_all(b"Connected: Universal Robots Dashboard Server\n")
         .is_err()
@@ -29,6 +30,7 @@ pub(crate) fn serve(shared: &Arc<Shared>, stream: TcpStream) {
             Ok(_) => {
                 let command = line.trim().to_owned();
                 line.clear();
+                std::thread::sleep(shared.reply_delay);
                 let reply = answer(shared, &command);
                 if writer.write_all(format!("{reply}\n").as_bytes()).is_err() || command == "quit" {
                     return;

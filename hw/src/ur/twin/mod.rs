@@ -34,6 +34,7 @@ pub use state::TwinState;
 
 use crate::config::BenchConfig;
 use crate::error::{HwError, HwResult};
+use crate::ur::UrError;
 use crate::ur::modes::SafetyMode;
 use crate::ur::rtde::ControllerVersion;
 
@@ -61,6 +62,9 @@ pub struct TwinOptions {
     pub clock: TwinClock,
     /// The version the twin reports.
     pub controller_version: ControllerVersion,
+    /// How long every dashboard reply (its greeting included) and every RTDE handshake reply
+    /// waits: a slow controller or network, for testing that callers do not block on it.
+    pub reply_delay: Duration,
 }
 
 impl Default for TwinOptions {
@@ -77,6 +81,7 @@ impl Default for TwinOptions {
                 bugfix: 0,
                 build: 0,
             },
+            reply_delay: Duration::ZERO,
         }
     }
 }
@@ -113,6 +118,7 @@ pub(crate) struct Shared {
     pub(crate) next_connection: AtomicU64,
     pub(crate) clock: TwinClock,
     pub(crate) version: ControllerVersion,
+    pub(crate) reply_delay: Duration,
 }
 
 impl Shared {
@@ -133,10 +139,13 @@ pub struct UrTwin {
 }
 
 fn bind(host: IpAddr, port: u16, what: &str) -> HwResult<TcpListener> {
-    let l = TcpListener::bind((host, port))
-        .map_err(|e| HwError::RobotConnection(format!("twin: binding the {what} port {host}:{port}: {e}")))?;
+    let l = TcpListener::bind((host, port)).map_err(|e| {
+        HwError::Ur(UrError::Connection(format!(
+            "twin: binding the {what} port {host}:{port}: {e}"
+        )))
+    })?;
     l.set_nonblocking(true)
-        .map_err(|e| HwError::RobotConnection(format!("twin: {what} listener: {e}")))?;
+        .map_err(|e| HwError::Ur(UrError::Connection(format!("twin: {what} listener: {e}"))))?;
     Ok(l)
 }
 
@@ -144,7 +153,7 @@ fn spawn(name: &str, f: impl FnOnce() + Send + 'static) -> HwResult<JoinHandle<(
     std::thread::Builder::new()
         .name(name.to_owned())
         .spawn(f)
-        .map_err(|e| HwError::RobotConnection(format!("twin: spawning {name}: {e}")))
+        .map_err(|e| HwError::Ur(UrError::Connection(format!("twin: spawning {name}: {e}"))))
 }
 
 /// Accept connections until the twin stops; each one is served on its own thread.
@@ -190,13 +199,14 @@ impl UrTwin {
             next_connection: AtomicU64::new(1),
             clock: options.clock,
             version: options.controller_version,
+            reply_delay: options.reply_delay,
         });
         let rtde = bind(options.host, options.rtde_port, "RTDE")?;
         let script = bind(options.host, options.script_port, "script")?;
         let dashboard = bind(options.host, options.dashboard_port, "dashboard")?;
         let local = |l: &TcpListener| {
             l.local_addr()
-                .map_err(|e| HwError::RobotConnection(format!("twin: local address: {e}")))
+                .map_err(|e| HwError::Ur(UrError::Connection(format!("twin: local address: {e}"))))
         };
         let addresses = TwinAddresses {
             rtde: local(&rtde)?,

@@ -14,9 +14,6 @@ use crate::ur::rtde::{
     ClientPacket, MessageLevel, PROTOCOL_VERSION, Recipe, RtdeResult, ServerPacket, TextMessage, read_frame,
 };
 
-const OUTPUT_RECIPE: u8 = 1;
-const INPUT_RECIPE: u8 = 2;
-
 /// The recipe the twin grants: every variable known and free (the client's own check of a
 /// reply, from the same codec).
 fn accepted_recipe(id: u8, variables: &[String], types: &[String]) -> Option<Recipe> {
@@ -31,8 +28,15 @@ struct Connection {
     shared: Arc<Shared>,
     writer: TcpStream,
     protocol_ok: bool,
+    /// The output recipe being sent (a newer setup replaces it), and every how many servo ticks.
     outputs: Option<Recipe>,
-    inputs: Option<Recipe>,
+    output_every_ticks: u64,
+    /// Every input recipe set up on this connection, by id (a client may use several, as
+    /// ur_rtde's IO interface does: one per kind of command).
+    inputs: Vec<Recipe>,
+    /// The id the next accepted recipe gets: as a controller does, each accepted setup gets a
+    /// new one, counting from 1 on the connection.
+    next_recipe_id: u8,
     started: bool,
     last_sent_tick: u64,
 }
@@ -64,7 +68,9 @@ pub(crate) fn serve(shared: &Arc<Shared>, stream: TcpStream) {
         writer: stream,
         protocol_ok: false,
         outputs: None,
-        inputs: None,
+        output_every_ticks: 1,
+        inputs: Vec::new(),
+        next_recipe_id: 1,
         started: false,
         last_sent_tick: 0,
     };
@@ -89,7 +95,7 @@ pub(crate) fn serve(shared: &Arc<Shared>, stream: TcpStream) {
         }
         if c.started && c.shared.clock == TwinClock::RealTime {
             let tick = c.shared.lock().ticks;
-            if tick > c.last_sent_tick && c.send_outputs().is_err() {
+            if tick >= c.last_sent_tick + c.output_every_ticks && c.send_outputs().is_err() {
                 break;
             }
         }
@@ -136,9 +142,19 @@ impl Connection {
         })
     }
 
+    /// A recipe of `variables` with `types` under a new id, when every variable was granted.
+    fn grant(&mut self, variables: &[String], types: &[String]) -> Option<Recipe> {
+        let recipe = accepted_recipe(self.next_recipe_id, variables, types)?;
+        self.next_recipe_id = self.next_recipe_id.wrapping_add(1).max(1);
+        Some(recipe)
+    }
+
     fn handle(&mut self, p: ClientPacket) -> std::io::Result<()> {
         if !self.protocol_ok && !matches!(p, ClientPacket::RequestProtocolVersion(_)) {
             return self.text(MessageLevel::Error, "negotiate the protocol version first".into());
+        }
+        if !matches!(p, ClientPacket::Data { .. }) {
+            std::thread::sleep(self.shared.reply_delay);
         }
         match p {
             ClientPacket::RequestProtocolVersion(v) => {
@@ -164,18 +180,16 @@ impl Connection {
                         .collect();
                     (types, 1.0 / s.servo_period_secs())
                 };
-                let recipe = accepted_recipe(OUTPUT_RECIPE, &variables, &types);
+                let recipe = self.grant(&variables, &types);
                 let recipe_id = recipe.as_ref().map_or(0, Recipe::id);
                 if recipe.is_some() {
                     self.outputs = recipe;
-                    if (frequency_hz - rate_hz).abs() > 1e-6 {
-                        self.text(
-                            MessageLevel::Warning,
-                            format!(
-                                "the twin sends data at its servo rate, {rate_hz} Hz, not {frequency_hz} Hz"
-                            ),
-                        )?;
-                    }
+                    // At the asked frequency, in whole servo ticks (at most the servo rate).
+                    self.output_every_ticks = if frequency_hz > 0.0 && frequency_hz.is_finite() {
+                        (rate_hz / frequency_hz).round().max(1.0) as u64
+                    } else {
+                        1
+                    };
                 }
                 self.send(&ServerPacket::SetupOutputs { recipe_id, types })
             }
@@ -196,10 +210,10 @@ impl Connection {
                     }
                     types
                 };
-                let recipe = accepted_recipe(INPUT_RECIPE, &variables, &types);
+                let recipe = self.grant(&variables, &types);
                 let recipe_id = recipe.as_ref().map_or(0, Recipe::id);
-                if recipe.is_some() {
-                    self.inputs = recipe;
+                if let Some(r) = recipe {
+                    self.inputs.push(r);
                 }
                 self.send(&ServerPacket::SetupInputs { recipe_id, types })
             }
@@ -217,7 +231,7 @@ impl Connection {
                 self.send(&ServerPacket::PauseAccepted(true))
             }
             ClientPacket::Data { recipe_id, payload } => {
-                let Some(recipe) = self.inputs.clone().filter(|r| r.id() == recipe_id) else {
+                let Some(recipe) = self.inputs.iter().find(|r| r.id() == recipe_id).cloned() else {
                     return self.text(MessageLevel::Error, format!("no input recipe {recipe_id}"));
                 };
                 match recipe.decode_values(&payload) {

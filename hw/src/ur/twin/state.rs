@@ -50,11 +50,34 @@ pub struct TwinState {
     pub output_int: [i32; REGISTERS],
     /// Output double registers.
     pub output_double: [f64; REGISTERS],
+    /// The last value of each of the controller's other inputs a client wrote (digital and
+    /// analog outputs with their masks, the speed slider), by name.
+    pub io_inputs: std::collections::BTreeMap<String, Value>,
     /// The RTDE connection that owns the input registers.
     pub input_owner: Option<u64>,
     /// Events for the log (program started, watchdog, stops).
     pub events: Vec<String>,
 }
+
+/// The controller's input variables besides the registers (RTDE guide, inputs), with their
+/// types: what IO clients such as ur_rtde's IO interface set up.
+const IO_INPUTS: [(&str, VarType); 15] = [
+    ("speed_slider_mask", VarType::Uint32),
+    ("speed_slider_fraction", VarType::Double),
+    ("standard_digital_output_mask", VarType::Uint8),
+    ("standard_digital_output", VarType::Uint8),
+    ("configurable_digital_output_mask", VarType::Uint8),
+    ("configurable_digital_output", VarType::Uint8),
+    ("tool_digital_output_mask", VarType::Uint8),
+    ("tool_digital_output", VarType::Uint8),
+    ("standard_analog_output_mask", VarType::Uint8),
+    ("standard_analog_output_type", VarType::Uint8),
+    ("standard_analog_output_0", VarType::Double),
+    ("standard_analog_output_1", VarType::Double),
+    ("input_bit_registers0_to_31", VarType::Uint32),
+    ("input_bit_registers32_to_63", VarType::Uint32),
+    ("external_force_torque", VarType::Vector6d),
+];
 
 fn register(name: &str, prefix: &str) -> Option<usize> {
     let n: usize = name.strip_prefix(prefix)?.parse().ok()?;
@@ -83,6 +106,7 @@ impl TwinState {
             input_double: [0.0; REGISTERS],
             output_int: [0; REGISTERS],
             output_double: [0.0; REGISTERS],
+            io_inputs: std::collections::BTreeMap::new(),
             input_owner: None,
             events: Vec::new(),
         })
@@ -239,7 +263,7 @@ impl TwinState {
         } else if register(name, "input_double_register_").is_some() {
             Some(VarType::Double)
         } else {
-            None
+            IO_INPUTS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
         }
     }
 
@@ -253,6 +277,11 @@ impl TwinState {
             && let Value::Double(x) = value
         {
             self.input_double[n] = x;
+        } else if IO_INPUTS
+            .iter()
+            .any(|(n, t)| *n == name && value.var_type() == *t)
+        {
+            self.io_inputs.insert(name.to_owned(), value);
         }
     }
 }

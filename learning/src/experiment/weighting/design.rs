@@ -15,9 +15,9 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::error::{LearningError, LearningResult};
-use crate::policy::{PAPER_POLICY_HIDDEN, PolicySettings};
+use crate::policy::PolicySettings;
 use crate::resampling::BootstrapSettings;
-use crate::train::{Checkpoint, LrSchedule, TrainSettings};
+use crate::train::Checkpoint;
 
 /// The design file's name inside an experiment folder.
 pub const DESIGN_FILE: &str = "design.toml";
@@ -242,94 +242,82 @@ pub fn default_factors() -> Vec<Factor> {
 }
 
 impl WeightingDesign {
-    /// A named design on `participants`:
-    /// - `default`: every habit in the approach, doses 0 / 25 / 50 %, 10 seeds, 25
-    ///   demonstrations per participant, 150 policy epochs, 10 trials, the `quick` IDM/FDM
-    ///   (110 cells of about 65 s each on 2 CPU cores: about two hours, plus the IDM/FDM once);
-    /// - `full`: every habit in every phase, doses 0 / 10 / 25 / 50 %, 10 seeds (a cluster);
-    /// - `smoke`: two factors, doses 0 / 50 %, 2 seeds, tiny models (seconds, for tests).
+    /// The `default` design on `participants`: every habit in the approach, doses 0 / 25 /
+    /// 50 %, 10 seeds, 25 demonstrations per participant, 150 policy epochs, 10 trials, the
+    /// `quick` IDM/FDM (110 cells; see the README for its time on 2 CPU cores).
+    pub fn default_design(participants: &[ParticipantConfig], bench_sha256: &str) -> Self {
+        Self {
+            format: DESIGN_FORMAT,
+            preset: "default".into(),
+            dynamics_preset: "quick".into(),
+            dynamics_seed: 0,
+            sigma_w: crate::feasibility::FeasibilitySettings::default().sigma_w,
+            bench_sha256: bench_sha256.to_owned(),
+            doses: vec![0.0, 0.25, 0.5],
+            seeds: (0..10).collect(),
+            demonstrations_per_participant: 25,
+            trials: 10,
+            arms: Arm::ALL.to_vec(),
+            checkpoint: Checkpoint::LastEpoch,
+            factors: default_factors(),
+            sizes: HabitSizes::default(),
+            policy: PolicySettings::default().with_epochs(150),
+            bootstrap: BootstrapSettings::default(),
+            rule: ReadingRule::default(),
+            participants: participants.to_vec(),
+        }
+    }
+
+    /// The `full` factorial (a cluster): every habit in every phase, doses 0 / 10 / 25 / 50 %,
+    /// 10 seeds, 12 demonstrations per participant, 300 policy epochs, 30 trials.
+    pub fn full(participants: &[ParticipantConfig], bench_sha256: &str) -> Self {
+        Self {
+            preset: "full".into(),
+            factors: HabitKind::ALL
+                .into_iter()
+                .flat_map(|kind| InjectionPhase::ALL.map(|phase| Factor { kind, phase }))
+                .collect(),
+            doses: vec![0.0, 0.1, 0.25, 0.5],
+            demonstrations_per_participant: 12,
+            trials: 30,
+            policy: PolicySettings::default().with_epochs(300),
+            ..Self::default_design(participants, bench_sha256)
+        }
+    }
+
+    /// The `smoke` design (seconds, for tests): jump and pause in the approach, doses 0 / 50 %,
+    /// 2 seeds, 2 demonstrations per participant, tiny models, 3 trials.
+    pub fn smoke(participants: &[ParticipantConfig], bench_sha256: &str) -> Self {
+        let approach = |kind| Factor {
+            kind,
+            phase: InjectionPhase::Approach,
+        };
+        Self {
+            preset: "smoke".into(),
+            dynamics_preset: "smoke".into(),
+            factors: vec![approach(HabitKind::Jump), approach(HabitKind::Pause)],
+            doses: vec![0.0, 0.5],
+            seeds: vec![0, 1],
+            demonstrations_per_participant: 2,
+            trials: 3,
+            policy: PolicySettings {
+                hidden: vec![32, 32],
+                ..PolicySettings::default().with_epochs(3)
+            },
+            ..Self::default_design(participants, bench_sha256)
+        }
+    }
+
+    /// The design named `name` (one of [`DESIGN_PRESETS`]) on `participants`, validated.
     pub fn preset(
         name: &str,
         participants: &[ParticipantConfig],
         bench_sha256: &str,
     ) -> LearningResult<Self> {
-        let policy = |hidden: Vec<usize>, epochs: usize| PolicySettings {
-            hidden,
-            train: TrainSettings {
-                epochs,
-                batch_size: 256,
-                learning_rate: 1e-3,
-                seed: 7,
-                lr_schedule: LrSchedule::Constant,
-            },
-            validation_fraction: 0.2,
-        };
-        let base =
-            |preset: &str, dynamics: &str, factors, doses: Vec<f64>, seeds: u64, demos, trials, policy| {
-                Self {
-                    format: DESIGN_FORMAT,
-                    preset: preset.into(),
-                    dynamics_preset: dynamics.into(),
-                    dynamics_seed: 0,
-                    sigma_w: crate::feasibility::FeasibilitySettings::default().sigma_w,
-                    bench_sha256: bench_sha256.to_owned(),
-                    doses,
-                    seeds: (0..seeds).collect(),
-                    demonstrations_per_participant: demos,
-                    trials,
-                    arms: Arm::ALL.to_vec(),
-                    checkpoint: Checkpoint::LastEpoch,
-                    factors,
-                    sizes: HabitSizes::default(),
-                    policy,
-                    bootstrap: BootstrapSettings::default(),
-                    rule: ReadingRule::default(),
-                    participants: participants.to_vec(),
-                }
-            };
         let design = match name {
-            "default" => base(
-                name,
-                "quick",
-                default_factors(),
-                vec![0.0, 0.25, 0.5],
-                10,
-                25,
-                10,
-                policy(PAPER_POLICY_HIDDEN.to_vec(), 150),
-            ),
-            "full" => base(
-                name,
-                "quick",
-                HabitKind::ALL
-                    .into_iter()
-                    .flat_map(|kind| InjectionPhase::ALL.map(|phase| Factor { kind, phase }))
-                    .collect(),
-                vec![0.0, 0.1, 0.25, 0.5],
-                10,
-                12,
-                30,
-                policy(PAPER_POLICY_HIDDEN.to_vec(), 300),
-            ),
-            "smoke" => base(
-                name,
-                "smoke",
-                vec![
-                    Factor {
-                        kind: HabitKind::Jump,
-                        phase: InjectionPhase::Approach,
-                    },
-                    Factor {
-                        kind: HabitKind::Pause,
-                        phase: InjectionPhase::Approach,
-                    },
-                ],
-                vec![0.0, 0.5],
-                2,
-                2,
-                3,
-                policy(vec![32, 32], 3),
-            ),
+            "default" => Self::default_design(participants, bench_sha256),
+            "full" => Self::full(participants, bench_sha256),
+            "smoke" => Self::smoke(participants, bench_sha256),
             other => {
                 return Err(invalid(
                     "preset",

@@ -101,6 +101,9 @@ pub struct WeightingRun<'a> {
     pub only: Option<usize>,
     /// What the dynamics folder records as having made it (the command line).
     pub made_by: &'a str,
+    /// Cells run at once, each on its own thread (a policy trains on one thread, so two
+    /// cells use two cores). A cell's result does not depend on it.
+    pub jobs: usize,
 }
 
 /// Run the cells `run.only` selects of the design into `run.out`, reusing finished ones; when
@@ -118,6 +121,7 @@ pub fn run_weighting(
         out,
         only,
         made_by,
+        jobs,
     } = *run;
     design.validate()?;
     if design.bench_sha256 != bench_digest(bench) {
@@ -171,24 +175,18 @@ pub fn run_weighting(
             design,
             backend,
         };
-        for (i, c) in pending.iter().enumerate() {
-            if progress.cancelled() {
-                return Err(LearningError::Cancelled {
-                    after_epoch: i,
-                    epochs: pending.len(),
-                });
-            }
-            let start = std::time::Instant::now();
-            let r = run_cell(&ctx, c)?;
+        let mut on_result = |c: &Cell, r: CellResult, secs: f64, finished: usize| -> LearningResult<()> {
             save_cell(out, &r)?;
             on_cell(CellDone {
                 cell: c,
                 result: &r,
-                secs: start.elapsed().as_secs_f64(),
-                left: pending.len() - i - 1,
+                secs,
+                left: pending.len() - finished,
             });
             done.push(r);
-        }
+            Ok(())
+        };
+        run_pending(&ctx, &pending, jobs, progress, &mut on_result)?;
     }
     // A run of every cell holds the whole design in memory; `--cell` reads the others back.
     let results = if only.is_none() {
@@ -198,6 +196,66 @@ pub fn run_weighting(
         finished_cells(out, design)
     };
     finish(out, design, &results, pending.len(), reused)
+}
+
+/// Run `pending` on `jobs` threads, handing each finished cell (with its seconds and the count
+/// finished so far) to `on_result` on this thread, in the order they finish. The first error,
+/// or a cancel, stops the handing out of cells; cells already running finish and are kept.
+fn run_pending(
+    ctx: &cell::CellContext<'_>,
+    pending: &[Cell],
+    jobs: usize,
+    progress: &mut dyn PipelineProgress,
+    on_result: &mut dyn FnMut(&Cell, CellResult, f64, usize) -> LearningResult<()>,
+) -> LearningResult<()> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    if progress.cancelled() {
+        return Err(LearningError::Cancelled {
+            after_epoch: 0,
+            epochs: pending.len(),
+        });
+    }
+    let jobs = jobs.clamp(1, pending.len().max(1));
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let mut first_error = None;
+    let mut finished = 0;
+    std::thread::scope(|scope| {
+        let (tx, rx) = std::sync::mpsc::channel();
+        for _ in 0..jobs {
+            let tx = tx.clone();
+            let (next, stop) = (&next, &stop);
+            scope.spawn(move || {
+                while !stop.load(Ordering::SeqCst) {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(c) = pending.get(i) else { break };
+                    let start = std::time::Instant::now();
+                    let r = run_cell(ctx, c);
+                    if tx.send((i, r, start.elapsed().as_secs_f64())).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        for (i, r, secs) in rx {
+            let handled = r.and_then(|r| {
+                finished += 1;
+                on_result(&pending[i], r, secs, finished)
+            });
+            if let Err(e) = handled {
+                stop.store(true, Ordering::SeqCst);
+                first_error.get_or_insert(e);
+            } else if progress.cancelled() {
+                stop.store(true, Ordering::SeqCst);
+                first_error.get_or_insert(LearningError::Cancelled {
+                    after_epoch: finished,
+                    epochs: pending.len(),
+                });
+            }
+        }
+    });
+    first_error.map_or(Ok(()), Err)
 }
 
 /// Every finished cell of `design` in `out`, in order (missing ones left out).

@@ -39,7 +39,7 @@ pub fn dynamics_models(
     let (set, _reused) = cached_dynamics_set(
         bench,
         &p.dynamics,
-        cfg.seed,
+        cfg.dynamics_seed.unwrap_or(cfg.seed),
         backend,
         &mut StudyProgress(on_event),
         cache.as_ref(),
