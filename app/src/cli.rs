@@ -345,6 +345,11 @@ pub struct AppArgs {
     /// MSAA samples of the 3-D view.
     #[arg(long, default_value_t = 4)]
     pub msaa: u32,
+    /// Draw the 3-D view at full quality even on a software renderer (lavapipe, llvmpipe,
+    /// WARP), where it otherwise draws at half resolution without MSAA and redraws the
+    /// rotation at 20 Hz.
+    #[arg(long)]
+    pub full_quality: bool,
 }
 
 impl AppArgs {

@@ -132,6 +132,7 @@ fn an_app_killed_mid_training_leaves_no_model_and_its_job_is_marked_interrupted(
         msaa: 1,
         script: None,
         frame_stats: false,
+        full_quality: false,
     })
     .expect("the app starts again");
     let row = state.store.training_job(1).expect("row");

@@ -515,17 +515,17 @@ fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
     h.run_steps(2);
     h.get_by_label("Check connection").click();
     // The check runs on a worker: the window draws on while it waits for the controller.
-    let asked = std::time::Instant::now();
+    let asked = Instant::now();
     while h
         .query_by_label_contains("connected: controller 5.15.0, robot mode RUNNING, safety mode NORMAL")
         .is_none()
     {
         assert!(
-            asked.elapsed() < std::time::Duration::from_secs(30),
+            asked.elapsed() < Duration::from_secs(30),
             "the check reports the twin's controller"
         );
         h.run_steps(1);
-        std::thread::sleep(std::time::Duration::from_millis(10));
+        std::thread::sleep(Duration::from_millis(10));
     }
 
     h.state_mut().show_screen(ScreenId::EVALUATE);

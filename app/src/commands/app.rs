@@ -43,5 +43,6 @@ pub fn run(bench: BenchConfig, a: &AppArgs, backend: BackendChoice, store: &Path
         msaa: a.msaa,
         script,
         frame_stats: a.frame_stats,
+        full_quality: a.full_quality,
     })
 }

@@ -15,6 +15,7 @@ pub mod screens;
 pub mod script;
 pub mod state;
 pub mod teleop_keys;
+pub mod view_quality;
 
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};

@@ -6,11 +6,17 @@
 //!
 //! Mouse: drag to orbit, right- or middle-drag to pan, scroll to zoom; any of them pauses the
 //! auto-rotation, a double-click resumes it.
+//!
+//! The 3-D pass runs only when something it shows changed (the scene, the size, the camera, the
+//! rotation); on a software adapter at a lower resolution and a capped rotation rate
+//! ([`ViewQuality`]).
 
 use eframe::egui_wgpu;
 use egui::{Pos2, Rect, Sense, Vec2};
 use fabco_render::{FrameData, OffscreenTarget, OrbitCamera, Renderer, Scene, offscreen};
 use glam::Vec3;
+
+use super::view_quality::ViewQuality;
 
 /// What the view reports back each frame.
 #[derive(Debug)]
@@ -29,6 +35,8 @@ pub struct SceneView {
     spin_clock_secs: f32,
     auto_rotate: bool,
     msaa: u32,
+    /// Full quality on any adapter (`--full-quality`, the checkbox under the view).
+    force_full: bool,
     last_rect: Rect,
     reframe: bool,
     /// What the scene shows (set by the screen that put it there).
@@ -42,6 +50,12 @@ struct Gpu {
     frame: FrameData,
     target: Option<OffscreenTarget>,
     texture: Option<egui::TextureId>,
+    /// How this adapter draws (made with the renderer; a change of quality makes both again).
+    quality: ViewQuality,
+    /// What the target shows: camera, rotation time and size of the last 3-D pass.
+    drawn: Option<(OrbitCamera, f32, (u32, u32))>,
+    /// Frame time (egui's clock) of the last 3-D pass, seconds.
+    drawn_at_secs: f64,
 }
 
 impl std::fmt::Debug for SceneView {
@@ -70,6 +84,7 @@ impl SceneView {
             spin_clock_secs: 0.0,
             auto_rotate: false,
             msaa,
+            force_full: false,
             last_rect: Rect::NOTHING,
             reframe: true,
             content: "",
@@ -137,6 +152,16 @@ impl SceneView {
         ))
     }
 
+    /// Force full quality on any adapter (or not: the adapter decides).
+    pub fn set_force_full_quality(&mut self, on: bool) {
+        self.force_full = on;
+    }
+
+    /// The quality the view draws with (`None` before its first frame).
+    pub fn quality(&self) -> Option<ViewQuality> {
+        self.gpu.as_ref().map(|g| g.quality)
+    }
+
     /// Draw the view into the space available in `ui` (at least `min_size`).
     pub fn ui(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame, min_size: Vec2) -> SceneResponse {
         let size = ui.available_size().max(min_size);
@@ -145,7 +170,14 @@ impl SceneView {
         let dt = ui.input(|i| i.stable_dt).min(0.1);
         if self.auto_rotate {
             self.spin_clock_secs += dt;
-            ui.ctx().request_repaint();
+            // On a software adapter the rotation is redrawn at a capped rate: ask for the next
+            // frame then, not at once.
+            match self.quality().and_then(|q| q.max_redraw_hz) {
+                Some(hz) => ui
+                    .ctx()
+                    .request_repaint_after(std::time::Duration::from_secs_f32(1.0 / hz)),
+                None => ui.ctx().request_repaint(),
+            }
         }
         self.last_rect = rect;
         let Some(render_state) = frame.wgpu_render_state() else {
@@ -155,7 +187,8 @@ impl SceneView {
         let ppp = ui.ctx().pixels_per_point();
         let w = ((rect.width() * ppp).round() as u32).max(1);
         let h = ((rect.height() * ppp).round() as u32).max(1);
-        match self.draw(render_state, w, h, rect.width() / rect.height()) {
+        let now_secs = ui.input(|i| i.time);
+        match self.draw(render_state, w, h, rect.width() / rect.height(), now_secs) {
             Ok(texture) => {
                 ui.painter().image(
                     texture,
@@ -197,28 +230,47 @@ impl SceneView {
         }
     }
 
+    /// Draw into the target when what it shows changed, and return its texture; a view of `w`
+    /// × `h` pixels (drawn at the quality's internal size) at egui time `now_secs`.
     fn draw(
         &mut self,
         rs: &egui_wgpu::RenderState,
         w: u32,
         h: u32,
         aspect: f32,
+        now_secs: f64,
     ) -> Result<egui::TextureId, fabco_render::RenderError> {
         let (device, queue) = (&rs.device, &rs.queue);
-        let msaa = self.msaa;
+        let quality = ViewQuality::for_adapter(rs.adapter.get_info().device_type, self.msaa, self.force_full);
+        if self.gpu.as_ref().is_some_and(|g| g.quality != quality) {
+            // Another quality (the checkbox): new pipelines and target, the same texture id.
+            if let Some(g) = self.gpu.as_mut() {
+                g.renderer = Renderer::new(device, offscreen::OFFSCREEN_FORMAT, quality.msaa);
+                g.frame = g.renderer.create_frame_data(device);
+                g.target = None;
+                g.quality = quality;
+                g.drawn = None;
+            }
+            self.scene_dirty = true;
+        }
         let gpu = self.gpu.get_or_insert_with(|| {
-            let renderer = Renderer::new(device, offscreen::OFFSCREEN_FORMAT, msaa);
+            log::info!("3-D view: {}", quality.describe());
+            let renderer = Renderer::new(device, offscreen::OFFSCREEN_FORMAT, quality.msaa);
             let frame = renderer.create_frame_data(device);
             Gpu {
                 renderer,
                 frame,
                 target: None,
                 texture: None,
+                quality,
+                drawn: None,
+                drawn_at_secs: f64::NEG_INFINITY,
             }
         });
+        let (w, h) = quality.internal_size(w, h);
         let resized = gpu.target.as_ref().is_none_or(|t| t.size_px() != (w, h));
         if resized {
-            let target = OffscreenTarget::new(device, w, h, msaa)?;
+            let target = OffscreenTarget::new(device, w, h, quality.msaa)?;
             let view = target.display_view();
             let mut egui_renderer = rs.renderer.write();
             match gpu.texture {
@@ -243,17 +295,32 @@ impl SceneView {
             self.camera.spin_radps = keep_spin;
             self.reframe = false;
         }
-        if self.scene_dirty || resized {
+        let scene_changed = self.scene_dirty || resized;
+        if scene_changed {
             gpu.renderer
                 .upload_scene(device, queue, &mut gpu.frame, &self.scene, w, h);
             self.scene_dirty = false;
         }
-        gpu.renderer
-            .upload_camera(queue, &gpu.frame, &self.camera, self.spin_clock_secs, w, h);
         let (Some(target), Some(texture)) = (&gpu.target, gpu.texture) else {
             return Err(fabco_render::RenderError::Readback("no target".into()));
         };
-        target.draw(device, queue, &gpu.renderer, &gpu.frame);
+        // The 3-D pass only when what it shows changed; an auto-rotation alone at most at the
+        // quality's rate (a camera the mouse moved is drawn at once).
+        let camera_moved = gpu.drawn.is_none_or(|(c, _, _)| c != self.camera);
+        let spun = gpu
+            .drawn
+            .is_none_or(|(_, t, _)| t.to_bits() != self.spin_clock_secs.to_bits());
+        let spin_due = gpu
+            .quality
+            .max_redraw_hz
+            .is_none_or(|hz| now_secs - gpu.drawn_at_secs >= 1.0 / f64::from(hz) - 1e-3);
+        if scene_changed || camera_moved || (spun && spin_due) {
+            gpu.renderer
+                .upload_camera(queue, &gpu.frame, &self.camera, self.spin_clock_secs, w, h);
+            target.draw(device, queue, &gpu.renderer, &gpu.frame);
+            gpu.drawn = Some((self.camera, self.spin_clock_secs, (w, h)));
+            gpu.drawn_at_secs = now_secs;
+        }
         Ok(texture)
     }
 

@@ -41,6 +41,8 @@ pub struct AppOptions {
     pub script: Option<super::script::Script>,
     /// Print frame-time statistics.
     pub frame_stats: bool,
+    /// The 3-D view at full quality on any adapter (`--full-quality`).
+    pub full_quality: bool,
 }
 
 /// Which demonstration source a session uses.
@@ -97,6 +99,9 @@ pub struct AppState {
     pub script: Option<super::script::Script>,
     /// Print frame-time statistics.
     pub frame_stats: bool,
+    /// Full quality of the 3-D view was asked for on the command line (the view's checkbox is
+    /// then not offered).
+    pub full_quality_forced: bool,
     /// The window clears its background to the panel colour (the real window; see
     /// `FabcoApp::clear_color`), so full-screen panels need not paint it again. Off in tests,
     /// whose renderer clears to transparent.
@@ -141,12 +146,17 @@ impl AppState {
             selected_model: None,
             training: None,
             session: None,
-            scene_view: SceneView::new(o.msaa),
+            scene_view: {
+                let mut v = SceneView::new(o.msaa);
+                v.set_force_full_quality(o.full_quality);
+                v
+            },
             notice: None,
             teleop: TeleopInput::default(),
             feasibility: FeasibilitySettings::default(),
             script: o.script,
             frame_stats: o.frame_stats,
+            full_quality_forced: o.full_quality,
             window_clears_background: false,
             tlx_request: None,
             operator: std::sync::Arc::default(),

@@ -47,6 +47,8 @@ pub fn options(dir: &Path, bench: BenchConfig, model_roots: Vec<PathBuf>) -> App
         msaa: 1,
         script: None,
         frame_stats: false,
+        // The goldens are drawn at full quality (lavapipe is a software adapter).
+        full_quality: true,
     }
 }
 

@@ -14,6 +14,7 @@ use crate::demonstrate::{StepDiagnosis, diagnose_step};
 use crate::feedback_scene::{demonstration_scene, interface_points};
 use crate::gui::colour_bar::colour_bar_ui;
 use crate::gui::state::AppState;
+use crate::gui::view_quality::ViewQuality;
 
 /// What the 3-D view shows on this screen.
 const REVIEW: &str = "review";
@@ -157,6 +158,7 @@ impl Screen for FeedbackScreen {
             (Some(d), Some(r), Some(k)) if show => diagnose_step(&state.bench, d, r, k),
             _ => None,
         };
+        let mut quality_choice = None;
         egui::Panel::right("feedback decision")
             .default_size(300.0)
             .show(ui, |ui| {
@@ -185,7 +187,11 @@ impl Screen for FeedbackScreen {
                     ui.separator();
                     ui.label("Hover or click the path for the feasibility of a step. Drag to turn, scroll to zoom, right-drag to pan; double-click resumes the rotation.");
                 }
+                quality_choice = quality_ui(ui, state.scene_view.quality(), state.full_quality_forced);
             });
+        if let Some(full) = quality_choice {
+            state.scene_view.set_force_full_quality(full);
+        }
         let mut hovered_step = None;
         let mut clicked_step = None;
         egui::CentralPanel::default().show(ui, |ui| {
@@ -263,4 +269,19 @@ fn nearest_step(view: &crate::gui::scene_view::SceneView, pts: &[Vec3], pos: egu
         .filter(|(_, d)| *d <= PICK_RADIUS)
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(k, _)| k)
+}
+
+/// On a software renderer (and unless `--full-quality` was given), the choice of full quality
+/// for the 3-D view drawing with `quality`; the new choice when it was changed.
+fn quality_ui(ui: &mut egui::Ui, quality: Option<ViewQuality>, forced: bool) -> Option<bool> {
+    let q = quality.filter(|q| q.software && !forced)?;
+    ui.separator();
+    let mut full = q.resolution_scale >= 1.0;
+    ui.checkbox(&mut full, "Full-quality 3-D view")
+        .on_hover_text(format!(
+            "No GPU found: the view draws on the CPU ({}). Full quality is sharper and slower.",
+            q.describe()
+        ))
+        .changed()
+        .then_some(full)
 }
