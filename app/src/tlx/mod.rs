@@ -82,37 +82,39 @@ impl Subscale {
         }
     }
 
-    /// The question put to the demonstrator: the rating-scale definition of NASA-TLX as
-    /// published (Hart & Staveland 1988; NASA Ames, "NASA Task Load Index (TLX) v1.0"), word for
-    /// word, so that answers compare with other studies.
+    /// The question put to the demonstrator, in the project's own words, covering every element
+    /// of the subscale's rating-scale definition in NASA-TLX (Hart & Staveland 1988; NASA Ames,
+    /// "NASA Task Load Index (TLX) v1.0"): mental and perceptual activity; physical activity;
+    /// time pressure from the pace; success and satisfaction; working mentally and physically
+    /// for one's level of performance; both poles of frustration.
     pub fn question(self) -> &'static str {
         match self {
             Self::MentalDemand => {
-                "How much mental and perceptual activity was required (e.g., thinking, deciding, \
-                 calculating, remembering, looking, searching, etc.)? Was the task easy or \
-                 demanding, simple or complex, exacting or forgiving?"
+                "How much mental and perceptual work did the task take: thinking, deciding, \
+                 calculating, remembering, looking, searching? Did it feel easy or demanding, \
+                 simple or complex, exacting or forgiving?"
             }
             Self::PhysicalDemand => {
-                "How much physical activity was required (e.g., pushing, pulling, turning, \
-                 controlling, activating, etc.)? Was the task easy or demanding, slow or brisk, \
-                 slack or strenuous, restful or laborious?"
+                "How much physical work did the task take: pushing, pulling, turning, \
+                 controlling, activating? Did it feel easy or demanding, slow or brisk, slack or \
+                 strenuous, restful or laborious?"
             }
             Self::TemporalDemand => {
-                "How much time pressure did you feel due to the rate or pace at which the tasks or \
-                 task elements occurred? Was the pace slow and leisurely or rapid and frantic?"
+                "How much time pressure did the pace of the task and its steps put on you? Did \
+                 that pace feel slow and leisurely, or rapid and frantic?"
             }
             Self::Performance => {
-                "How successful do you think you were in accomplishing the goals of the task set by \
-                 the experimenter (or yourself)? How satisfied were you with your performance in \
-                 accomplishing these goals?"
+                "How successful were you, as you see it, at reaching the goals of the task that \
+                 the experimenter (or you yourself) set? And how satisfied were you with how you \
+                 did?"
             }
             Self::Effort => {
-                "How hard did you have to work (mentally and physically) to accomplish your level \
-                 of performance?"
+                "How hard did you have to work, mentally and physically, to reach the level of \
+                 performance you reached?"
             }
             Self::Frustration => {
-                "How insecure, discouraged, irritated, stressed and annoyed versus secure, \
-                 gratified, content, relaxed and complacent did you feel during the task?"
+                "During the task, how insecure, discouraged, irritated, stressed and annoyed did \
+                 you feel, as against secure, gratified, content, relaxed and complacent?"
             }
         }
     }
@@ -312,12 +314,54 @@ mod tests {
         assert!(r.complete().is_ok());
         assert_eq!(Subscale::Performance.anchors(), ("Perfect", "Failure"));
         assert_eq!(Subscale::Effort.anchors(), ("Very low", "Very high"));
-        assert!(Subscale::Effort.question().contains("(mentally and physically)"));
-        assert!(Subscale::Frustration.question().contains("versus secure"));
-        assert!(
-            Subscale::Performance
-                .question()
-                .contains("How satisfied were you")
-        );
+        // Every element of Hart & Staveland's definitions is asked about.
+        let elements: [(Subscale, &[&str]); 6] = [
+            (
+                Subscale::MentalDemand,
+                &[
+                    "mental and perceptual",
+                    "thinking",
+                    "searching",
+                    "exacting or forgiving",
+                ],
+            ),
+            (
+                Subscale::PhysicalDemand,
+                &["physical", "pushing", "activating", "restful or laborious"],
+            ),
+            (
+                Subscale::TemporalDemand,
+                &["time pressure", "pace", "slow and leisurely", "rapid and frantic"],
+            ),
+            (
+                Subscale::Performance,
+                &["successful", "goals", "experimenter", "satisfied"],
+            ),
+            (
+                Subscale::Effort,
+                &["how hard", "mentally and physically", "level of performance"],
+            ),
+            (
+                Subscale::Frustration,
+                &[
+                    "insecure",
+                    "discouraged",
+                    "irritated",
+                    "stressed",
+                    "annoyed",
+                    "secure",
+                    "gratified",
+                    "content",
+                    "relaxed",
+                    "complacent",
+                ],
+            ),
+        ];
+        for (s, words) in elements {
+            let q = s.question().to_lowercase();
+            for w in words {
+                assert!(q.contains(w), "{s:?} does not ask about `{w}`: {q}");
+            }
+        }
     }
 }
