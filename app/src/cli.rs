@@ -503,9 +503,9 @@ pub enum ExperimentWhat {
 /// `fabco experiment weighting`.
 #[derive(Args, Debug)]
 pub struct WeightingArgs {
-    /// The design: default (every habit in the approach, doses 0/25/50 %, 10 seeds; about two
-    /// hours on 2 CPU cores, or spread with --cell), full (every habit in every phase, doses
-    /// 0/10/25/50 %; a cluster), smoke (seconds, for tests).
+    /// The design: default (every habit in the approach, doses 0/25/50 %, 10 seeds; about half
+    /// an hour on 2 CPU cores with two cells at once, or spread with --cell), full (every habit
+    /// in every phase, doses 0/10/25/50 %; a cluster), smoke (seconds, for tests).
     #[arg(long, default_value = "default")]
     pub preset: String,
     /// The experiment folder: design.toml, cells/, dynamics/, report.md, the figure, CSVs. A
