@@ -499,7 +499,7 @@ fn damage(out: &Path, what: &str) {
             std::fs::write(&p, serde_json::to_string(&info).expect("json")).expect("write");
         }
         "no-episodes" => std::fs::remove_file(out.join(EPISODES_FILE)).expect("rm"),
-        "nan-state" | "short-episode" | "bool-w" => {
+        "nan-state" | "short-episode" | "bool-w" | "former-names" => {
             let t = Table::read(&path).expect("data");
             let mut c = fabco::lerobot::columns::Columns::default();
             let keep = if what == "short-episode" {
@@ -508,10 +508,15 @@ fn damage(out: &Path, what: &str) {
                 t.rows()
             };
             for spec in FEATURES {
+                // An export from before the annotations left `observation.` / `action.`.
+                let key = match f::FORMER_NAMES.iter().find(|(new, _)| *new == spec.key) {
+                    Some((_, old)) if what == "former-names" => *old,
+                    _ => spec.key,
+                };
                 match (spec.dtype, spec.width) {
-                    (f::Dtype::Bool, _) => c.bool(spec.key, t.bool(spec.key).expect("b")[..keep].to_vec()),
+                    (f::Dtype::Bool, _) => c.bool(key, t.bool(spec.key).expect("b")[..keep].to_vec()),
                     (f::Dtype::Int64, _) => c.i64(
-                        spec.key,
+                        key,
                         t.i64(spec.key).expect("i")[..keep]
                             .iter()
                             .map(|v| Some(*v))
@@ -521,7 +526,7 @@ fn damage(out: &Path, what: &str) {
                         c.bool(spec.key, vec![true; keep]);
                     }
                     (f::Dtype::Float32, 1) => c.f32(
-                        spec.key,
+                        key,
                         t.f64(spec.key).expect("f")[..keep]
                             .iter()
                             .map(|v| *v as f32)
@@ -535,7 +540,7 @@ fn damage(out: &Path, what: &str) {
                         if what == "nan-state" && spec.key == f::STATE {
                             v[40 * 12 + 1] = f32::NAN;
                         }
-                        c.f32_vectors(spec.key, w, v);
+                        c.f32_vectors(key, w, v);
                     }
                 }
             }
@@ -575,6 +580,25 @@ fn damaged_datasets_are_refused_with_a_reason_and_the_store_keeps_its_data() {
         damage(&out, what);
         let err = read_dataset(&out).expect_err(what);
         assert!(err.to_string().contains(says), "{what}: {err}");
+    }
+    // A dataset exported before the annotations were renamed reads with its w and flags.
+    let (now, before) = (dir.path().join("now"), dir.path().join("before"));
+    export_dataset(&store, &ExportFilter::default(), &env(), &now).expect("export");
+    export_dataset(&store, &ExportFilter::default(), &env(), &before).expect("export");
+    damage(&before, "former-names");
+    let old = Table::read(&before.join("data/chunk-000/file-000.parquet")).expect("data");
+    assert!(old.has("observation.feasibility") && !old.has(f::FEASIBILITY));
+    let (now, before) = (
+        read_dataset(&now).expect("now"),
+        read_dataset(&before).expect("before"),
+    );
+    assert_eq!(now.episodes.len(), before.episodes.len());
+    for (a, b) in now.episodes.iter().zip(&before.episodes) {
+        let (wa, wb) = (
+            a.feasibility.as_ref().expect("w"),
+            b.feasibility.as_ref().expect("w"),
+        );
+        assert_eq!(wa.pose_w, wb.pose_w, "w read under its former name");
     }
     // A dataset from elsewhere without w needs models to score it; nothing is written.
     let out = dir.path().join("foreign");
