@@ -159,7 +159,18 @@ impl Screen for FeedbackScreen {
             _ => None,
         };
         let mut quality_choice = None;
+        // Where the window already cleared to the panel colour, the panels paint no fill of
+        // their own: on a software rasteriser every filled pixel costs (see `gui/app.rs`).
+        let clears = state.window_clears_background;
+        let unfilled = |f: egui::Frame| {
+            if clears {
+                f.fill(egui::Color32::TRANSPARENT)
+            } else {
+                f
+            }
+        };
         egui::Panel::right("feedback decision")
+            .frame(unfilled(egui::Frame::side_top_panel(ui.style())))
             .default_size(300.0)
             .show(ui, |ui| {
                 ui.heading(format!("Participant {}", session.participant.code));
@@ -194,37 +205,39 @@ impl Screen for FeedbackScreen {
         }
         let mut hovered_step = None;
         let mut clicked_step = None;
-        egui::CentralPanel::default().show(ui, |ui| {
-            ui.horizontal_top(|ui| {
-                let bar_w = if show && !rejected { 110.0 } else { 0.0 };
-                let size = ui.available_size() - Vec2::new(bar_w, 0.0);
-                let inner =
-                    ui.allocate_ui(size, |ui| state.scene_view.ui(ui, frame, Vec2::new(200.0, 150.0)));
-                let view = inner.inner;
-                if show && !rejected {
-                    colour_bar_ui(ui, &ColorMap::VIRIDIS, (size.y - 40.0).clamp(80.0, 420.0));
-                }
-                if let (Some(d), true) = (demo, show) {
-                    let pts = interface_points(&d.interface);
-                    let pick = |pos: egui::Pos2| nearest_step(&state.scene_view, &pts, pos);
-                    if let Some(pos) = view.response.hover_pos() {
-                        hovered_step = pick(pos);
+        egui::CentralPanel::default()
+            .frame(unfilled(egui::Frame::central_panel(ui.style())))
+            .show(ui, |ui| {
+                ui.horizontal_top(|ui| {
+                    let bar_w = if show && !rejected { 110.0 } else { 0.0 };
+                    let size = ui.available_size() - Vec2::new(bar_w, 0.0);
+                    let inner =
+                        ui.allocate_ui(size, |ui| state.scene_view.ui(ui, frame, Vec2::new(200.0, 150.0)));
+                    let view = inner.inner;
+                    if show && !rejected {
+                        colour_bar_ui(ui, &ColorMap::VIRIDIS, (size.y - 40.0).clamp(80.0, 420.0));
                     }
-                    if view.response.clicked()
-                        && let Some(pos) = view.response.interact_pointer_pos()
-                    {
-                        clicked_step = pick(pos);
+                    if let (Some(d), true) = (demo, show) {
+                        let pts = interface_points(&d.interface);
+                        let pick = |pos: egui::Pos2| nearest_step(&state.scene_view, &pts, pos);
+                        if let Some(pos) = view.response.hover_pos() {
+                            hovered_step = pick(pos);
+                        }
+                        if view.response.clicked()
+                            && let Some(pos) = view.response.interact_pointer_pos()
+                        {
+                            clicked_step = pick(pos);
+                        }
+                        if let (Some(k), Some(r)) = (hovered_step, report)
+                            && let Some(diag) = diagnose_step(&state.bench, d, r, k)
+                        {
+                            view.response
+                                .clone()
+                                .on_hover_ui_at_pointer(|ui| diagnosis_ui(ui, &diag));
+                        }
                     }
-                    if let (Some(k), Some(r)) = (hovered_step, report)
-                        && let Some(diag) = diagnose_step(&state.bench, d, r, k)
-                    {
-                        view.response
-                            .clone()
-                            .on_hover_ui_at_pointer(|ui| diagnosis_ui(ui, &diag));
-                    }
-                }
+                });
             });
-        });
         if clicked_step.is_some() {
             self.pinned = clicked_step;
         }
