@@ -9,12 +9,10 @@
 //! through its driver. Every call to the hardware runs on a worker ([`BenchTask`]): the window
 //! keeps drawing while a controller or a port is slow to answer.
 
-use fabco_hw::RobotKind;
 use fabco_hw::ur::{Dashboard, UrArm};
+use fabco_hw::{BenchConfig, RobotKind};
 
-use fabco_hw::BenchConfig;
-
-use crate::gui::bench_task::BenchTask;
+use crate::gui::bench_task::{BenchTask, status_ui};
 use crate::gui::state::AppState;
 
 /// The form's state: what the last check or command said, the calibration.
@@ -421,7 +419,9 @@ impl BenchSelector {
                 }
             }
         }
-        show_status(ui, self.calibration_verdict.as_ref());
+        if let Some(verdict) = &self.calibration_verdict {
+            status_ui(ui, verdict);
+        }
         ui.horizontal(|ui| {
             let l = ui.label("Bench file");
             ui.text_edit_singleline(&mut self.save_path).labelled_by(l.id);
@@ -440,18 +440,6 @@ impl BenchSelector {
                 self.calibration_verdict = Some(as_status(r));
             }
         });
-    }
-}
-
-fn show_status(ui: &mut egui::Ui, status: Option<&(bool, String)>) {
-    match status {
-        Some((true, text)) => {
-            ui.label(text);
-        }
-        Some((false, text)) => {
-            ui.colored_label(ui.visuals().error_fg_color, text);
-        }
-        None => {}
     }
 }
 

@@ -1,13 +1,14 @@
 //! A hardware call of the Setup screen (a connection check, a dashboard command, a sensor
-//! check) on a worker thread: the window keeps drawing while the call waits on the network or
-//! a serial port, shows a spinner with what it is doing, then what the call answered.
+//! check) on a worker thread, as the arm's runs are ([`ArmRun`]): the window keeps drawing
+//! while the call waits on the network or a serial port, shows a spinner with what it is doing,
+//! then what the call answered.
 
-use std::sync::mpsc::{self, Receiver, TryRecvError};
+use crate::training::arm_run::ArmRun;
 
 /// One slot of calls (the arm's, or the sensors'): at most one runs, the last answer stays.
 #[derive(Debug, Default)]
 pub struct BenchTask {
-    running: Option<(String, Receiver<anyhow::Result<String>>)>,
+    running: Option<(String, ArmRun<String>)>,
     /// The last answer: success and its text.
     pub status: Option<(bool, String)>,
 }
@@ -35,35 +36,26 @@ impl BenchTask {
         if self.is_running() {
             return;
         }
-        let (tx, rx) = mpsc::channel();
         let ctx = ctx.clone();
-        let spawned = std::thread::Builder::new()
-            .name("fabco-bench-call".into())
-            .spawn(move || {
-                let _ = tx.send(call());
-                ctx.request_repaint();
-            });
-        match spawned {
-            Ok(_) => self.running = Some((what.to_owned(), rx)),
-            Err(e) => self.status = Some((false, format!("{what}: cannot start a worker thread: {e}"))),
+        match ArmRun::spawn("fabco-bench-call", move || ctx.request_repaint(), move |_| call()) {
+            Ok(run) => self.running = Some((what.to_owned(), run)),
+            Err(e) => self.status = Some((false, format!("{what}: {e:#}"))),
         }
     }
 
     /// Take the answer of the running call if it has come.
     pub fn poll(&mut self) {
-        let Some((what, rx)) = &self.running else {
+        let Some((_, run)) = &mut self.running else {
             return;
         };
-        let answer = match rx.try_recv() {
-            Ok(r) => match r {
+        run.poll();
+        if let Some(answer) = run.result.take() {
+            self.status = Some(match answer {
                 Ok(text) => (true, text),
-                Err(e) => (false, format!("{e:#}")),
-            },
-            Err(TryRecvError::Empty) => return,
-            Err(TryRecvError::Disconnected) => (false, format!("{what}: the worker ended without an answer")),
-        };
-        self.status = Some(answer);
-        self.running = None;
+                Err(e) => (false, e),
+            });
+            self.running = None;
+        }
     }
 
     /// The spinner while a call runs, else the last answer (errors in the error colour), else
@@ -77,18 +69,21 @@ impl BenchTask {
             });
             return;
         }
-        match &self.status {
-            Some((true, text)) => {
-                ui.label(text);
+        match (&self.status, idle) {
+            (Some(status), _) => status_ui(ui, status),
+            (None, Some(idle)) => {
+                ui.label(idle);
             }
-            Some((false, text)) => {
-                ui.colored_label(ui.visuals().error_fg_color, text);
-            }
-            None => {
-                if let Some(idle) = idle {
-                    ui.label(idle);
-                }
-            }
+            (None, None) => {}
         }
+    }
+}
+
+/// A status line: the text, in the error colour when it is not a success.
+pub fn status_ui(ui: &mut egui::Ui, (ok, text): &(bool, String)) {
+    if *ok {
+        ui.label(text);
+    } else {
+        ui.colored_label(ui.visuals().error_fg_color, text);
     }
 }

@@ -50,12 +50,38 @@ struct Gpu {
     frame: FrameData,
     target: Option<OffscreenTarget>,
     texture: Option<egui::TextureId>,
+    /// The adapter's type, read once.
+    device_type: wgpu::DeviceType,
     /// How this adapter draws (made with the renderer; a change of quality makes both again).
     quality: ViewQuality,
-    /// What the target shows: camera, rotation time and size of the last 3-D pass.
-    drawn: Option<(OrbitCamera, f32, (u32, u32))>,
+    /// What the target shows: the camera and rotation time of the last 3-D pass.
+    drawn: Option<(OrbitCamera, f32)>,
     /// Frame time (egui's clock) of the last 3-D pass, seconds.
     drawn_at_secs: f64,
+}
+
+impl Gpu {
+    /// Pipelines for `quality` on an adapter of `device_type`, drawing into egui's `texture`
+    /// once a target is made (a new one registers its texture).
+    fn new(
+        device: &wgpu::Device,
+        device_type: wgpu::DeviceType,
+        quality: ViewQuality,
+        texture: Option<egui::TextureId>,
+    ) -> Self {
+        let renderer = Renderer::new(device, offscreen::OFFSCREEN_FORMAT, quality.msaa);
+        let frame = renderer.create_frame_data(device);
+        Self {
+            renderer,
+            frame,
+            target: None,
+            texture,
+            device_type,
+            quality,
+            drawn: None,
+            drawn_at_secs: f64::NEG_INFINITY,
+        }
+    }
 }
 
 impl std::fmt::Debug for SceneView {
@@ -241,32 +267,24 @@ impl SceneView {
         now_secs: f64,
     ) -> Result<egui::TextureId, fabco_render::RenderError> {
         let (device, queue) = (&rs.device, &rs.queue);
-        let quality = ViewQuality::for_adapter(rs.adapter.get_info().device_type, self.msaa, self.force_full);
-        if self.gpu.as_ref().is_some_and(|g| g.quality != quality) {
-            // Another quality (the checkbox): new pipelines and target, the same texture id.
-            if let Some(g) = self.gpu.as_mut() {
-                g.renderer = Renderer::new(device, offscreen::OFFSCREEN_FORMAT, quality.msaa);
-                g.frame = g.renderer.create_frame_data(device);
-                g.target = None;
-                g.quality = quality;
-                g.drawn = None;
+        let (msaa, force_full) = (self.msaa, self.force_full);
+        if let Some((device_type, texture, drawn_with)) =
+            self.gpu.as_ref().map(|g| (g.device_type, g.texture, g.quality))
+        {
+            let quality = ViewQuality::for_adapter(device_type, msaa, force_full);
+            if drawn_with != quality {
+                // Another quality (the checkbox): new pipelines and target, the same texture id.
+                self.gpu = Some(Gpu::new(device, device_type, quality, texture));
+                self.scene_dirty = true;
             }
-            self.scene_dirty = true;
         }
         let gpu = self.gpu.get_or_insert_with(|| {
+            let device_type = rs.adapter.get_info().device_type;
+            let quality = ViewQuality::for_adapter(device_type, msaa, force_full);
             log::info!("3-D view: {}", quality.describe());
-            let renderer = Renderer::new(device, offscreen::OFFSCREEN_FORMAT, quality.msaa);
-            let frame = renderer.create_frame_data(device);
-            Gpu {
-                renderer,
-                frame,
-                target: None,
-                texture: None,
-                quality,
-                drawn: None,
-                drawn_at_secs: f64::NEG_INFINITY,
-            }
+            Gpu::new(device, device_type, quality, None)
         });
+        let quality = gpu.quality;
         let (w, h) = quality.internal_size(w, h);
         let resized = gpu.target.as_ref().is_none_or(|t| t.size_px() != (w, h));
         if resized {
@@ -306,10 +324,10 @@ impl SceneView {
         };
         // The 3-D pass only when what it shows changed; an auto-rotation alone at most at the
         // quality's rate (a camera the mouse moved is drawn at once).
-        let camera_moved = gpu.drawn.is_none_or(|(c, _, _)| c != self.camera);
+        let camera_moved = gpu.drawn.is_none_or(|(c, _)| c != self.camera);
         let spun = gpu
             .drawn
-            .is_none_or(|(_, t, _)| t.to_bits() != self.spin_clock_secs.to_bits());
+            .is_none_or(|(_, t)| t.to_bits() != self.spin_clock_secs.to_bits());
         let spin_due = gpu
             .quality
             .max_redraw_hz
@@ -318,7 +336,7 @@ impl SceneView {
             gpu.renderer
                 .upload_camera(queue, &gpu.frame, &self.camera, self.spin_clock_secs, w, h);
             target.draw(device, queue, &gpu.renderer, &gpu.frame);
-            gpu.drawn = Some((self.camera, self.spin_clock_secs, (w, h)));
+            gpu.drawn = Some((self.camera, self.spin_clock_secs));
             gpu.drawn_at_secs = now_secs;
         }
         Ok(texture)

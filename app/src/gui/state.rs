@@ -344,7 +344,7 @@ impl AppState {
             SourceChoice::Teleoperation => Box::new(TeleopSource::new(&self.bench)?),
             SourceChoice::MotionCapture => Box::new(crate::demonstrate::MocapSource::connect(&self.bench)?),
         };
-        self.open_session_from(&participant, condition, demonstrations, source)
+        self.open_session_with(participant, condition, demonstrations, source)
     }
 
     /// Open (or resume) `participant`'s session in `condition` with a source made already (the
@@ -352,6 +352,18 @@ impl AppState {
     pub fn open_session_from(
         &mut self,
         participant: &ParticipantRow,
+        condition: Condition,
+        demonstrations: usize,
+        source: Box<dyn DemonstrationSource>,
+    ) -> Result<()> {
+        let participant = self.store.participant(participant.id)?;
+        self.open_session_with(participant, condition, demonstrations, source)
+    }
+
+    /// Open the session of `participant` (as the store has it now) with `source`.
+    fn open_session_with(
+        &mut self,
+        participant: ParticipantRow,
         condition: Condition,
         demonstrations: usize,
         source: Box<dyn DemonstrationSource>,
@@ -364,7 +376,6 @@ impl AppState {
             bail!("a take is being recorded; stop it first");
         }
         let models = self.selected_models()?;
-        let participant = self.store.participant(participant.id)?;
         let session = BenchSession::open(
             &mut self.store,
             &self.bench,

@@ -87,12 +87,23 @@ impl<T: Send + 'static> ArmRun<T> {
         })
     }
 
-    /// Take what arrived.
+    /// Take what arrived. A thread that ended without an answer (it panicked) ends the run
+    /// with an error, so no window waits on it for ever.
     pub fn poll(&mut self) {
-        while let Ok(e) = self.rx.try_recv() {
-            match e {
-                Event::Stage(s) => self.stage = s,
-                Event::Done(r) => self.result = Some(r),
+        loop {
+            match self.rx.try_recv() {
+                Ok(Event::Stage(s)) => self.stage = s,
+                Ok(Event::Done(r)) => self.result = Some(r),
+                Err(std::sync::mpsc::TryRecvError::Empty) => return,
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    if self.result.is_none() {
+                        self.result = Some(Err(format!(
+                            "the thread ended without an answer ({})",
+                            self.stage
+                        )));
+                    }
+                    return;
+                }
             }
         }
     }

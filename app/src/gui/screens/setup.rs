@@ -10,6 +10,7 @@ use crate::gui::bench_selector::BenchSelector;
 use crate::gui::state::{AppState, SourceChoice};
 use crate::starter_models;
 use crate::store::{NewParticipant, ParticipantRow};
+use crate::training::arm_run::ArmRun;
 
 /// The setup screen's own state (the form).
 #[derive(Debug)]
@@ -29,22 +30,14 @@ pub struct SetupScreen {
     connecting: Option<PendingMocap>,
 }
 
-/// A session waiting for its motion-capture connection (made on a worker thread so the window
-/// keeps drawing while Motive is slow to answer).
+/// A session waiting for its motion-capture connection (made on a worker, as the arm's runs
+/// are, so the window keeps drawing while Motive is slow to answer).
+#[derive(Debug)]
 struct PendingMocap {
     participant: ParticipantRow,
     condition: Condition,
     demonstrations: usize,
-    answer:
-        std::sync::mpsc::Receiver<Result<crate::demonstrate::MocapSource, crate::demonstrate::SourceError>>,
-}
-
-impl std::fmt::Debug for PendingMocap {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("PendingMocap")
-            .field("participant", &self.participant.code)
-            .finish_non_exhaustive()
-    }
+    run: ArmRun<crate::demonstrate::MocapSource>,
 }
 
 impl Default for SetupScreen {
@@ -367,41 +360,28 @@ impl SetupScreen {
         participant: ParticipantRow,
         condition: Condition,
     ) {
-        let (tx, rx) = std::sync::mpsc::channel();
         let (bench, ctx) = (state.bench.clone(), ctx.clone());
-        let spawned = std::thread::Builder::new()
-            .name("fabco-mocap-connect".into())
-            .spawn(move || {
-                let _ = tx.send(crate::demonstrate::MocapSource::connect(&bench));
-                ctx.request_repaint();
-            });
-        match spawned {
-            Ok(_) => {
+        let connect = move |_: &_| Ok(crate::demonstrate::MocapSource::connect(&bench)?);
+        match ArmRun::spawn("fabco-mocap-connect", move || ctx.request_repaint(), connect) {
+            Ok(run) => {
                 self.connecting = Some(PendingMocap {
                     participant,
                     condition,
                     demonstrations: self.demonstrations,
-                    answer: rx,
+                    run,
                 });
             }
-            Err(e) => state.notify(true, format!("cannot start the connection's worker thread: {e}")),
+            Err(e) => state.notify(true, format!("{e:#}")),
         }
     }
 
     /// Open the session whose motion capture answered; the bench screen when it opened.
     fn poll_connecting(&mut self, state: &mut AppState) -> Option<ScreenId> {
-        let pending = self.connecting.as_ref()?;
-        let answer = match pending.answer.try_recv() {
-            Ok(a) => a,
-            Err(std::sync::mpsc::TryRecvError::Empty) => return None,
-            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
-                self.connecting = None;
-                state.notify(true, "the motion capture's connection ended without an answer");
-                return None;
-            }
-        };
+        let pending = self.connecting.as_mut()?;
+        pending.run.poll();
+        let answer = pending.run.result.take()?;
         let p = self.connecting.take()?;
-        let opened = answer.map_err(anyhow::Error::from).and_then(|source| {
+        let opened = answer.map_err(anyhow::Error::msg).and_then(|source| {
             state.open_session_from(&p.participant, p.condition, p.demonstrations, Box::new(source))
         });
         match opened {

@@ -50,9 +50,6 @@ pub struct TwinState {
     pub output_int: [i32; REGISTERS],
     /// Output double registers.
     pub output_double: [f64; REGISTERS],
-    /// The last value of each of the controller's other inputs a client wrote (digital and
-    /// analog outputs with their masks, the speed slider), by name.
-    pub io_inputs: std::collections::BTreeMap<String, Value>,
     /// The RTDE connection that owns the input registers.
     pub input_owner: Option<u64>,
     /// Events for the log (program started, watchdog, stops).
@@ -60,7 +57,8 @@ pub struct TwinState {
 }
 
 /// The controller's input variables besides the registers (RTDE guide, inputs), with their
-/// types: what IO clients such as ur_rtde's IO interface set up.
+/// types: what IO clients such as ur_rtde's IO interface set up. The twin grants them as a
+/// controller does; it simulates no IO, so their values go nowhere.
 const IO_INPUTS: [(&str, VarType); 15] = [
     ("speed_slider_mask", VarType::Uint32),
     ("speed_slider_fraction", VarType::Double),
@@ -106,7 +104,6 @@ impl TwinState {
             input_double: [0.0; REGISTERS],
             output_int: [0; REGISTERS],
             output_double: [0.0; REGISTERS],
-            io_inputs: std::collections::BTreeMap::new(),
             input_owner: None,
             events: Vec::new(),
         })
@@ -277,11 +274,6 @@ impl TwinState {
             && let Value::Double(x) = value
         {
             self.input_double[n] = x;
-        } else if IO_INPUTS
-            .iter()
-            .any(|(n, t)| *n == name && value.var_type() == *t)
-        {
-            self.io_inputs.insert(name.to_owned(), value);
         }
     }
 }
