@@ -41,9 +41,13 @@ pub enum HwError {
     /// Motion capture lost too much of a demonstration to use it.
     #[error("demonstration rejected: {0}")]
     DemonstrationRejected(String),
-    /// The pose tracker sent something unusable.
+    /// A take from a pose tracker (any tracker) cannot be used: time stamps out of order,
+    /// too short.
     #[error("pose tracker: {0}")]
     Tracker(String),
+    /// The NatNet client (OptiTrack Motive) failed: its bytes, its sockets, Motive's answers.
+    #[error(transparent)]
+    NatNet(#[from] crate::natnet::NatNetError),
     /// The UR5e driver failed (its RTDE exchange, connection, a stop, arming, dashboard).
     #[error(transparent)]
     Ur(#[from] crate::ur::UrError),
@@ -51,11 +55,14 @@ pub enum HwError {
     #[error("calibration: {0}")]
     Calibration(String),
     /// A serial line (gripper, encoder) failed.
-    #[error("serial: {0}")]
-    Serial(String),
-    /// The gripper refused or failed a command.
-    #[error("gripper: {0}")]
-    Gripper(String),
+    #[error(transparent)]
+    Serial(#[from] crate::serial::SerialError),
+    /// The gripper driver failed: its packets, its answers, a refused command.
+    #[error(transparent)]
+    Gripper(#[from] crate::gripper::GripperError),
+    /// The finger encoder of the hand-held interface failed.
+    #[error(transparent)]
+    Encoder(#[from] crate::encoder::EncoderError),
     /// A dimension did not match what was expected.
     #[error("wrong dimension for {what}: expected {expected}, got {got}")]
     Dimension {

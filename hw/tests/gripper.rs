@@ -4,7 +4,7 @@
 use std::time::{Duration, Instant};
 
 use fabco_hw::gripper::dynamixel::{self, Packet, crc16};
-use fabco_hw::gripper::{Gripper, GripperConfig, GripperTwin, RhP12Rn};
+use fabco_hw::gripper::{Gripper, GripperConfig, GripperError, GripperTwin, RhP12Rn};
 use proptest::prelude::*;
 
 fn hex(s: &str) -> Vec<u8> {
@@ -136,4 +136,11 @@ fn the_driver_opens_closes_and_reads_the_twin_and_refuses_goals_outside_the_boun
     drop(g);
     let e = RhP12Rn::open(&other).expect_err("no such id");
     assert!(e.to_string().contains("no status from id 7"), "{e}");
+    assert!(
+        matches!(
+            e,
+            fabco_hw::HwError::Gripper(GripperError::NoStatus { id: 7, .. })
+        ),
+        "{e:?}"
+    );
 }

@@ -30,6 +30,21 @@ pub use twin::EncoderTwin;
 use crate::error::{HwError, HwResult};
 use crate::serial::SerialLine;
 
+/// What can go wrong with the finger encoder; [`crate::HwError::Encoder`] carries it.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum EncoderError {
+    /// Nothing parsable came within the timeout.
+    #[error("no valid encoder line for {timeout_secs:.1} s on {port}{last_skipped}")]
+    NoValidLine {
+        /// The read timeout, seconds.
+        timeout_secs: f64,
+        /// The serial device.
+        port: String,
+        /// The last line skipped and why, in words (empty when none came).
+        last_skipped: String,
+    },
+}
+
 /// One reading.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EncoderReading {
@@ -201,14 +216,14 @@ impl FingerEncoder {
                 self.stats.rejected += 1;
             }
             if Instant::now() > deadline {
-                return Err(HwError::Serial(format!(
-                    "no valid encoder line for {:.1} s on {}{}",
-                    self.timeout.as_secs_f64(),
-                    self.line.path().display(),
-                    self.last_error
+                return Err(HwError::Encoder(EncoderError::NoValidLine {
+                    timeout_secs: self.timeout.as_secs_f64(),
+                    port: self.line.path().display().to_string(),
+                    last_skipped: self
+                        .last_error
                         .as_ref()
-                        .map_or(String::new(), |e| format!(" (last skipped: {e})"))
-                )));
+                        .map_or(String::new(), |e| format!(" (last skipped: {e})")),
+                }));
             }
             let n = self.line.read_some(&mut buf)?;
             self.pending.extend_from_slice(&buf[..n]);

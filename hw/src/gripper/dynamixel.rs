@@ -4,6 +4,7 @@
 //! extra `FD`). Own codec: the packet layer is small and shares the serial layer with the
 //! encoder; the `dynamixel2` crate would bring its own serial crate and bus abstraction.
 
+use super::GripperError;
 use crate::error::{HwError, HwResult};
 
 /// The packet header.
@@ -96,7 +97,7 @@ impl Packet {
 }
 
 fn bad(what: &str) -> HwError {
-    HwError::Gripper(format!("Dynamixel packet: {what}"))
+    HwError::Gripper(GripperError::Packet(what.to_owned()))
 }
 
 /// Take one packet off the front of `bytes`: the packet and the bytes used, or `None` when more

@@ -2,6 +2,7 @@
 //! ([`rh_p12_rn`], codec in [`dynamixel`]), and its twin on a pseudo-terminal ([`twin`]).
 
 pub mod dynamixel;
+mod error;
 pub mod rh_p12_rn;
 pub mod twin;
 
@@ -9,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{HwError, HwResult};
 
+pub use error::GripperError;
 pub use rh_p12_rn::RhP12Rn;
 pub use twin::GripperTwin;
 

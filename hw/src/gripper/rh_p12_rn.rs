@@ -7,7 +7,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use super::dynamixel::{self, Packet};
-use super::{Gripper, GripperConfig};
+use super::{Gripper, GripperConfig, GripperError};
 use crate::error::{HwError, HwResult};
 use crate::serial::SerialLine;
 
@@ -57,6 +57,10 @@ pub struct GripperIdentity {
     pub position_limits: (i32, i32),
 }
 
+fn unexpected(what: String) -> HwError {
+    HwError::Gripper(GripperError::UnexpectedStatus(what))
+}
+
 /// The gripper driver.
 #[derive(Debug)]
 pub struct RhP12Rn {
@@ -64,10 +68,6 @@ pub struct RhP12Rn {
     cfg: GripperConfig,
     name: String,
     pending: Vec<u8>,
-}
-
-fn err(what: impl std::fmt::Display) -> HwError {
-    HwError::Gripper(what.to_string())
 }
 
 impl RhP12Rn {
@@ -101,10 +101,9 @@ impl RhP12Rn {
             match decoded {
                 Ok(Some(s)) if s.instruction == dynamixel::STATUS && s.id == self.cfg.id => {
                     if s.error & 0x7F != 0 {
-                        return Err(err(format!(
-                            "the gripper answered {}",
-                            dynamixel::error_text(s.error)
-                        )));
+                        return Err(HwError::Gripper(GripperError::Status(dynamixel::error_text(
+                            s.error,
+                        ))));
                     }
                     return Ok(s);
                 }
@@ -113,10 +112,11 @@ impl RhP12Rn {
                 Err(e) => return Err(e),
             }
             if Instant::now() > deadline {
-                return Err(err(format!(
-                    "no status from id {} on {}",
-                    self.cfg.id, self.cfg.port
-                )));
+                return Err(HwError::Gripper(GripperError::NoStatus {
+                    id: self.cfg.id,
+                    port: self.cfg.port.clone(),
+                    timeout_secs: self.cfg.timeout_secs,
+                }));
             }
             let n = self.line.read_some(&mut buf)?;
             self.pending.extend_from_slice(&buf[..n]);
@@ -128,7 +128,7 @@ impl RhP12Rn {
         let s = self.transact(&Packet::instruction(self.cfg.id, dynamixel::PING, Vec::new()))?;
         match s.params.as_slice() {
             [lo, hi, ..] => Ok(u16::from_le_bytes([*lo, *hi])),
-            _ => Err(err("a ping status without the model number")),
+            _ => Err(unexpected("a ping status without the model number".into())),
         }
     }
 
@@ -136,7 +136,9 @@ impl RhP12Rn {
     pub fn set_goal_position(&mut self, ticks: i32) -> HwResult<()> {
         let (lo, hi) = (self.cfg.open_position, self.cfg.closed_position);
         if !(lo..=hi).contains(&ticks) {
-            return Err(err(format!("goal position {ticks} is outside [{lo}, {hi}]")));
+            return Err(HwError::Gripper(GripperError::Refused(format!(
+                "goal position {ticks} is outside [{lo}, {hi}]"
+            ))));
         }
         self.transact(&dynamixel::write(
             self.cfg.id,
@@ -151,7 +153,10 @@ impl RhP12Rn {
         let s = self.transact(&dynamixel::read(self.cfg.id, MODEL_NUMBER_ADDR, 56))?;
         let b = s.params.as_slice();
         if b.len() != 56 {
-            return Err(err(format!("an EEPROM read of {} bytes instead of 56", b.len())));
+            return Err(unexpected(format!(
+                "an EEPROM read of {} bytes instead of 56",
+                b.len()
+            )));
         }
         let u8_at = |a: u16| b[a as usize];
         let i32_at = |a: u16| {
@@ -173,7 +178,7 @@ impl RhP12Rn {
         let s = self.transact(&dynamixel::read(self.cfg.id, PRESENT_POSITION, 4))?;
         match s.params.as_slice() {
             [a, b, c, d] => Ok(i32::from_le_bytes([*a, *b, *c, *d])),
-            other => Err(err(format!("present position of {} bytes", other.len()))),
+            other => Err(unexpected(format!("present position of {} bytes", other.len()))),
         }
     }
 }
@@ -190,7 +195,9 @@ impl Gripper for RhP12Rn {
 
     fn set_closure(&mut self, closure: f64) -> HwResult<()> {
         if !(0.0..=1.0).contains(&closure) {
-            return Err(err(format!("closure {closure} is outside [0, 1]")));
+            return Err(HwError::Gripper(GripperError::Refused(format!(
+                "closure {closure} is outside [0, 1]"
+            ))));
         }
         let (lo, hi) = (
             f64::from(self.cfg.open_position),

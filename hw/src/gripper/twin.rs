@@ -182,7 +182,9 @@ impl GripperTwin {
                     }
                 }
             })
-            .map_err(|e| crate::error::HwError::Serial(format!("gripper twin: {e}")))?;
+            .map_err(|e| {
+                crate::error::HwError::Gripper(super::GripperError::Twin(format!("spawning its thread: {e}")))
+            })?;
         Ok(Self {
             slave,
             stop,

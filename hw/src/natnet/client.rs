@@ -19,13 +19,7 @@ use crate::pose::Pose;
 const MAX_DATAGRAM: usize = 65_536;
 
 fn err(e: impl std::fmt::Display) -> HwError {
-    HwError::Tracker(e.to_string())
-}
-
-impl From<NatNetError> for HwError {
-    fn from(e: NatNetError) -> Self {
-        Self::Tracker(e.to_string())
-    }
+    HwError::NatNet(NatNetError::Connection(e.to_string()))
 }
 
 /// What the client knows of the stream, for the live view.

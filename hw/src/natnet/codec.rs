@@ -69,6 +69,13 @@ pub enum NatNetError {
         "NatNet bitstream {0} is not supported (3.0-4.x are): set Motive's streaming bitstream version to 4.1 or 3.1"
     )]
     UnsupportedVersion(Version),
+    /// The sockets to Motive, or Motive's answers: resolving, binding, joining the multicast
+    /// group, no answer, a refused request, a rigid body it does not stream.
+    #[error("NatNet connection to Motive: {0}")]
+    Connection(String),
+    /// The NatNet twin could not start or send.
+    #[error("NatNet twin: {0}")]
+    Twin(String),
     /// A message of another kind than expected.
     #[error("expected NatNet message {expected}, got {got}")]
     UnexpectedMessage {

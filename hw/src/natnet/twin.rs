@@ -12,7 +12,9 @@ use std::time::Duration;
 
 use glam::DVec3;
 
-use super::codec::{self, FrameOfData, RigidBodyData, RigidBodyDescription, Sender, ServerInfo, Version, id};
+use super::codec::{
+    self, FrameOfData, NatNetError, RigidBodyData, RigidBodyDescription, Sender, ServerInfo, Version, id,
+};
 use crate::calibration::BaseFromMocap;
 use crate::demonstration::TrackerFrame;
 use crate::error::{HwError, HwResult};
@@ -61,7 +63,7 @@ impl std::fmt::Debug for NatNetTwin {
 }
 
 fn err(e: impl std::fmt::Display) -> HwError {
-    HwError::Tracker(format!("NatNet twin: {e}"))
+    HwError::NatNet(NatNetError::Twin(e.to_string()))
 }
 
 fn answer(

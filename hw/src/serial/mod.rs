@@ -14,10 +14,26 @@ use std::time::Duration;
 
 use rustix::termios::{self, OptionalActions, SpecialCodeIndex};
 
+use thiserror::Error;
+
 use crate::error::{HwError, HwResult};
 
-fn err(what: &str, e: impl std::fmt::Display) -> HwError {
-    HwError::Serial(format!("{what}: {e}"))
+/// A serial line or pseudo-terminal failed: opening, configuring, reading or writing it.
+/// [`crate::HwError::Serial`] carries it above this module.
+#[derive(Debug, Error, PartialEq)]
+#[error("serial line {line}: {reason}")]
+pub struct SerialError {
+    /// The line (its device path) or the step that failed (`openpt`, `pty read`, ...).
+    pub line: String,
+    /// What the operating system said.
+    pub reason: String,
+}
+
+fn err(line: &str, e: impl std::fmt::Display) -> HwError {
+    HwError::Serial(SerialError {
+        line: line.to_owned(),
+        reason: e.to_string(),
+    })
 }
 
 /// Raw mode at `baud`, reads returning after `timeout` (0.1 s resolution, at most 25.5 s).
