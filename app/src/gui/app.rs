@@ -202,12 +202,8 @@ fn form_screen(
     screen: &mut dyn Screen,
     state: &mut AppState,
 ) -> Option<ScreenId> {
-    let mut panel = egui::Frame::central_panel(ui.style());
-    if state.window_clears_background {
-        panel = panel.fill(egui::Color32::TRANSPARENT);
-    }
     egui::CentralPanel::default()
-        .frame(panel)
+        .frame(state.panel_frame(egui::Frame::central_panel(ui.style())))
         .show(ui, |ui| screen.ui(ui, frame, state))
         .inner
 }

@@ -181,6 +181,16 @@ impl AppState {
             .or_else(|| (!self.model_sets.is_empty()).then_some(0));
     }
 
+    /// `frame` without its fill where the window already cleared to the panel colour
+    /// ([`Self::window_clears_background`]): on a software rasteriser every filled pixel costs.
+    pub fn panel_frame(&self, frame: egui::Frame) -> egui::Frame {
+        if self.window_clears_background {
+            frame.fill(egui::Color32::TRANSPARENT)
+        } else {
+            frame
+        }
+    }
+
     /// Tell the experimenter something.
     pub fn notify(&mut self, is_error: bool, text: impl Into<String>) {
         let text = text.into();

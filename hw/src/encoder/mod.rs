@@ -34,14 +34,17 @@ use crate::serial::SerialLine;
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum EncoderError {
     /// Nothing parsable came within the timeout.
-    #[error("no valid encoder line for {timeout_secs:.1} s on {port}{last_skipped}")]
+    #[error(
+        "no valid encoder line for {timeout_secs:.1} s on {port}{}",
+        .last_skipped.as_ref().map_or(String::new(), |e| format!(" (last skipped: {e})"))
+    )]
     NoValidLine {
         /// The read timeout, seconds.
         timeout_secs: f64,
         /// The serial device.
         port: String,
-        /// The last line skipped and why, in words (empty when none came).
-        last_skipped: String,
+        /// Why the last line that came was skipped (none when no line came).
+        last_skipped: Option<String>,
     },
 }
 
@@ -219,10 +222,7 @@ impl FingerEncoder {
                 return Err(HwError::Encoder(EncoderError::NoValidLine {
                     timeout_secs: self.timeout.as_secs_f64(),
                     port: self.line.path().display().to_string(),
-                    last_skipped: self
-                        .last_error
-                        .as_ref()
-                        .map_or(String::new(), |e| format!(" (last skipped: {e})")),
+                    last_skipped: self.last_error.clone(),
                 }));
             }
             let n = self.line.read_some(&mut buf)?;

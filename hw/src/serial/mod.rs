@@ -13,7 +13,6 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use rustix::termios::{self, OptionalActions, SpecialCodeIndex};
-
 use thiserror::Error;
 
 use crate::error::{HwError, HwResult};

@@ -159,18 +159,8 @@ impl Screen for FeedbackScreen {
             _ => None,
         };
         let mut quality_choice = None;
-        // Where the window already cleared to the panel colour, the panels paint no fill of
-        // their own: on a software rasteriser every filled pixel costs (see `gui/app.rs`).
-        let clears = state.window_clears_background;
-        let unfilled = |f: egui::Frame| {
-            if clears {
-                f.fill(egui::Color32::TRANSPARENT)
-            } else {
-                f
-            }
-        };
         egui::Panel::right("feedback decision")
-            .frame(unfilled(egui::Frame::side_top_panel(ui.style())))
+            .frame(state.panel_frame(egui::Frame::side_top_panel(ui.style())))
             .default_size(300.0)
             .show(ui, |ui| {
                 ui.heading(format!("Participant {}", session.participant.code));
@@ -206,7 +196,7 @@ impl Screen for FeedbackScreen {
         let mut hovered_step = None;
         let mut clicked_step = None;
         egui::CentralPanel::default()
-            .frame(unfilled(egui::Frame::central_panel(ui.style())))
+            .frame(state.panel_frame(egui::Frame::central_panel(ui.style())))
             .show(ui, |ui| {
                 ui.horizontal_top(|ui| {
                     let bar_w = if show && !rejected { 110.0 } else { 0.0 };
