@@ -1,5 +1,6 @@
-//! Link options that shrink the release `fabco` binary (144 -> 110 MB measured, see README's
-//! "Build"). They change only the final link: no dependency is rebuilt for them.
+//! Link options that shrink the release `fabco` binary (144 -> 110 MB on their own, measured
+//! 2026-12-22: `docs/speed-history.md`). They change only the final link: no dependency is
+//! rebuilt for them.
 //!
 //! - `--icf=all`: one copy of functions whose machine code is identical (burn's and cubecl's
 //!   generics instantiate many). Rust promises no unique function addresses, so folding is sound.
