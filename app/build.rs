@@ -12,7 +12,9 @@
 //!
 //! Only for release builds for x86_64 Linux with glibc: there Rust (1.90 and later) links with
 //! its bundled LLD, which knows all three. `FABCO_PLAIN_LINK=1` turns them off (a linker of your
-//! own that lacks them, such as GNU ld, which has no `--icf`).
+//! own that lacks them, such as GNU ld, which has no `--icf`). Cargo reports `--profile
+//! profiling` to build scripts as release too, so it links the same way: there perf names a
+//! folded function by one of its copies; set `FABCO_PLAIN_LINK=1` for exact names.
 
 use std::process::Command;
 

@@ -7,8 +7,9 @@
 # Needs: the release build (`cargo build --release --workspace --bins`), the two benches named
 # below built, xvfb-run with a Vulkan driver (lavapipe), and for the
 # PyTorch peer a Python with torch (PYTHON=..., default: the lerobot environment that
-# scripts/test makes, when it is there). About 25 minutes on 2 cores, most of it the quick
-# IDM/FDM (trained once, by the experiment, then reused by the study).
+# scripts/test makes, when it is there). 7.6 minutes on the 2-core machine of README's "Speeds",
+# about 25 on one three times slower; most of it the quick IDM/FDM (trained once, by the
+# experiment, then reused by the study), the two quick studies and the RTDE benchmark.
 #
 # The build times are not measured here (a cold build needs an empty target directory): see
 # "Build" in README.md for how they were taken.
