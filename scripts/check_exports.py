@@ -84,6 +84,22 @@ def check_dataset(root: Path, store: Path):
     check(abs(stats["fabco.feasibility"]["mean"][0] - float(np.mean(w_all.astype(np.float64)))) < 1e-9, "mean w")
     check(abs(stats["fabco.feasibility"]["q50"][0] - float(np.quantile(w_all.astype(np.float64), 0.5))) < 1e-9, "median w")
 
+    # The ground truths: a smoke study's demonstrators are synthetic (every habit tag known: 0
+    # clean or a habit's code) and its steps were judged against the bench's limits (0 or a
+    # limit's code), never -1 ("not known"); the codes match the store's columns.
+    truth = data.select(["fabco.habit", "fabco.infeasibility"]).to_pandas()
+    check(truth["fabco.habit"].between(0, 6).all(), "fabco.habit outside 0..6 for synthetic demonstrators")
+    check(truth["fabco.infeasibility"].between(0, 4).all(), "fabco.infeasibility outside 0..4 for judged steps")
+    codes = {"workspace": 1, "rotation_limit": 2, "speed": 3, "acceleration": 4, "feasible": 0}
+    db_truth = sqlite3.connect(f"file:{store}?mode=ro", uri=True)
+    stored_codes = []
+    for _, e in episodes.iterrows():
+        stored_codes += [codes[r[0]] for r in db_truth.execute(
+            "SELECT infeasibility FROM demonstration_steps WHERE demonstration_id = ? ORDER BY step",
+            (int(e["store_demonstration_id"]),))]
+    check(stored_codes == list(truth["fabco.infeasibility"]), "fabco.infeasibility differs from the store's steps")
+    print(f"ground truths: {int((truth['fabco.infeasibility'] > 0).sum())} of {len(truth)} frames break a limit")
+
     # fabco.feasibility equals the store's w, step by step.
     db = sqlite3.connect(f"file:{store}?mode=ro", uri=True)
     worst = 0.0

@@ -21,7 +21,7 @@ use fabco_learning::collect::collect_random_motion;
 use fabco_learning::dynamics::{DynamicsSettings, FdmTarget};
 use fabco_learning::keep_training;
 use fabco_learning::presets::PAPER_DYNAMICS_HIDDEN;
-use fabco_learning::{DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, TrainSettings};
+use fabco_learning::{DynamicsKind, DynamicsModel, FeasibilitySettings, Scorer, TrainSettings};
 use fabco_render::{OffscreenTarget, OrbitCamera, RenderContext, Renderer, offscreen};
 use glam::DVec3;
 use rand::SeedableRng;
@@ -58,7 +58,7 @@ fn main() {
             .expect("idm");
         let fdm = DynamicsModel::train(DynamicsKind::Fdm, &train, &val, &s(2), &cpu, &mut keep_training)
             .expect("fdm");
-        FeasibilityModel::new(idm, fdm, FeasibilitySettings::default()).expect("scorer")
+        Scorer::new(idm, fdm, FeasibilitySettings::default()).expect("scorer")
     };
     // One synthetic take, its frames kept.
     let scene = TaskScene::new(&bench);

@@ -265,13 +265,9 @@ impl BenchSession {
             };
             self.source.after_decision(d, shown);
         }
-        let norm = self.models.scorer.settings.norm.to_string();
         let scored = review.scored.report.as_ref().map(|report| ScoredBy {
             report,
-            idm_model_id: self.models.idm_model_id,
-            fdm_model_id: self.models.fdm_model_id,
-            sigma_w: self.models.scorer.settings.sigma_w,
-            residual_norm: &norm,
+            scoring_id: self.models.scoring_id,
         });
         let tracking = match &take.demonstration {
             Ok(d) => d.stats,
@@ -280,6 +276,8 @@ impl BenchSession {
                 ..Default::default()
             },
         };
+        let infeasibility = demo
+            .map(|d| fabco_hw::ArmLimits::of_bench(&self.bench).tag_poses(&d.interface, Some(&d.tracked)));
         let id = store.save_attempt(&NewAttempt {
             session_id: self.session.id,
             status,
@@ -295,6 +293,7 @@ impl BenchSession {
             tracking,
             base_from_mocap: self.source.base_from_mocap(),
             habit_tags: None,
+            infeasibility_tags: infeasibility.as_deref(),
         })?;
         self.progress = store.session_progress(self.session.id)?;
         let saved = Saved {

@@ -492,7 +492,7 @@ pub struct ExperimentArgs {
 #[derive(clap::Subcommand, Debug)]
 pub enum ExperimentWhat {
     /// The controlled dose-response experiment of the weighting.
-    Weighting(WeightingArgs),
+    Weighting(Box<WeightingArgs>),
     /// Join experiment folders run apart (`--cell K` on several machines) into one, and write
     /// the report when every cell is there.
     Merge(MergeArgs),
@@ -503,9 +503,12 @@ pub enum ExperimentWhat {
 /// `fabco experiment weighting`.
 #[derive(Args, Debug)]
 pub struct WeightingArgs {
-    /// The design: default (every habit in the approach, doses 0/25/50 %, 10 seeds; about half
-    /// an hour on 2 CPU cores with two cells at once, or spread with --cell), full (every habit
-    /// in every phase, doses 0/10/25/50 %; a cluster), smoke (seconds, for tests).
+    /// The design: default (nine arms, both losses, the wrist and the workspace in the
+    /// approach, the glitch train, jump and flick in the insertion, the pause as the control,
+    /// doses 0/25/50 %, the seeds the power calculation asks for; see the README for its time),
+    /// control (the positive control: wrong labels on infeasible rows, L2, w against
+    /// unweighted), full (every habit in every phase, doses 0/10/25/50 %; a cluster), smoke
+    /// (seconds, for tests).
     #[arg(long, default_value = "default")]
     pub preset: String,
     /// The experiment folder: design.toml, cells/, dynamics/, report.md, the figure, CSVs. A
@@ -515,12 +518,42 @@ pub struct WeightingArgs {
     /// Participant files (TOML); the four shipped participants when omitted.
     #[arg(long, num_args = 1..)]
     pub participants: Vec<PathBuf>,
-    /// Number of seeds (0, 1, ... N-1) instead of the preset's.
+    /// Number of seeds (0, 1, ... N-1) instead of the power calculation's; fewer than it asks
+    /// for needs --underpowered; more than a folder's design holds needs --extend NAME.
     #[arg(long)]
     pub seeds: Option<u64>,
+    /// Run with fewer seeds than the power calculation asks for, knowing it (recorded in the
+    /// design and the report).
+    #[arg(long)]
+    pub underpowered: bool,
+    /// Add seeds (up to --seeds) to the folder's design as the extension NAME, recorded in
+    /// extension-NAME.toml beside design.toml; the report reads the design's own seeds and,
+    /// separately, all of them (report-extended.md).
+    #[arg(long, value_name = "NAME", requires = "seeds")]
+    pub extend: Option<String>,
+    /// Build the experiment on a store's accepted demonstrations (every participant, both
+    /// conditions) instead of the synthetic participants: the habits are injected into them.
+    /// They are copied into the experiment folder (base-demonstrations.json) and named in the
+    /// design by their SHA-256.
+    #[arg(long, value_name = "STORE")]
+    pub demonstrations_from: Option<PathBuf>,
+    /// Why the extension is made (recorded with it).
+    #[arg(long, value_name = "TEXT", requires = "extend")]
+    pub extend_reason: Option<String>,
+    /// The arms instead of the preset's (comma-separated): weighting rules (unweighted, w,
+    /// w-calibrated, threshold:A, dilated:K, demo-percentile:Q) and infeasibility-oracle,
+    /// habit-oracle, dropped, shuffled.
+    #[arg(long, value_delimiter = ',')]
+    pub arms: Vec<String>,
+    /// The policy losses instead of the preset's: l1, l2 (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub losses: Vec<String>,
+    /// sigma_w of w instead of the paper's 0.15.
+    #[arg(long)]
+    pub sigma_w: Option<f64>,
     /// Habit and phase as KIND:PHASE (repeatable), instead of the preset's; kinds
-    /// wrist_beyond_limit, leave_workspace, jump, acceleration, pause; phases transport,
-    /// approach, insertion.
+    /// wrist_beyond_limit, leave_workspace, jump, glitch_train, acceleration, pause; phases
+    /// transport, approach, insertion.
     #[arg(long = "factor")]
     pub factors: Vec<String>,
     /// Doses (shares of demonstrations in [0, 1], with 0) instead of the preset's: 0,0.25,0.5.
@@ -639,6 +672,11 @@ pub struct StudyArgs {
     /// preset and seed.
     #[arg(long)]
     pub retrain_dynamics: bool,
+    /// How FABCO and FABCO w/o FB weight their rows: w (the paper's, default), unweighted,
+    /// w-calibrated, threshold:A, dilated:K or demo-percentile:Q (see `fabco experiment
+    /// weighting` for what each does and what the experiment found).
+    #[arg(long, default_value = "w", value_parser = parse_weighting_rule)]
+    pub weighting: fabco_learning::WeightingRule,
     /// Action labels of the policies.
     #[arg(long, value_enum, default_value = "idm")]
     pub labels: fabco_learning::LabelSource,
@@ -662,4 +700,9 @@ pub struct StoreSoakArgs {
     /// How many to accept.
     #[arg(long, default_value_t = 1000)]
     pub count: usize,
+}
+
+/// `--weighting RULE`, with the rule's own error.
+fn parse_weighting_rule(text: &str) -> Result<fabco_learning::WeightingRule, String> {
+    fabco_learning::WeightingRule::parse(text).map_err(|e| e.to_string())
 }

@@ -1,17 +1,18 @@
 //! The IDM/FDM pairs the app can score with: model-set folders found on disk (made by `fabco
 //! train-dynamics`, `fabco study` or the app itself; their layout and manifest are
 //! `fabco_learning::pipeline::ModelSetDir`'s), each with the command that made it, loaded into a
-//! [`FeasibilityModel`] and registered in the store by content hash.
+//! [`Scorer`] and registered in the store: each model by the hash of its file, the pair with its
+//! settings as a scoring (by the digest of the weights).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use fabco_learning::pipeline::ModelSetDir;
-use fabco_learning::{DynamicsKind, FeasibilityModel, FeasibilitySettings, SelectedBackend};
+use fabco_learning::{DynamicsKind, FeasibilitySettings, Scorer, SelectedBackend};
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 
-use crate::store::{ModelKind, NewModel, Store};
+use crate::store::{ModelKind, NewModel, NewScoring, Store};
 
 /// A pair of models on disk.
 #[derive(Debug, Clone, PartialEq)]
@@ -138,12 +139,25 @@ pub fn sha256_file(path: &Path) -> Result<String> {
 pub struct LoadedModels {
     /// Where they came from.
     pub set: ModelSet,
-    /// IDM + FDM.
-    pub scorer: FeasibilityModel,
+    /// IDM + FDM, with the scoring they stamp on every w.
+    pub scorer: Scorer,
     /// Store id of the IDM.
     pub idm_model_id: i64,
     /// Store id of the FDM.
     pub fdm_model_id: i64,
+    /// Store id of the scoring (the pair with its sigma_w and norm).
+    pub scoring_id: i64,
+}
+
+/// Register `scorer`'s scoring in `store` (with the pair's model ids); returns its id.
+pub fn register_scoring(store: &mut Store, scorer: &Scorer, ids: (i64, i64)) -> Result<i64> {
+    let dir = scorer.model_dir().map(|d| d.display().to_string());
+    Ok(store.register_scoring(&NewScoring {
+        scoring: scorer.scoring(),
+        idm_model_id: Some(ids.0),
+        fdm_model_id: Some(ids.1),
+        model_dir: dir.as_deref(),
+    })?)
 }
 
 /// Register the IDM and FDM in `dir` in `store` (by the hash of their record files);
@@ -177,12 +191,14 @@ pub fn load_and_register(
     settings: FeasibilitySettings,
     store: &mut Store,
 ) -> Result<LoadedModels> {
-    let (idm, fdm) = ModelSetDir::new(&set.dir).load_models(&backend.device)?;
+    let scorer = Scorer::load(&ModelSetDir::new(&set.dir), settings, &backend.device)?;
     let ids = register(store, &set.dir, &set.made_by)?;
+    let scoring_id = register_scoring(store, &scorer, ids)?;
     Ok(LoadedModels {
         set: set.clone(),
-        scorer: FeasibilityModel::new(idm, fdm, settings)?,
+        scorer,
         idm_model_id: ids.0,
         fdm_model_id: ids.1,
+        scoring_id,
     })
 }

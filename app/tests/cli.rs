@@ -550,3 +550,26 @@ fn a_study_over_two_seeds_writes_table_one_with_intervals_and_one_row_per_trial(
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--seeds must be at least 1"));
     assert!(!dir.path().join("none").exists());
 }
+
+#[test]
+fn a_study_takes_a_weighting_rule_and_refuses_an_unknown_one() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = fabco(
+        &["study", "--preset", "smoke", "--seed", "4", "--out", "thr", "--weighting", "threshold:0.5"],
+        dir.path(),
+    );
+    assert!(out.contains("## Table I"), "{out}");
+    for (rule, why) in [
+        ("wobble", "unknown rule `wobble`"),
+        ("threshold:1.5", "must be in [0, 1]"),
+        ("dilated:-2", "must not be negative"),
+    ] {
+        let bad = support::fabco_command(dir.path())
+            .args(["study", "--preset", "smoke", "--out", "bad", "--weighting", rule])
+            .output()
+            .expect("run");
+        let e = String::from_utf8_lossy(&bad.stderr);
+        assert!(!bad.status.success() && e.contains(why), "{rule}: {e}");
+    }
+    assert!(!dir.path().join("bad").exists());
+}

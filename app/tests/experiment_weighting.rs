@@ -1,6 +1,7 @@
 //! `fabco experiment weighting` as a user runs it: the smoke design end to end (report,
-//! figure, CSVs), a run killed with SIGKILL resumed to the same result as an uninterrupted one,
-//! `--cell` runs merged, and bad input refused before any work.
+//! figure, CSVs with both ground truths), a run killed with SIGKILL resumed to the same result
+//! as an uninterrupted one, `--cell` runs merged, seeds added as a named extension (and a silent
+//! change refused), the positive control, and bad input refused before any work.
 
 mod support;
 
@@ -18,6 +19,7 @@ fn smoke_args(out: &str, seeds: &str) -> Vec<String> {
         "smoke",
         "--seeds",
         seeds,
+        "--underpowered",
         "--out",
         out,
     ]
@@ -49,7 +51,7 @@ fn the_smoke_experiment_writes_its_design_report_figure_and_one_row_per_trial() 
     let dir = tempfile::tempdir().expect("tmp");
     let args = smoke_args("exp", "2");
     let text = fabco_ok(dir.path(), &args.iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(text.contains("Reading per habit and phase"), "{text}");
+    assert!(text.contains("l2 loss, arm − unweighted"), "{text}");
     let exp = dir.path().join("exp");
     for f in [
         "design.toml",
@@ -57,6 +59,7 @@ fn the_smoke_experiment_writes_its_design_report_figure_and_one_row_per_trial() 
         "trials.csv",
         "cells.csv",
         "summary.json",
+        "rows.csv",
         "success_vs_dose.png",
     ] {
         assert!(exp.join(f).is_file(), "{f} missing:\n{text}");
@@ -64,10 +67,32 @@ fn the_smoke_experiment_writes_its_design_report_figure_and_one_row_per_trial() 
     let report = read(&exp.join("report.md"));
     assert!(report.contains("| jump | approach |"), "{report}");
     assert!(report.contains("| pause | approach |"), "{report}");
-    assert!(report.contains("weighted_by_w − unweighted"), "{report}");
-    // 2 seeds × (baseline + 2 factors × 1 dose) cells × 5 arms × 3 trials.
+    assert!(
+        report.contains("| threshold:0.5 |") && report.contains("| habit-oracle |"),
+        "{report}"
+    );
+    assert!(
+        report.contains("## L1 loss") && report.contains("## L2 loss"),
+        "{report}"
+    );
+    assert!(
+        report.contains("Power: ") && report.contains("underpowered on purpose"),
+        "{report}"
+    );
+    // 2 seeds × (baseline + 2 factors × 1 dose) cells × 4 arms × 2 losses × 3 trials.
     let trials = read(&exp.join("trials.csv"));
-    assert_eq!(trials.lines().count(), 1 + 2 * 3 * 5 * 3, "{trials}");
+    assert_eq!(trials.lines().count(), 1 + 2 * 3 * 4 * 2 * 3, "{trials}");
+    // Every training row with its w and both tags; the jump's rows are tagged infeasible.
+    let rows = read(&exp.join("rows.csv"));
+    assert!(rows.starts_with("cell,seed,kind,phase,dose,row,demonstration,w,habit,infeasibility\n"));
+    assert!(
+        rows.lines()
+            .any(|l| l.contains(",jump,") && l.ends_with(",1,speed")),
+        "no infeasible jump row"
+    );
+    // At dose 0 nothing is injected: every arm whose weights are all 1 gives unweighted's trials.
+    let summary = read(&exp.join("summary.json"));
+    assert!(summary.contains("\"dose0_identical\": true"), "{summary}");
     let png = fabco_render::export::load_png(&exp.join("success_vs_dose.png")).expect("a PNG");
     assert!(png.width >= 800 && png.height >= 300);
     let non_white = png
@@ -163,7 +188,7 @@ fn cells_run_apart_merge_into_the_whole_experiment() {
     for (k, out) in [(0, "a"), (1, "b"), (2, "b")] {
         let text = smoke_ok(dir.path(), out, "1", &["--cell", &k.to_string()]);
         assert!(
-            text.contains("not done yet") || text.contains("Reading"),
+            text.contains("not done yet") || text.contains("arm − unweighted"),
             "{text}"
         );
     }
@@ -176,6 +201,7 @@ fn cells_run_apart_merge_into_the_whole_experiment() {
             "smoke",
             "--seeds",
             "1",
+            "--underpowered",
             "--out",
             "a",
             "--trials",
@@ -224,6 +250,17 @@ fn bad_input_is_refused_before_any_work() {
     assert!(run(&["--participants", "missing.toml"]).contains("missing.toml"));
     assert!(run(&["--preset", "huge"]).contains("unknown design `huge`"));
     assert!(run(&["--jobs", "0"]).contains("--jobs must be at least 1"));
+    assert!(run(&["--arms", "unweighted,wobble"]).contains("unknown rule `wobble`"));
+    assert!(run(&["--arms", "unweighted,threshold:1.5"]).contains("must be in [0, 1]"));
+    assert!(run(&["--arms", "unweighted,dilated:-1"]).contains("must not be negative"));
+    assert!(run(&["--losses", "l3"]).contains("l3"));
+    assert!(run(&["--sigma-w", "0"]).contains("sigma_w"));
+    assert!(run(&["--sigma-w=-0.1"]).contains("sigma_w"));
+    let few = run(&["--preset", "default", "--seeds", "2"]);
+    assert!(
+        few.contains("the power calculation asks for") && few.contains("--underpowered"),
+        "{few}"
+    );
     assert!(
         !dir.path().join("exp").exists(),
         "nothing may be written for bad input"
@@ -233,4 +270,129 @@ fn bad_input_is_refused_before_any_work() {
     let text = run(&[]);
     assert!(text.contains("not a weighting-experiment design"), "{text}");
     assert!(!dir.path().join("exp/cells").exists());
+}
+
+#[test]
+fn seeds_added_later_are_a_named_extension_and_a_silent_change_is_refused() {
+    let dir = tempfile::tempdir().expect("tmp");
+    smoke_ok(dir.path(), "exp", "1", &[]);
+    let exp = dir.path().join("exp");
+    let design = read(&exp.join("design.toml"));
+    // More seeds without --extend: refused, pointing to the extension.
+    let silent = fabco_command(dir.path())
+        .args(smoke_args("exp", "2"))
+        .output()
+        .expect("run");
+    let text = String::from_utf8_lossy(&silent.stderr);
+    assert!(
+        !silent.status.success() && text.contains("--extend NAME"),
+        "{text}"
+    );
+    let text = smoke_ok(
+        dir.path(),
+        "exp",
+        "2",
+        &["--extend", "second", "--extend-reason", "a test"],
+    );
+    assert!(text.contains("extension `second`: seeds [1]"), "{text}");
+    assert_eq!(
+        read(&exp.join("design.toml")),
+        design,
+        "design.toml is never rewritten"
+    );
+    let ext = read(&exp.join("extension-second.toml"));
+    assert!(ext.contains("seeds = [1]") && ext.contains("a test"), "{ext}");
+    let own = read(&exp.join("report.md"));
+    let all = read(&exp.join("report-extended.md"));
+    assert!(own.contains("Seeds: 1 (0)"), "{own}");
+    assert!(
+        all.contains("smoke + second design") && all.contains("Seeds: 2 (0, 1)"),
+        "{all}"
+    );
+}
+
+#[test]
+fn the_positive_control_finds_the_effect_built_into_it() {
+    // Wrong labels on the infeasible rows of the jump: an L2 policy that follows them fails,
+    // and w, which flags the jump's rows, must win back success with an interval above 0.
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = fabco_ok(
+        dir.path(),
+        &[
+            "experiment",
+            "weighting",
+            "--preset",
+            "control",
+            "--dynamics",
+            "starter",
+            "--seeds",
+            "4",
+            "--underpowered",
+            "--trials",
+            "6",
+            "--jobs",
+            "2",
+            "--out",
+            "control",
+        ],
+    );
+    let report = read(&dir.path().join("control/report.md"));
+    assert!(
+        text.contains("Positive control: passes"),
+        "the control did not find its built-in effect:\n{text}\n{report}"
+    );
+}
+
+#[test]
+fn the_experiment_runs_on_the_demonstrations_of_a_store_written_by_a_study() {
+    let dir = tempfile::tempdir().expect("tmp");
+    fabco_ok(
+        dir.path(),
+        &[
+            "study",
+            "--preset",
+            "smoke",
+            "--seed",
+            "3",
+            "--out",
+            "study",
+            "--store",
+            "s.sqlite3",
+        ],
+    );
+    let text = smoke_ok(dir.path(), "exp", "1", &["--demonstrations-from", "s.sqlite3"]);
+    assert!(text.contains("arm − unweighted"), "{text}");
+    let exp = dir.path().join("exp");
+    assert!(exp.join("base-demonstrations.json").is_file());
+    let design = read(&exp.join("design.toml"));
+    assert!(
+        design.contains("[recorded]") && design.contains("s.sqlite3"),
+        "{design}"
+    );
+    let report = read(&exp.join("report.md"));
+    assert!(
+        report.contains("the recorded demonstrations of s.sqlite3"),
+        "{report}"
+    );
+    // The jump injected into recorded demonstrations: its rows carry the habit tag.
+    let rows = read(&exp.join("rows.csv"));
+    assert!(
+        rows.lines()
+            .any(|l| l.contains(",jump,approach,") && l.contains(",1,")),
+        "no jump row"
+    );
+    // A store with no accepted demonstration is refused before any work.
+    let empty = dir.path().join("empty.sqlite3");
+    fabco::store::Store::open(&empty).expect("an empty store");
+    let out = fabco_command(dir.path())
+        .args(smoke_args("exp2", "1"))
+        .args(["--demonstrations-from", "empty.sqlite3"])
+        .output()
+        .expect("run");
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && e.contains("no accepted demonstrations"),
+        "{e}"
+    );
+    assert!(!dir.path().join("exp2").exists());
 }

@@ -45,6 +45,16 @@ fn report_for(demo: &fabco_hw::Demonstration, seed: u64) -> fabco_learning::Feas
         valid: (0..n).map(|t| t != 3).collect(),
         transition_w,
         pose_w,
+        scoring: test_scoring(),
+    }
+}
+
+/// The scoring the test store's attempts name (a made-up model set).
+fn test_scoring() -> fabco_learning::Scoring {
+    fabco_learning::Scoring {
+        model_set_sha256: "ab".repeat(32),
+        sigma_w: 0.15,
+        norm: fabco_learning::ResidualNorm::L1,
     }
 }
 
@@ -64,6 +74,14 @@ fn filled_store(dir: &Path) -> Store {
     };
     let idm = reg(&mut s, fabco::store::ModelKind::Idm, "idm-hash");
     let fdm = reg(&mut s, fabco::store::ModelKind::Fdm, "fdm-hash");
+    let scoring_id = s
+        .register_scoring(&fabco::store::NewScoring {
+            scoring: &test_scoring(),
+            idm_model_id: Some(idm),
+            fdm_model_id: Some(fdm),
+            model_dir: None,
+        })
+        .expect("scoring");
     let mut seed = 0u64;
     for code in ["P1", "P2"] {
         let p = s
@@ -105,16 +123,14 @@ fn filled_store(dir: &Path) -> Store {
                     demonstration: (!rejected).then_some(&demo),
                     scored: (!rejected).then_some(ScoredBy {
                         report: &report,
-                        idm_model_id: idm,
-                        fdm_model_id: fdm,
-                        sigma_w: 0.15,
-                        residual_norm: "l1",
+                        scoring_id,
                     }),
                     insertion_outcome: Some(fabco::domain::OutcomeKind::Success),
                     synthetic_state_json: None,
                     tracking: demo.stats,
                     base_from_mocap: None,
                     habit_tags: None,
+                    infeasibility_tags: None,
                 })
                 .expect("save");
             }
@@ -216,6 +232,13 @@ fn the_dataset_has_lerobots_layout_and_the_stores_feasibility() {
         !f::FEASIBILITY.starts_with("observation"),
         "w is not a policy input"
     );
+    // The filled store's participants are people (no habit tags) whose steps were stored
+    // without the arm's limits: both annotations say "not known" (-1), never a guess.
+    let habit = data.i64(f::HABIT).expect("habit");
+    let infeasibility = data.i64(f::INFEASIBILITY).expect("infeasibility");
+    assert!(habit.iter().all(|h| *h == -1), "{habit:?}");
+    assert!(infeasibility.iter().all(|k| *k == -1), "{infeasibility:?}");
+    assert!(f::HABIT.starts_with("fabco.") && f::INFEASIBILITY.starts_with("fabco."));
     let valid = data.bool(f::FEASIBILITY_VALID).expect("valid");
     let index = data.i64("index").expect("index");
     let episode = data.i64("episode_index").expect("episode");

@@ -58,6 +58,7 @@ fn report_for(demo: &fabco_hw::Demonstration) -> fabco_learning::FeasibilityRepo
         valid: vec![true; n],
         transition_w,
         pose_w,
+        scoring: fabco_learning::Scoring::default(),
     }
 }
 
@@ -82,6 +83,7 @@ fn attempt<'a>(
         tracking: demo.stats,
         base_from_mocap: None,
         habit_tags: None,
+        infeasibility_tags: None,
     }
 }
 
@@ -197,12 +199,18 @@ fn attempts_keep_frames_steps_and_decisions_and_redone_ones_are_not_accepted() {
     assert_eq!(session.order_index, 1);
     let (frames, demo) = take(3);
     let report = report_for(&demo);
+    let (idm, fdm) = (register(&mut s, "idm"), register(&mut s, "fdm"));
+    let scoring_id = s
+        .register_scoring(&fabco::store::NewScoring {
+            scoring: &fabco_learning::Scoring::default(),
+            idm_model_id: Some(idm),
+            fdm_model_id: Some(fdm),
+            model_dir: None,
+        })
+        .expect("scoring");
     let scored = fabco::store::ScoredBy {
         report: &report,
-        idm_model_id: register(&mut s, "idm"),
-        fdm_model_id: register(&mut s, "fdm"),
-        sigma_w: 0.15,
-        residual_norm: "l1",
+        scoring_id,
     };
     let redone = s
         .save_attempt(&attempt(session.id, AttemptStatus::Redone, &frames, &demo))
@@ -371,4 +379,118 @@ fn habit_tags_are_kept_with_each_step_and_must_match_the_steps() {
         1,
         "the refused attempt left nothing"
     );
+}
+
+/// Two accepted demonstrations scored at the bench by scoring `a`, rescored by `b`, and a
+/// finished evaluation job whose policies were trained on `policies`.
+fn store_scored_by(policies_on_b: bool) -> (tempfile::TempDir, Store) {
+    use fabco::store::{JobKind, JobState, NewScoring, ScoredBy};
+    let (dir, mut s, _p, session) = store_with_session();
+    let idm = register(&mut s, "idm");
+    let fdm = register(&mut s, "fdm");
+    let scoring = |digest: char| fabco_learning::Scoring {
+        model_set_sha256: std::iter::repeat_n(digest, 64).collect(),
+        sigma_w: 0.15,
+        norm: fabco_learning::ResidualNorm::L1,
+    };
+    let (sa, sb) = (scoring('a'), scoring('b'));
+    let new = |sc| NewScoring {
+        scoring: sc,
+        idm_model_id: Some(idm),
+        fdm_model_id: Some(fdm),
+        model_dir: Some("runs/models"),
+    };
+    let a = s.register_scoring(&new(&sa)).expect("a");
+    let b = s.register_scoring(&new(&sb)).expect("b");
+    assert_ne!(a, b);
+    let mut rescored = Vec::new();
+    for seed in [1, 2] {
+        let (frames, demo) = take(seed);
+        let report = report_for(&demo);
+        let mut at = attempt(session.id, AttemptStatus::Accepted, &frames, &demo);
+        at.scored = Some(ScoredBy {
+            report: &report,
+            scoring_id: a,
+        });
+        let id = s.save_attempt(&at).expect("saved");
+        let mut other = report.clone();
+        other.transition_w.iter_mut().for_each(|w| *w *= 0.5);
+        rescored.push((id, other));
+    }
+    let refs: Vec<(i64, &fabco_learning::FeasibilityReport)> =
+        rescored.iter().map(|(i, r)| (*i, r)).collect();
+    s.record_scores(b, &refs).expect("rescored");
+    let job = s
+        .create_training_job(JobKind::Evaluation, "{}", "cpu")
+        .expect("job");
+    s.set_job_scoring(job, if policies_on_b { b } else { a })
+        .expect("job scoring");
+    s.end_training_job(job, JobState::Finished, None, Some("runs/eval"))
+        .expect("end");
+    (dir, s)
+}
+
+#[test]
+fn a_report_on_a_store_scored_by_two_model_sets_says_which_w_the_policies_learned_from() {
+    let (_dir, s) = store_scored_by(true);
+    let table = fabco::results::table_one(&s)
+        .expect("table")
+        .expect("an evaluation job");
+    let p = fabco::results::scoring_provenance(&s, Some(&table)).expect("provenance");
+    assert!(p.differs(), "{p:?}");
+    let md = p.markdown();
+    assert!(
+        md.contains("trained on another scoring than the one shown"),
+        "{md}"
+    );
+    assert!(
+        md.contains("model set aaaaaaaaaaaa") && md.contains("model set bbbbbbbbbbbb"),
+        "{md}"
+    );
+    assert!(md.contains("## Feasibility under the policies' scoring"), "{md}");
+    let (_dir, same) = store_scored_by(false);
+    let table = fabco::results::table_one(&same).expect("table").expect("job");
+    let p = fabco::results::scoring_provenance(&same, Some(&table)).expect("provenance");
+    assert!(!p.differs());
+    assert!(
+        p.markdown().contains("trained on the same scoring"),
+        "{}",
+        p.markdown()
+    );
+}
+
+#[test]
+fn infeasibility_tags_are_kept_with_each_step_judged_or_not() {
+    use fabco_hw::InfeasibilityKind;
+    let (_dir, mut s, _p, session) = store_with_session();
+    let (frames, demo) = take(5);
+    let limits = fabco_hw::ArmLimits::of_bench(&BenchConfig::default_sim());
+    let mut tags = limits.tag_poses(&demo.interface, Some(&demo.tracked));
+    tags[3] = Some(InfeasibilityKind::Speed);
+    tags[4] = None;
+    let mut a = attempt(session.id, AttemptStatus::Redone, &frames, &demo);
+    a.infeasibility_tags = Some(&tags);
+    let judged = s.save_attempt(&a).expect("saved");
+    let steps = s.demonstration_steps(judged).expect("steps");
+    assert_eq!(steps.iter().map(|st| st.infeasibility).collect::<Vec<_>>(), tags);
+    assert!(
+        steps.iter().all(|st| st.infeasibility_judged),
+        "feasible steps are judged too"
+    );
+    a.infeasibility_tags = None;
+    let unjudged = s.save_attempt(&a).expect("saved");
+    assert!(
+        s.demonstration_steps(unjudged)
+            .expect("steps")
+            .iter()
+            .all(|st| !st.infeasibility_judged)
+    );
+    let short = vec![None; demo.len() - 1];
+    a.infeasibility_tags = Some(&short);
+    let e = s
+        .save_attempt(&a)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(e.contains("infeasibility tags"), "{e}");
 }

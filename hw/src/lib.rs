@@ -12,6 +12,7 @@ pub mod demonstration;
 pub mod encoder;
 pub mod error;
 pub mod gripper;
+pub mod infeasibility;
 pub mod kinematics;
 pub mod limits;
 pub mod natnet;
@@ -31,6 +32,7 @@ pub use demonstration::{
     Demonstration, PoseTracker, RecordedTake, TrackerFrame, TrackingStats, record_demonstration, resample_at,
 };
 pub use error::{HwError, HwResult};
+pub use infeasibility::{ArmLimits, InfeasibilityKind};
 pub use limits::{PoseLimits, SpeedLimits};
 pub use pose::{POSE_DIM, Pose, Pose6, unwrap_angles};
 pub use random_motion::{RandomMotion, RobotTrajectory, Timing};

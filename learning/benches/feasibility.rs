@@ -11,8 +11,11 @@ use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::collect::collect_random_motion;
 use fabco_learning::dynamics::{DynamicsSettings, FdmTarget};
 use fabco_learning::keep_training;
+use fabco_learning::pipeline::PoseSequence;
 use fabco_learning::presets::PAPER_DYNAMICS_HIDDEN;
-use fabco_learning::{DynamicsKind, DynamicsModel, FeasibilityModel, FeasibilitySettings, TrainSettings};
+use fabco_learning::{
+    DynamicsKind, DynamicsModel, FeasibilitySettings, Scorer, TrainSettings, score_demonstration,
+};
 
 fn bench_feasibility(c: &mut Criterion) {
     let cfg = BenchConfig::default_sim();
@@ -64,10 +67,19 @@ fn bench_feasibility(c: &mut Criterion) {
             &mut keep_training,
         )
         .expect("fdm");
-        let scorer = FeasibilityModel::new(idm, fdm, FeasibilitySettings::default()).expect("scorer");
+        let scorer = Scorer::new(idm, fdm, FeasibilitySettings::default()).expect("scorer");
         for (steps, seq) in [(50, &short), (500, &long)] {
             group.bench_with_input(BenchmarkId::new(name, steps), seq, |b, seq| {
-                b.iter(|| scorer.score(seq, None).expect("score"));
+                b.iter(|| {
+                    score_demonstration(
+                        &scorer,
+                        PoseSequence {
+                            poses: seq,
+                            tracked: None,
+                        },
+                    )
+                    .expect("score")
+                });
             });
         }
     }

@@ -245,6 +245,26 @@ impl DynamicsModel {
         })
     }
 
+    /// SHA-256 (hex) of what decides the model's outputs: its kind, network shape,
+    /// normalisation, representation and every parameter. The same model read from its file or
+    /// held in memory after training has the same digest; the training history is left out.
+    pub fn sha256(&self) -> LearningResult<String> {
+        use sha2::Digest;
+        let m = &self.meta;
+        let what = serde_json::json!({
+            "kind": m.kind,
+            "mlp": m.mlp,
+            "normalization": m.normalization,
+            "fdm_target": m.settings.fdm_target,
+            "idm_input": m.settings.idm_input,
+            "control_period_secs": m.settings.control_period_secs,
+        });
+        let mut hasher = sha2::Sha256::new();
+        hasher.update(what.to_string().as_bytes());
+        self.net.digest_parameters(&mut hasher)?;
+        Ok(crate::digest::hex(&hasher.finalize()))
+    }
+
     /// Which model.
     pub fn kind(&self) -> DynamicsKind {
         self.meta.kind

@@ -114,6 +114,75 @@ impl FeasibilitySettings {
     }
 }
 
+/// Which scoring made a w: the IDM/FDM pair (the SHA-256 of both models' weights and settings,
+/// [`crate::DynamicsModel::sha256`]), sigma_w and the residual norm. Two scorings with the same
+/// fields give the same w for the same poses. Made only by the scoring stage
+/// (`crate::pipeline::scoring`); read back from files and stores.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scoring {
+    /// SHA-256 (hex) of the model set: the IDM's and the FDM's digests together. Empty when not
+    /// recorded (w written before scorings were recorded, or a dataset from elsewhere).
+    pub model_set_sha256: String,
+    /// sigma_w, normalised pose units.
+    pub sigma_w: f64,
+    /// The residual norm.
+    pub norm: ResidualNorm,
+}
+
+impl Default for Scoring {
+    /// Not recorded, with the paper's settings.
+    fn default() -> Self {
+        Self {
+            model_set_sha256: String::new(),
+            sigma_w: PAPER_SIGMA_W,
+            norm: ResidualNorm::L1,
+        }
+    }
+}
+
+impl Scoring {
+    /// True when the model set is known.
+    pub fn is_recorded(&self) -> bool {
+        !self.model_set_sha256.is_empty()
+    }
+
+    /// SHA-256 (hex) of the whole scoring (model set, sigma_w, norm): equal exactly when the
+    /// scorings are; empty when the model set is not recorded.
+    pub fn sha256(&self) -> String {
+        if !self.is_recorded() {
+            return String::new();
+        }
+        crate::digest::sha256_hex(
+            format!(
+                "{}|{:016x}|{}",
+                self.model_set_sha256,
+                self.sigma_w.to_bits(),
+                self.norm.as_str()
+            )
+            .as_bytes(),
+        )
+    }
+
+    /// The first 12 hex digits of the model set (what tables show), or "not recorded".
+    pub fn model_set_short(&self) -> &str {
+        if self.is_recorded() {
+            &self.model_set_sha256[..12.min(self.model_set_sha256.len())]
+        } else {
+            "not recorded"
+        }
+    }
+
+    /// "model set 1a2b3c4d5e6f, sigma_w 0.15, l1 norm".
+    pub fn describe(&self) -> String {
+        format!(
+            "model set {}, sigma_w {}, {} norm",
+            self.model_set_short(),
+            self.sigma_w,
+            self.norm
+        )
+    }
+}
+
 /// The feasibility of one pose sequence.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FeasibilityReport {
@@ -128,6 +197,10 @@ pub struct FeasibilityReport {
     pub valid: Vec<bool>,
     /// One w per pose (T values) for colouring a path (see the module docs).
     pub pose_w: Vec<f64>,
+    /// The scoring that made these numbers (reports written before it was recorded: not
+    /// recorded).
+    #[serde(default)]
+    pub scoring: Scoring,
 }
 
 /// The feasibility of one transition (see [`FeasibilityModel::score_transition`]).
@@ -145,6 +218,28 @@ pub struct TransitionScore {
 pub const POSE_AXIS_NAMES: [&str; POSE_DIM] = ["x", "y", "z", "rx", "ry", "rz"];
 
 impl FeasibilityReport {
+    /// The same report at another sigma_w (`from` the one it was scored at): w' = w^(from² /
+    /// to²), since w = exp(-r / (2 sigma_w²)); the scoring records the new sigma_w.
+    pub fn at_sigma_w(&self, from: f64, to: f64) -> LearningResult<Self> {
+        for (what, s) in [("the scored sigma_w", from), ("the new sigma_w", to)] {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(LearningError::InvalidSetting {
+                    field: "sigma_w".into(),
+                    reason: format!("{what} must be positive, got {s}"),
+                });
+            }
+        }
+        let power = (from / to).powi(2);
+        let mut out = self.clone();
+        for w in out.transition_w.iter_mut().chain(out.pose_w.iter_mut()) {
+            if w.is_finite() {
+                *w = w.powf(power);
+            }
+        }
+        out.scoring.sigma_w = to;
+        Ok(out)
+    }
+
     /// Mean w over the valid transitions (the feasibility of the demonstration).
     pub fn mean_w(&self) -> f64 {
         self.mean_over_valid(|w| w)
@@ -182,9 +277,10 @@ impl FeasibilityReport {
     }
 }
 
-/// The IDM and FDM together, scoring pose sequences.
+/// The IDM and FDM together, scoring pose sequences. Internal to the scoring stage: everything
+/// outside this crate scores through [`crate::pipeline::Scorer`], which records the scoring.
 #[derive(Debug, Clone)]
-pub struct FeasibilityModel {
+pub(crate) struct FeasibilityModel {
     idm: DynamicsModel,
     fdm: DynamicsModel,
     /// Settings in use.
@@ -194,7 +290,7 @@ pub struct FeasibilityModel {
 
 impl FeasibilityModel {
     /// Combine a trained IDM and FDM.
-    pub fn new(
+    pub(crate) fn new(
         idm: DynamicsModel,
         fdm: DynamicsModel,
         settings: FeasibilitySettings,
@@ -221,12 +317,12 @@ impl FeasibilityModel {
     }
 
     /// The IDM.
-    pub fn idm(&self) -> &DynamicsModel {
+    pub(crate) fn idm(&self) -> &DynamicsModel {
         &self.idm
     }
 
     /// The FDM.
-    pub fn fdm(&self) -> &DynamicsModel {
+    pub(crate) fn fdm(&self) -> &DynamicsModel {
         &self.fdm
     }
 
@@ -234,7 +330,7 @@ impl FeasibilityModel {
     /// and one through the FDM. A live view calls this for the newest transition only, as
     /// each control step arrives; [`FeasibilityModel::score`] gives the same numbers for a
     /// whole sequence.
-    pub fn score_transition(
+    pub(crate) fn score_transition(
         &self,
         prev: &Pose6,
         cur: &Pose6,
@@ -268,14 +364,23 @@ impl FeasibilityModel {
     }
 
     /// Score one sequence (`tracked`: per-pose tracking flags, `None` = all tracked).
-    pub fn score(&self, poses: &[Pose6], tracked: Option<&[bool]>) -> LearningResult<FeasibilityReport> {
-        let mut out = self.score_many(&[(poses, tracked)])?;
+    pub(crate) fn score(
+        &self,
+        poses: &[Pose6],
+        tracked: Option<&[bool]>,
+        scoring: &Scoring,
+    ) -> LearningResult<FeasibilityReport> {
+        let mut out = self.score_many(&[(poses, tracked)], scoring)?;
         out.pop()
             .ok_or_else(|| LearningError::NotEnoughData("nothing scored".into()))
     }
 
     /// Score many sequences in one batched pass of the IDM and one of the FDM.
-    pub fn score_many(&self, seqs: &[(&[Pose6], Option<&[bool]>)]) -> LearningResult<Vec<FeasibilityReport>> {
+    pub(crate) fn score_many(
+        &self,
+        seqs: &[(&[Pose6], Option<&[bool]>)],
+        scoring: &Scoring,
+    ) -> LearningResult<Vec<FeasibilityReport>> {
         let mut windows = Vec::new();
         for (i, (poses, tracked)) in seqs.iter().enumerate() {
             if poses.len() < 2 {
@@ -321,6 +426,7 @@ impl FeasibilityModel {
                 idm_actions: actions[row..row + n].to_vec(),
                 valid: Vec::with_capacity(n),
                 pose_w: Vec::with_capacity(n + 1),
+                scoring: scoring.clone(),
             };
             for t in 0..n {
                 let pred = &predicted[row + t];
@@ -345,7 +451,7 @@ impl FeasibilityModel {
     }
 
     /// Calibrate sigma_w on the robot's own held-out trajectories (see the module docs).
-    pub fn calibrate_sigma_w(
+    pub(crate) fn calibrate_sigma_w(
         &self,
         robot: &[RobotTrajectory],
         quantile: f64,
@@ -359,7 +465,7 @@ impl FeasibilityModel {
         }
         let seqs: Vec<(&[Pose6], Option<&[bool]>)> =
             robot.iter().map(|t| (t.poses.as_slice(), None)).collect();
-        let reports = self.score_many(&seqs)?;
+        let reports = self.score_many(&seqs, &Scoring::default())?;
         let mut norms: Vec<f64> = reports
             .iter()
             .flat_map(|r| r.residual.iter().map(|v| self.settings.norm_of(v)))

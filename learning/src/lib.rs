@@ -7,6 +7,7 @@
 pub mod backend;
 pub mod collect;
 pub mod data;
+pub mod digest;
 pub mod dynamics;
 pub mod error;
 pub mod evaluate;
@@ -27,6 +28,7 @@ pub mod stats;
 pub mod study;
 pub mod threads;
 pub mod train;
+pub mod weighting;
 
 pub use backend::{BackendChoice, BackendKind, SelectedBackend};
 pub use data::{MinMax, RobotDataset, Samples};
@@ -37,13 +39,15 @@ pub use evaluate::{
     evaluate_policy_on_arm, evaluate_policy_on_bench, replay_on_arm, trial_starts,
 };
 pub use feasibility::{
-    FeasibilityModel, FeasibilityReport, FeasibilitySettings, ResidualNorm, SigmaCalibration, TransitionScore,
+    FeasibilityReport, FeasibilitySettings, ResidualNorm, Scoring, SigmaCalibration, TransitionScore,
 };
 pub use idm_input::IdmInput;
 pub use mlp::{Mlp, MlpConfig};
+pub use pipeline::{Scorer, score_demonstration, score_demonstrations};
 pub use policy::{LabelSource, Method, Policy, PolicyData, PolicyFit, PolicySettings};
 pub use presets::DynamicsPreset;
 pub use study::{StudyConfig, StudyPreset, StudyResults, run_study};
 pub use train::{
-    Checkpoint, EpochControl, EpochReport, LrSchedule, TrainHistory, TrainSettings, keep_training,
+    Checkpoint, EpochControl, EpochReport, Loss, LrSchedule, TrainHistory, TrainSettings, keep_training,
 };
+pub use weighting::WeightingRule;

@@ -58,6 +58,29 @@ impl Mlp {
         self.layers.first().map_or(0, |l| l.weight.dims()[0])
     }
 
+    /// Feed every parameter into `hasher`: each layer's weight, then its bias, as little-endian
+    /// f32 (the same numbers give the same digest whatever backend or file they came from).
+    pub fn digest_parameters(&self, hasher: &mut sha2::Sha256) -> crate::error::LearningResult<()> {
+        use sha2::Digest;
+        let mut feed = |data: burn::tensor::TensorData| -> crate::error::LearningResult<()> {
+            let values = data.convert::<f32>();
+            let values = values.as_slice::<f32>().map_err(|e| {
+                crate::error::LearningError::Backend(format!("reading a parameter failed: {e:?}"))
+            })?;
+            for v in values {
+                hasher.update(v.to_le_bytes());
+            }
+            Ok(())
+        };
+        for layer in &self.layers {
+            feed(layer.weight.val().into_data())?;
+            if let Some(b) = &layer.bias {
+                feed(b.val().into_data())?;
+            }
+        }
+        Ok(())
+    }
+
     /// Forward pass on a `[batch, input_dim]` tensor.
     pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
         let last = self.layers.len().saturating_sub(1);

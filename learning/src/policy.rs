@@ -22,11 +22,12 @@ use crate::backend::SelectedBackend;
 use crate::data::{MinMax, Samples};
 use crate::dynamics::NORMALIZATION_PADDING;
 use crate::error::{LearningError, LearningResult};
-use crate::feasibility::FeasibilityReport;
+use crate::feasibility::{FeasibilityReport, Scoring};
 use crate::mlp::{Mlp, MlpConfig};
 use crate::train::{
     Checkpoint, EpochControl, EpochReport, TrainHistory, TrainSettings, WeightedFit, fit_weighted, predict,
 };
+use crate::weighting::WeightingRule;
 
 /// Width of the policy state: interface pose + pipette pose.
 pub const STATE_DIM: usize = 12;
@@ -162,6 +163,9 @@ pub struct PolicyData {
     pub weights: Vec<f64>,
     /// Which demonstration each row came from.
     pub demonstration: Vec<usize>,
+    /// The scoring of each demonstration (by its number in `demonstration`): where its labels
+    /// and w came from. Rows put together by hand may leave it empty.
+    pub scorings: Vec<Scoring>,
 }
 
 impl PolicyData {
@@ -191,14 +195,32 @@ impl PolicyData {
         Self::from_pairs(demos.iter().zip(reports), weighted, labels)
     }
 
-    /// Build from (demonstration, its feasibility) pairs, numbered in order.
+    /// Build from (demonstration, its feasibility) pairs, numbered in order; `weighted`: the
+    /// paper's weights (w), else 1.
     pub fn from_pairs<'a>(
         pairs: impl IntoIterator<Item = (&'a Demonstration, &'a FeasibilityReport)>,
         weighted: bool,
         labels: LabelSource,
     ) -> LearningResult<Self> {
+        let rule = if weighted {
+            WeightingRule::W
+        } else {
+            WeightingRule::Unweighted
+        };
+        Self::from_pairs_weighted(pairs, &rule, labels)
+    }
+
+    /// Build from (demonstration, its feasibility) pairs with the weights of `rule` (for
+    /// [`WeightingRule::WCalibrated`] the reports must be scored at the calibrated sigma_w).
+    pub fn from_pairs_weighted<'a>(
+        pairs: impl IntoIterator<Item = (&'a Demonstration, &'a FeasibilityReport)>,
+        rule: &WeightingRule,
+        labels: LabelSource,
+    ) -> LearningResult<Self> {
+        rule.validate()?;
         let mut out = Self::default();
         for (i, (d, r)) in pairs.into_iter().enumerate() {
+            out.scorings.push(r.scoring.clone());
             if r.transition_w.len() + 1 != d.len() {
                 return Err(LearningError::Dimension {
                     what: format!("feasibility of demonstration {i}"),
@@ -206,6 +228,7 @@ impl PolicyData {
                     got: r.transition_w.len(),
                 });
             }
+            let weights = rule.transition_weights(r);
             for t in 0..d.len() - 1 {
                 if !r.valid[t] {
                     continue;
@@ -219,7 +242,7 @@ impl PolicyData {
                         d.control_period_secs,
                     )?,
                 });
-                out.weights.push(if weighted { r.transition_w[t] } else { 1.0 });
+                out.weights.push(weights[t]);
                 out.demonstration.push(i);
             }
         }
@@ -235,15 +258,50 @@ impl PolicyData {
     pub fn is_empty(&self) -> bool {
         self.states.is_empty()
     }
+
+    /// The scorings the rows came from, each with the number of demonstrations (with at least
+    /// one row) it scored, in order of first use.
+    pub fn scorings_used(&self) -> Vec<ScoringUse> {
+        let mut demos: Vec<usize> = self.demonstration.clone();
+        demos.dedup();
+        demos.sort_unstable();
+        demos.dedup();
+        let mut out: Vec<ScoringUse> = Vec::new();
+        for d in demos {
+            let Some(s) = self.scorings.get(d) else { continue };
+            match out.iter_mut().find(|u| u.scoring == *s) {
+                Some(u) => u.demonstrations += 1,
+                None => out.push(ScoringUse {
+                    scoring: s.clone(),
+                    demonstrations: 1,
+                }),
+            }
+        }
+        out
+    }
+}
+
+/// A scoring a policy's training rows came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScoringUse {
+    /// The scoring (model set, sigma_w, norm).
+    pub scoring: Scoring,
+    /// Demonstrations of the training and validation rows it scored.
+    pub demonstrations: usize,
 }
 
 /// How a policy fit uses its rows' weights and which checkpoint it keeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PolicyFit {
-    /// Weight the loss (and a best-validation selection) by `PolicyData::weights`.
+    /// Weight the loss (and a best-validation selection) by `PolicyData::weights`. Weights that
+    /// are all 1 train exactly as unweighted.
     pub weighted: bool,
     /// Which epoch's weights are kept.
     pub checkpoint: Checkpoint,
+    /// Leave the rows of weight 0 out (and train the others unweighted) after the split and the
+    /// state normalisation were made on every row: the same split and normalisation as the fit
+    /// of all rows, so that only the rows differ.
+    pub drop_zero_weight_rows: bool,
 }
 
 impl PolicyFit {
@@ -253,6 +311,7 @@ impl PolicyFit {
         Self {
             weighted: method.weighted(),
             checkpoint: Checkpoint::BestValidation,
+            drop_zero_weight_rows: false,
         }
     }
 }
@@ -274,6 +333,10 @@ pub struct PolicyMeta {
     pub history: TrainHistory,
     /// Demonstrations used for training / validation.
     pub demonstrations: [usize; 2],
+    /// The scorings of those demonstrations: the models behind the action labels and w (policies
+    /// saved before it was recorded: empty).
+    #[serde(default)]
+    pub trained_on: Vec<ScoringUse>,
 }
 
 /// The record and metadata files of a policy saved in `dir`.
@@ -360,6 +423,9 @@ impl Policy {
         let mut train_w = Vec::new();
         let mut val_w = Vec::new();
         for i in 0..data.len() {
+            if fit.drop_zero_weight_rows && data.weights[i] == 0.0 {
+                continue;
+            }
             let (s, w) = if is_val[data.demonstration[i]] {
                 (&mut val, &mut val_w)
             } else {
@@ -375,14 +441,31 @@ impl Policy {
             output_dim: 6,
             sigmoid_output: true,
         };
-        let weighted = fit.weighted;
+        // Weights that are all 1 (an arm with nothing to weight down) train as unweighted, exactly.
+        let all_ones = train_w
+            .iter()
+            .chain(&val_w)
+            .all(|w| w.to_bits() == 1.0_f32.to_bits());
+        let weighted = fit.weighted && !fit.drop_zero_weight_rows && !all_ones;
+        if train.is_empty() || val.is_empty() {
+            return Err(LearningError::NotEnoughData(format!(
+                "{} training and {} validation rows left",
+                train.len(),
+                val.len()
+            )));
+        }
         let job = WeightedFit {
             train_weights: weighted.then_some(train_w.as_slice()),
             val_weights: weighted.then_some(val_w.as_slice()),
             checkpoint: fit.checkpoint,
             ..WeightedFit::new(&mlp, &train, &val, &settings.train)
         };
-        let (net, history) = fit_weighted(&job, &backend.device, on_epoch)?;
+        let (net, mut history) = fit_weighted(&job, &backend.device, on_epoch)?;
+        history.kept_val_loss_unweighted = Some(if weighted {
+            crate::train::mean_loss(&net, &val, settings.train.loss, &backend.device)?
+        } else {
+            history.best_val_loss
+        });
         Ok(Self {
             meta: PolicyMeta {
                 method,
@@ -392,6 +475,7 @@ impl Policy {
                 action_norm: action_norm.clone(),
                 history,
                 demonstrations: [ids.len() - n_val, n_val],
+                trained_on: data.scorings_used(),
             },
             net,
             device: backend.device.clone(),

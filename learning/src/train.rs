@@ -1,5 +1,6 @@
-//! The supervised training loop shared by every model: Adam, (weighted) L1 loss, mini-batches,
-//! seeded shuffling, validation after every epoch and the best-validation checkpoint.
+//! The supervised training loop shared by every model: Adam, a (weighted) L1 or L2 loss,
+//! mini-batches, seeded shuffling, validation after every epoch and the best-validation
+//! checkpoint.
 
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
@@ -26,6 +27,63 @@ pub struct TrainSettings {
     /// How the rate changes over the epochs (settings saved before this existed: constant).
     #[serde(default)]
     pub lr_schedule: LrSchedule,
+    /// The per-row loss (the paper: L1; settings saved before this existed: L1).
+    #[serde(default)]
+    pub loss: Loss,
+}
+
+/// The per-row loss of a fit: the mean over the output dimensions of `|pred - y|` (L1) or of
+/// `(pred - y)^2` (L2). A weighted L1 fit's optimum is a weighted median of the labels, where
+/// down-weighting a local minority of rows changes nothing; a weighted L2 fit's is their
+/// weighted mean, which every weight moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Loss {
+    /// Mean absolute error (the paper's).
+    #[default]
+    L1,
+    /// Mean squared error.
+    L2,
+}
+
+impl Loss {
+    /// Both, L1 first.
+    pub const ALL: [Self; 2] = [Self::L1, Self::L2];
+
+    /// "l1" or "l2".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::L1 => "l1",
+            Self::L2 => "l2",
+        }
+    }
+
+    /// Parse "l1" or "l2".
+    pub fn parse(text: &str) -> LearningResult<Self> {
+        match text.trim() {
+            "l1" | "L1" => Ok(Self::L1),
+            "l2" | "L2" => Ok(Self::L2),
+            other => Err(LearningError::InvalidSetting {
+                field: "loss".into(),
+                reason: format!("unknown loss `{other}` (use l1 or l2)"),
+            }),
+        }
+    }
+
+    /// The loss of one difference.
+    pub fn of(self, d: f64) -> f64 {
+        match self {
+            Self::L1 => d.abs(),
+            Self::L2 => d * d,
+        }
+    }
+}
+
+impl std::fmt::Display for Loss {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
 }
 
 impl Default for TrainSettings {
@@ -38,6 +96,7 @@ impl Default for TrainSettings {
             learning_rate: 1e-3,
             seed: 0,
             lr_schedule: LrSchedule::Constant,
+            loss: Loss::L1,
         }
     }
 }
@@ -142,6 +201,10 @@ pub struct TrainHistory {
     pub steps: usize,
     /// Wall time, seconds.
     pub wall_secs: f64,
+    /// The kept epoch's validation loss with every row at weight 1 (the `best_val_loss` of a
+    /// weighted fit is weighted); set by policy fits, `None` elsewhere.
+    #[serde(default)]
+    pub kept_val_loss_unweighted: Option<f64>,
 }
 
 /// Train `config` on `train` with per-row weights (`None`: all 1), keeping the checkpoint with
@@ -316,7 +379,7 @@ pub fn fit_weighted(
                 order,
                 train,
                 train_weights,
-                settings.batch_size,
+                (settings.batch_size, settings.loss),
                 learning_rate,
                 ad,
             )
@@ -324,9 +387,12 @@ pub fn fit_weighted(
         model = trained;
         history.steps += steps;
         let snapshot = model.valid();
-        let val_loss = threads.run(|| match val_weights {
-            Some(w) => weighted_l1(&snapshot, val, w, device),
-            None => mean_l1(&snapshot, val, device).map(|l| l.iter().sum::<f64>() / val.target_dim as f64),
+        let val_loss = threads.run(|| match (val_weights, settings.loss) {
+            (Some(w), loss) => weighted_loss(&snapshot, val, w, loss, device),
+            (None, Loss::L1) => {
+                mean_l1(&snapshot, val, device).map(|l| l.iter().sum::<f64>() / val.target_dim as f64)
+            }
+            (None, loss) => mean_loss(&snapshot, val, loss, device),
         })?;
         let is_best = match checkpoint {
             Checkpoint::BestValidation => val_loss < history.best_val_loss,
@@ -366,7 +432,7 @@ fn train_epoch(
     order: &[usize],
     train: &Samples,
     train_weights: Option<&[f32]>,
-    batch_size: usize,
+    (batch_size, loss_kind): (usize, Loss),
     learning_rate: f64,
     ad: &Device,
 ) -> (Mlp, f64, usize) {
@@ -378,7 +444,12 @@ fn train_epoch(
         let b = chunk.len();
         let x = Tensor::<2>::from_data(TensorData::new(x, [b, train.input_dim]), ad);
         let y = Tensor::<2>::from_data(TensorData::new(y, [b, train.target_dim]), ad);
-        let per_row = (model.forward(x) - y).abs().mean_dim(1); // [b, 1]
+        let diff = model.forward(x) - y;
+        let per_row = match loss_kind {
+            Loss::L1 => diff.abs(),
+            Loss::L2 => diff.clone() * diff,
+        }
+        .mean_dim(1); // [b, 1]
         let loss = match train_weights {
             Some(w) => {
                 let w: Vec<f32> = chunk.iter().map(|&i| w[i]).collect();
@@ -458,19 +529,40 @@ pub fn mean_l1(model: &Mlp, s: &Samples, device: &Device) -> LearningResult<Vec<
 
 /// Weighted mean L1: `sum_rows(w * mean_dims |pred - y|) / sum(w)` (normalised units).
 pub fn weighted_l1(model: &Mlp, s: &Samples, weights: &[f32], device: &Device) -> LearningResult<f64> {
+    weighted_loss(model, s, weights, Loss::L1, device)
+}
+
+/// Weighted mean loss: `sum_rows(w * mean_dims loss(pred - y)) / sum(w)` (normalised units).
+pub fn weighted_loss(
+    model: &Mlp,
+    s: &Samples,
+    weights: &[f32],
+    loss: Loss,
+    device: &Device,
+) -> LearningResult<f64> {
     let pred = predict(model, &s.inputs, s.input_dim, device)?;
-    Ok(weighted_l1_of(&pred, &s.targets, s.target_dim, weights))
+    Ok(weighted_loss_of(&pred, &s.targets, s.target_dim, weights, loss))
+}
+
+/// The unweighted mean loss over every row (normalised units).
+pub fn mean_loss(model: &Mlp, s: &Samples, loss: Loss, device: &Device) -> LearningResult<f64> {
+    weighted_loss(model, s, &vec![1.0; s.len()], loss, device)
 }
 
 /// The weighted L1 of predictions against targets (row-major, `dim` values per row).
 pub fn weighted_l1_of(pred: &[f32], targets: &[f32], dim: usize, weights: &[f32]) -> f64 {
+    weighted_loss_of(pred, targets, dim, weights, Loss::L1)
+}
+
+/// The weighted mean `loss` of predictions against targets (row-major, `dim` values per row).
+pub fn weighted_loss_of(pred: &[f32], targets: &[f32], dim: usize, weights: &[f32], loss: Loss) -> f64 {
     let mut num = 0.0_f64;
     let mut den = 0.0_f64;
     for ((p, t), w) in pred.chunks(dim).zip(targets.chunks(dim)).zip(weights) {
         let row: f64 = p
             .iter()
             .zip(t)
-            .map(|(a, b)| f64::from((a - b).abs()))
+            .map(|(a, b)| loss.of(f64::from(a - b)))
             .sum::<f64>()
             / dim as f64;
         num += f64::from(*w) * row;

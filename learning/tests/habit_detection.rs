@@ -9,10 +9,10 @@ use fabco_hw::sim::{HabitKind, HabitSizes, InjectionPhase, ParticipantConfig};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::experiment::{DetectionSettings, habit_detection};
 use fabco_learning::pipeline::{DynamicsBuild, Silent, build_dynamics_set};
-use fabco_learning::{DynamicsPreset, FeasibilityModel, FeasibilitySettings};
+use fabco_learning::{DynamicsPreset, FeasibilitySettings, Scorer};
 
 /// IDM/FDM of `preset` trained by the pipeline, as a feasibility model.
-fn scorer(bench: &BenchConfig, preset: DynamicsPreset) -> FeasibilityModel {
+fn scorer(bench: &BenchConfig, preset: DynamicsPreset) -> Scorer {
     let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
     let build = DynamicsBuild {
         preset,
@@ -20,7 +20,7 @@ fn scorer(bench: &BenchConfig, preset: DynamicsPreset) -> FeasibilityModel {
         split_seed: 0,
     };
     let set = build_dynamics_set(bench, &build, &cpu, &mut Silent).expect("dynamics");
-    FeasibilityModel::new(set.idm, set.fdm, FeasibilitySettings::default()).expect("scorer")
+    Scorer::new(set.idm, set.fdm, FeasibilitySettings::default()).expect("scorer")
 }
 
 #[test]
@@ -47,7 +47,10 @@ fn spatial_habits_score_low_w_and_pauses_do_not() {
         assert!(r.injected_rows > 0 && r.clean_rows > 0, "{r:?}");
         let a = r.auroc.expect("both classes");
         match r.kind {
-            HabitKind::LeaveWorkspace | HabitKind::Jump | HabitKind::Acceleration => {
+            HabitKind::LeaveWorkspace
+            | HabitKind::Jump
+            | HabitKind::Acceleration
+            | HabitKind::GlitchTrain => {
                 assert!(a >= 0.8, "{:?}: AUROC {a}", r.kind);
                 assert!(r.mean_w_injected < r.mean_w_clean, "{r:?}");
             }

@@ -138,3 +138,101 @@ fn paired_trials_are_the_same_for_one_seed_and_differ_between_seeds() {
     assert!(!PipelineProgress::cancelled(&s));
     PipelineProgress::stage(&mut s, "nothing", 0.0);
 }
+
+/// Two takes of a shipped participant through the simulated motion capture.
+fn two_takes(bench: &BenchConfig) -> Vec<fabco_hw::Demonstration> {
+    use fabco_hw::sim::{Participant, ParticipantConfig, capture_demonstration};
+    use rand::SeedableRng;
+    let scene = fabco_hw::TaskScene::new(bench);
+    let person = Participant::new(ParticipantConfig::shipped().remove(0), bench);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+    (0..2)
+        .map(|k| {
+            let start = scene.random_demonstration_start(&mut rng);
+            let motion = person.demonstrate(&scene, &start, &mut rng);
+            (0..10)
+                .find_map(|s| capture_demonstration(&motion, bench, 100 * k + s).ok())
+                .expect("a take")
+        })
+        .collect()
+}
+
+#[test]
+fn every_w_names_its_model_set_and_a_policy_records_the_scoring_it_learned_from() {
+    use fabco_learning::pipeline::{PoseSequence, Scorer, score_demonstrations, score_or_reuse};
+    use fabco_learning::{FeasibilitySettings, Method, Policy, PolicyData, PolicySettings, keep_training};
+    let bench = BenchConfig::default_sim();
+    let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
+    let set = build_dynamics_set(&bench, &tiny_build(), &cpu, &mut Silent).expect("build");
+    let dir = tempfile::tempdir().expect("tmp");
+    let folder = ModelSetDir::new(dir.path().join("set"));
+    set.save(&folder, "the scoring test", None).expect("save");
+
+    // The same models in memory and read back from their folder: one scoring.
+    let settings = FeasibilitySettings::default();
+    let in_memory = Scorer::new(set.idm.clone(), set.fdm.clone(), settings).expect("scorer");
+    let loaded = Scorer::load(&folder, settings, &cpu.device).expect("load");
+    assert_eq!(in_memory.scoring(), loaded.scoring());
+    assert_eq!(in_memory.scoring().model_set_sha256.len(), 64);
+    assert_eq!(loaded.model_dir(), Some(folder.path()));
+    // Another sigma_w is another scoring of the same model set; other models another set.
+    let wider = loaded
+        .with_settings(FeasibilitySettings {
+            sigma_w: 0.3,
+            ..settings
+        })
+        .expect("wider");
+    assert_eq!(
+        wider.scoring().model_set_sha256,
+        loaded.scoring().model_set_sha256
+    );
+    assert_ne!(wider.scoring().sha256(), loaded.scoring().sha256());
+    let mut other_build = tiny_build();
+    other_build.collection_seed = 5;
+    let other_set = build_dynamics_set(&bench, &other_build, &cpu, &mut Silent).expect("other");
+    let other = Scorer::new(other_set.idm, other_set.fdm, settings).expect("other scorer");
+    assert_ne!(
+        other.scoring().model_set_sha256,
+        loaded.scoring().model_set_sha256
+    );
+
+    // Every report carries its scoring; a stored report of the target scoring is kept as it was,
+    // one of another scoring is scored again.
+    let demos = two_takes(&bench);
+    let seqs: Vec<PoseSequence<'_>> = demos.iter().map(Into::into).collect();
+    let reports = score_demonstrations(&loaded, &seqs).expect("score");
+    assert!(reports.iter().all(|r| r.scoring == *loaded.scoring()));
+    let by_wider = score_demonstrations(&wider, &seqs).expect("score wider");
+    let mut marked = reports[0].clone();
+    marked.transition_w[0] = 0.123;
+    let again = score_or_reuse(
+        &loaded,
+        &[(seqs[0], Some(&marked)), (seqs[1], Some(&by_wider[1]))],
+    )
+    .expect("again");
+    assert_eq!(again.reused, 1);
+    assert!(
+        (again.reports[0].transition_w[0] - 0.123).abs() < 1e-12,
+        "the stored w is kept"
+    );
+    assert_eq!(
+        again.reports[1], reports[1],
+        "the other scoring's report is scored again"
+    );
+
+    // A policy trained on those rows records the scoring and how many demonstrations it scored.
+    let data = PolicyData::from_demonstrations(&demos, &reports, true).expect("rows");
+    let settings = PolicySettings {
+        hidden: vec![8],
+        ..PolicySettings::default().with_epochs(1)
+    };
+    let norm = loaded.idm().meta.normalization.action.clone();
+    let policy =
+        Policy::train(&data, Method::Fabco, &settings, &norm, &cpu, &mut keep_training).expect("policy");
+    assert_eq!(policy.meta.trained_on.len(), 1);
+    assert_eq!(policy.meta.trained_on[0].scoring, *loaded.scoring());
+    assert_eq!(policy.meta.trained_on[0].demonstrations, 2);
+    policy.save(&dir.path().join("policy")).expect("save policy");
+    let back = Policy::load(&dir.path().join("policy"), &cpu.device).expect("load policy");
+    assert_eq!(back.meta.trained_on, policy.meta.trained_on);
+}

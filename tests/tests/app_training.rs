@@ -313,6 +313,7 @@ fn study_store(dir: &Path) -> (PathBuf, PathBuf) {
         feasibility: FeasibilitySettings::default(),
         dynamics_cache: Some(dynamics.clone()),
         labels: LabelSource::Idm,
+        weighting: fabco_learning::WeightingRule::W,
         made_by: "the app_training test's smoke study".into(),
     };
     let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
@@ -320,11 +321,19 @@ fn study_store(dir: &Path) -> (PathBuf, PathBuf) {
     let store_path = dir.join("study.sqlite3");
     let mut store = Store::open(&store_path).expect("store");
     let (idm, fdm) = fabco::dynamics_models::register(&mut store, &dynamics, "test").expect("register");
+    let dir = dynamics.display().to_string();
+    let scoring_id = store
+        .register_scoring(&fabco::store::NewScoring {
+            scoring: &results.scoring,
+            idm_model_id: Some(idm),
+            fdm_model_id: Some(fdm),
+            model_dir: Some(&dir),
+        })
+        .expect("scoring");
     store
         .import_study(
             &results,
-            idm,
-            fdm,
+            scoring_id,
             "smoke-",
             &profiles,
             &fabco::domain::BenchIdentity::simulated(),
@@ -394,6 +403,17 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
     let cpu = backend::select(BackendChoice::Cpu).expect("cpu");
     let idm = DynamicsModel::load(&dynamics, DynamicsKind::Idm, &cpu.device).expect("idm");
     let range = &idm.meta.normalization.action;
+    // The job trained on the bench's own scoring (the same model set the study scored with):
+    // recorded on the job, and on every policy with the demonstrations it scored.
+    let bench_scoring = store
+        .demonstrations(store.sessions().expect("sessions")[0].id)
+        .expect("demonstrations")
+        .iter()
+        .find_map(|d| d.scoring_id)
+        .expect("a bench scoring");
+    assert_eq!(store.job_scoring(id).expect("job scoring"), Some(bench_scoring));
+    let scoring = store.scoring(bench_scoring).expect("scoring").scoring;
+    assert!(scoring.is_recorded(), "{scoring:?}");
     for method in fabco_learning::Method::ALL {
         let p = fabco_learning::Policy::load(
             &fabco::training::policies::policy_dir(&folder, &participant.code, method),
@@ -401,6 +421,14 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
         )
         .expect("policy");
         assert_eq!(p.meta.method, method);
+        assert_eq!(
+            p.meta.trained_on,
+            vec![fabco_learning::policy::ScoringUse {
+                scoring: scoring.clone(),
+                demonstrations: 6,
+            }],
+            "{method:?} records the scoring of its demonstrations"
+        );
         let a = p.act(&[[0.0; 12], [0.3; 12]]).expect("act");
         for row in a {
             for (k, v) in row.iter().enumerate() {
@@ -459,6 +487,18 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
         .expect("an evaluation");
     assert_eq!(table.job_id, eval_id);
     assert_eq!(table.cells.len(), 4);
+    assert_eq!(
+        table.scoring_id,
+        Some(bench_scoring),
+        "the evaluation names the policies' scoring"
+    );
+    let provenance = fabco::results::scoring_provenance(&store, Some(&table)).expect("provenance");
+    assert!(!provenance.differs(), "{:?}", provenance.lines());
+    assert!(
+        h.query_by_label_contains("Table I's policies were trained on the same scoring")
+            .is_some(),
+        "the Results screen names the scoring"
+    );
     snapshot(&mut h, "app_results_table1");
     evaluate_on_the_ur_twin(&mut h, &store);
     export_the_demonstrations_as_a_lerobot_dataset(&mut h, &store);

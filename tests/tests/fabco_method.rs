@@ -10,16 +10,17 @@ use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::feasibility::FeasibilityReport;
 use fabco_learning::keep_training;
 use fabco_learning::label_quality;
+use fabco_learning::pipeline::PoseSequence;
 use fabco_learning::train::{WeightedFit, fit, fit_weighted, weighted_l1_of};
 use fabco_learning::{
-    FeasibilityModel, FeasibilitySettings, Method, MlpConfig, Policy, PolicyData, PolicySettings, Samples,
-    TrainSettings, evaluate_policy, trial_starts,
+    FeasibilitySettings, LearningResult, Method, MlpConfig, Policy, PolicyData, PolicySettings, Samples,
+    Scorer, TrainSettings, evaluate_policy, score_demonstration, score_demonstrations, trial_starts,
 };
 use fabco_tests::dynamics::small_dynamics;
 use rand::SeedableRng;
 
 struct Trained {
-    scorer: FeasibilityModel,
+    scorer: Scorer,
     val: Vec<RobotTrajectory>,
 }
 
@@ -28,7 +29,7 @@ fn trained() -> &'static Trained {
     T.get_or_init(|| {
         let d = small_dynamics(150, 11);
         Trained {
-            scorer: FeasibilityModel::new(d.idm, d.fdm, FeasibilitySettings::default()).expect("scorer"),
+            scorer: Scorer::new(d.idm, d.fdm, FeasibilitySettings::default()).expect("scorer"),
             val: d.val,
         }
     })
@@ -37,7 +38,7 @@ fn trained() -> &'static Trained {
 /// A take by shipped participant `profile` (seeded), through the simulated motion capture
 /// (repeated until tracking keeps it), scored.
 fn scored_demonstration(
-    scorer: &FeasibilityModel,
+    scorer: &Scorer,
     bench: &BenchConfig,
     profile: usize,
     seed: u64,
@@ -50,8 +51,22 @@ fn scored_demonstration(
     let demo = (0..10)
         .find_map(|s| capture_demonstration(&motion, bench, s).ok())
         .expect("a take");
-    let report = scorer.score(&demo.interface, Some(&demo.tracked)).expect("score");
+    let report = score_demonstration(scorer, (&demo).into()).expect("score");
     (demo, report)
+}
+
+/// One pose sequence through the scoring stage.
+fn score(scorer: &Scorer, poses: &[[f64; 6]], tracked: Option<&[bool]>) -> LearningResult<FeasibilityReport> {
+    score_demonstration(scorer, PoseSequence { poses, tracked })
+}
+
+/// Many untracked-flag-free sequences through the scoring stage.
+fn score_all(scorer: &Scorer, seqs: &[&[[f64; 6]]]) -> LearningResult<Vec<FeasibilityReport>> {
+    let seqs: Vec<PoseSequence<'_>> = seqs
+        .iter()
+        .map(|poses| PoseSequence { poses, tracked: None })
+        .collect();
+    score_demonstrations(scorer, &seqs)
 }
 
 fn mean_w(reports: &[FeasibilityReport]) -> f64 {
@@ -61,16 +76,16 @@ fn mean_w(reports: &[FeasibilityReport]) -> f64 {
 #[test]
 fn robot_motion_is_feasible_and_motion_faster_than_the_arm_is_not() {
     let t = trained();
-    let seqs: Vec<_> = t.val.iter().map(|r| (r.poses.as_slice(), None)).collect();
-    let own = mean_w(&t.scorer.score_many(&seqs).expect("score"));
+    let seqs: Vec<&[[f64; 6]]> = t.val.iter().map(|r| r.poses.as_slice()).collect();
+    let own = mean_w(&score_all(&t.scorer, &seqs).expect("score"));
     // The same paths played 3x faster: every third pose, i.e. up to ~4x the speed limits.
     let fast: Vec<Vec<[f64; 6]>> = t
         .val
         .iter()
         .map(|r| r.poses.iter().step_by(3).copied().collect())
         .collect();
-    let seqs: Vec<_> = fast.iter().map(|p| (p.as_slice(), None)).collect();
-    let faster = mean_w(&t.scorer.score_many(&seqs).expect("score"));
+    let seqs: Vec<&[[f64; 6]]> = fast.iter().map(Vec::as_slice).collect();
+    let faster = mean_w(&score_all(&t.scorer, &seqs).expect("score"));
     println!("mean w: robot's own held-out motion {own:.3}, played 3x faster {faster:.3}");
     assert!(own > ROBOT_MIN_MEAN_W, "robot motion mean w {own:.3}");
     assert!(faster < FAST_MAX_MEAN_W, "3x motion mean w {faster:.3}");
@@ -101,7 +116,7 @@ fn feasibility_has_one_weight_per_pose_and_flags_untracked_steps() {
     let poses = &t.val[0].poses;
     let mut tracked = vec![true; poses.len()];
     tracked[10] = false;
-    let r = t.scorer.score(poses, Some(&tracked)).expect("score");
+    let r = score(&t.scorer, poses, Some(&tracked)).expect("score");
     assert_eq!(r.transition_w.len(), poses.len() - 1);
     assert_eq!(r.pose_w.len(), poses.len());
     assert!((r.pose_w[poses.len() - 1] - r.transition_w[poses.len() - 2]).abs() < 1e-15);
@@ -112,8 +127,8 @@ fn feasibility_has_one_weight_per_pose_and_flags_untracked_steps() {
     assert!(r.valid[8] && r.valid[12]);
     assert!(r.worst_axis(3).is_some());
     let bad = vec![[f64::NAN; 6]; 5];
-    assert!(t.scorer.score(&bad, None).is_err());
-    assert!(t.scorer.score(&poses[..1], None).is_err());
+    assert!(score(&t.scorer, &bad, None).is_err());
+    assert!(score(&t.scorer, &poses[..1], None).is_err());
 }
 
 #[test]
@@ -122,7 +137,7 @@ fn scoring_one_transition_gives_the_numbers_of_the_whole_sequence() {
     // whole path afterwards (batched inference may differ in the last float bits).
     let t = trained();
     let poses = &t.val[1].poses;
-    let whole = t.scorer.score(poses, None).expect("score");
+    let whole = score(&t.scorer, poses, None).expect("score");
     for k in [0, 1, poses.len() / 2, poses.len() - 2] {
         let prev = if k == 0 { poses[0] } else { poses[k - 1] };
         let one = t
@@ -304,7 +319,7 @@ fn policies_learn_from_demonstrations_and_stay_inside_the_limits() {
     }
     let reports: Vec<_> = demos
         .iter()
-        .map(|d| t.scorer.score(&d.interface, Some(&d.tracked)).expect("score"))
+        .map(|d| score(&t.scorer, &d.interface, Some(&d.tracked)).expect("score"))
         .collect();
     let data = PolicyData::from_demonstrations(&demos, &reports, true).expect("data");
     assert!(data.weights.iter().all(|w| (0.0..=1.0).contains(w)));

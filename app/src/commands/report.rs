@@ -16,9 +16,14 @@ use crate::tlx::export::write_workload_files;
 /// Run it.
 pub fn run(bench: &BenchConfig, a: &ReportArgs, store_path: &Path) -> Result<()> {
     let store = Store::open(store_path)?;
-    if let Some(t) = results::table_one(&store)? {
-        println!("{}", results::table_one_markdown(&t));
+    let table = results::table_one(&store)?;
+    if let Some(t) = &table {
+        println!("{}", results::table_one_markdown(t));
     }
+    println!(
+        "{}",
+        results::scoring_provenance(&store, table.as_ref())?.markdown()
+    );
     println!(
         "{}",
         results::feasibility_markdown(&results::feasibility_rows(&store)?)

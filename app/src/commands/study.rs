@@ -111,6 +111,7 @@ fn run_seed(
         feasibility,
         dynamics_cache: Some(dynamics_dir.clone()),
         labels: a.labels,
+        weighting: a.weighting,
         made_by: command_line(),
     };
     // On a real arm every trial waits for the operator; the simulator needs no one.
@@ -168,10 +169,17 @@ fn run_seed(
         println!("wrote {}", p.display());
     }
     if let Some(store) = &mut store {
-        let (idm, fdm) = dynamics_models::register(store, &dynamics_dir, &command_line())?;
+        let ids = dynamics_models::register(store, &dynamics_dir, &command_line())?;
+        let dir = dynamics_dir.display().to_string();
+        let scoring_id = store.register_scoring(&crate::store::NewScoring {
+            scoring: &results.scoring,
+            idm_model_id: Some(ids.0),
+            fdm_model_id: Some(ids.1),
+            model_dir: Some(&dir),
+        })?;
         let prefix = format!("{}-seed{}-", results.preset, results.seed);
         let study_bench = BenchIdentity::of(bench, "simulated motion capture (synthetic participants)");
-        let s = store.import_study(&results, idm, fdm, &prefix, &profiles, &study_bench)?;
+        let s = store.import_study(&results, scoring_id, &prefix, &profiles, &study_bench)?;
         println!(
             "wrote {} participants, {} sessions, {} accepted demonstrations and {} rejected takes into {}",
             s.participants,
@@ -181,6 +189,7 @@ fn run_seed(
             store.path().display()
         );
         let job = record_evaluation(store, &results, &prefix, out)?;
+        store.set_job_scoring(job, scoring_id)?;
         println!(
             "wrote the study's rollouts as evaluation job {job} (Table I of `fabco report`) into {}",
             store.path().display()

@@ -6,7 +6,7 @@ use fabco_hw::{
     BenchConfig, Demonstration, HwError, InsertionMonitor, Pose, Pose6, RecordedTake, TaskScene,
     TrackerFrame, record_demonstration, resample_at,
 };
-use fabco_learning::{FeasibilityModel, FeasibilityReport, LearningResult};
+use fabco_learning::{FeasibilityReport, LearningResult, Scorer, score_demonstration};
 
 use crate::domain::{OutcomeKind, StopReason};
 
@@ -103,11 +103,7 @@ impl LiveRecording {
 
     /// Take new frames (in time order), resample every control step that now has a frame
     /// after it, check the insertion, and score each new transition alone with `scorer`.
-    pub fn push_frames(
-        &mut self,
-        frames: &[TrackerFrame],
-        scorer: Option<&FeasibilityModel>,
-    ) -> LearningResult<()> {
+    pub fn push_frames(&mut self, frames: &[TrackerFrame], scorer: Option<&Scorer>) -> LearningResult<()> {
         for f in frames {
             let in_order =
                 f.time_secs.is_finite() && self.frames.last().is_none_or(|p| f.time_secs > p.time_secs);
@@ -198,9 +194,9 @@ fn unwrap_towards(p: &mut Pose6, reference: &Pose6) {
 
 impl FinishedTake {
     /// Score the demonstration whole (the numbers the feedback view and the store use).
-    pub fn score(self, scorer: &FeasibilityModel) -> LearningResult<ScoredTake> {
+    pub fn score(self, scorer: &Scorer) -> LearningResult<ScoredTake> {
         let report = match &self.demonstration {
-            Ok(d) => Some(scorer.score(&d.interface, Some(&d.tracked))?),
+            Ok(d) => Some(score_demonstration(scorer, d.into())?),
             Err(_) => None,
         };
         Ok(ScoredTake { take: self, report })

@@ -82,6 +82,12 @@ struct Episode {
     condition: Condition,
     demo: StoredDemonstration,
     period_s: f64,
+    /// The model set of its bench scoring ([`fabco_learning::Scoring`]), when recorded.
+    model_set_sha256: Option<String>,
+    /// A synthetic demonstrator's: its habit tags are ground truth (clean steps are clean).
+    habit_known: bool,
+    /// Its steps were judged against the arm's limits when stored.
+    infeasibility_known: bool,
 }
 
 /// Frame-wise values of one feature, as f64 for statistics.
@@ -126,6 +132,7 @@ fn collect_episodes(store: &Store, filter: &ExportFilter) -> LeRobotResult<(Vec<
     }
     let mut sessions = store.sessions()?;
     sessions.sort_by_key(|s| s.order_index);
+    let scorings = store.scorings()?;
     let mut out = Vec::new();
     let (mut skipped, mut below) = (0usize, 0usize);
     for p in participants
@@ -162,11 +169,21 @@ fn collect_episodes(store: &Store, filter: &ExportFilter) -> LeRobotResult<(Vec<
                     .row
                     .control_period_s
                     .unwrap_or(demo.steps[1].time_s - demo.steps[0].time_s);
+                let model_set_sha256 = demo
+                    .row
+                    .scoring_id
+                    .and_then(|id| scorings.iter().find(|x| x.id == id))
+                    .filter(|x| x.scoring.is_recorded())
+                    .map(|x| x.scoring.model_set_sha256.clone());
+                let infeasibility_known = demo.steps.iter().all(|st| st.infeasibility_judged);
                 out.push(Episode {
                     participant: p.code.clone(),
                     condition: s.condition,
                     demo,
                     period_s,
+                    model_set_sha256,
+                    habit_known: p.synthetic_profile_toml.is_some(),
+                    infeasibility_known,
                 });
             }
         }
@@ -188,7 +205,8 @@ fn frame_values(episodes: &[Episode], fps: u32, environment: &EnvironmentState) 
             if let Some(a) = action {
                 held = a;
             }
-            let row: [Vec<f64>; 14] = [
+            let code = |known: bool, c: Option<i64>| if known { c.unwrap_or(0) } else { -1 } as f64;
+            let row: [Vec<f64>; 16] = [
                 st.interface.iter().chain(&st.pipette).copied().collect(),
                 environment.0.to_vec(),
                 held.to_vec(),
@@ -198,6 +216,11 @@ fn frame_values(episodes: &[Episode], fps: u32, environment: &EnvironmentState) 
                 vec![f64::from(u8::from(st.valid.unwrap_or(false)))],
                 vec![f64::from(u8::from(st.tracked))],
                 vec![st.gripper_opening_m],
+                vec![code(ep.habit_known, st.habit.map(fabco_hw::sim::HabitKind::code))],
+                vec![code(
+                    ep.infeasibility_known,
+                    st.infeasibility.map(fabco_hw::InfeasibilityKind::code),
+                )],
                 vec![t as f64 / f64::from(fps)],
                 vec![t as f64],
                 vec![e as f64],
@@ -350,8 +373,12 @@ fn write_episodes(path: &Path, episodes: &[Episode], cols: &[FeatureValues]) -> 
         "residual_norm",
         episodes
             .iter()
-            .map(|e| e.demo.row.residual_norm.clone())
+            .map(|e| e.demo.row.residual_norm.map(|n| n.as_str().to_owned()))
             .collect(),
+    );
+    c.string(
+        "model_set_sha256",
+        episodes.iter().map(|e| e.model_set_sha256.clone()).collect(),
     );
     c.i64(
         "idm_model_id",

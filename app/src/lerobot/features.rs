@@ -55,6 +55,12 @@ pub const FORMER_NAMES: [(&str, &str); 5] = [
 ];
 /// Finger opening of the hand-held interface, metres.
 pub const GRIPPER: &str = "observation.gripper_opening";
+/// The habit a synthetic demonstrator injected into the frame (`HabitKind::code`; 0: clean,
+/// -1: not known, as for a human's demonstration).
+pub const HABIT: &str = "fabco.habit";
+/// The arm limit the transition leaving the frame breaks (`InfeasibilityKind::code`; 0:
+/// feasible, -1: not judged).
+pub const INFEASIBILITY: &str = "fabco.infeasibility";
 
 /// Names of the 12 state dimensions (pose blocks in metres and radians, rotation vector).
 pub const STATE_NAMES: [&str; 12] = [
@@ -136,7 +142,7 @@ const fn spec(
 }
 
 /// Every feature in column order: the project's, then LeRobot's index features.
-pub const FEATURES: [FeatureSpec; 14] = [
+pub const FEATURES: [FeatureSpec; 16] = [
     spec(STATE, Dtype::Float32, 12, Some(&STATE_NAMES)),
     spec(ENVIRONMENT_STATE, Dtype::Float32, 7, Some(&ENVIRONMENT_NAMES)),
     spec(ACTION, Dtype::Float32, 6, Some(&ACTION_NAMES)),
@@ -146,6 +152,8 @@ pub const FEATURES: [FeatureSpec; 14] = [
     spec(FEASIBILITY_VALID, Dtype::Bool, 1, None),
     spec(TRACKED, Dtype::Bool, 1, None),
     spec(GRIPPER, Dtype::Float32, 1, Some(&["opening_m"])),
+    spec(HABIT, Dtype::Int64, 1, None),
+    spec(INFEASIBILITY, Dtype::Int64, 1, None),
     spec("timestamp", Dtype::Float32, 1, None),
     spec("frame_index", Dtype::Int64, 1, None),
     spec("episode_index", Dtype::Int64, 1, None),

@@ -15,7 +15,9 @@ use super::read::{Dataset, DatasetEpisode, DatasetModel};
 use super::{LeRobotError, LeRobotResult};
 use crate::domain::{AttemptStatus, BenchIdentity, Condition, StopReason};
 use crate::dynamics_models::LoadedModels;
-use crate::store::{ImportSummary, ModelKind, NewAttempt, NewModel, NewParticipant, ScoredBy, Store};
+use crate::store::{
+    ImportSummary, ModelKind, NewAttempt, NewModel, NewParticipant, NewScoring, ScoredBy, Store,
+};
 
 /// How to import.
 #[derive(Debug, Default)]
@@ -57,18 +59,12 @@ pub fn import_dataset(
     // IDM and one of the FDM over all episodes when rescoring.
     let rescored: Vec<Option<FeasibilityReport>> = match opts.rescore {
         Some(m) => {
-            let seqs: Vec<(&[fabco_hw::Pose6], Option<&[bool]>)> = dataset
+            let seqs: Vec<fabco_learning::pipeline::PoseSequence<'_>> = dataset
                 .episodes
                 .iter()
-                .map(|e| {
-                    (
-                        e.demonstration.interface.as_slice(),
-                        Some(e.demonstration.tracked.as_slice()),
-                    )
-                })
+                .map(|e| (&e.demonstration).into())
                 .collect();
-            m.scorer
-                .score_many(&seqs)
+            fabco_learning::score_demonstrations(&m.scorer, &seqs)
                 .map_err(|err| LeRobotError::invalid(&dataset.dir, format!("scoring the episodes: {err}")))?
                 .into_iter()
                 .map(Some)
@@ -154,29 +150,25 @@ fn write_dataset(
                         format!("episode {} has no feasibility", e.episode_index),
                     )
                 })?;
-                let norm = match opts.rescore {
-                    Some(m) => m.scorer.settings.norm.to_string(),
-                    None => e.residual_norm.clone().unwrap_or_else(|| "l1".into()),
-                };
-                let (idm_model_id, fdm_model_id) = match opts.rescore {
-                    Some(m) => (m.idm_model_id, m.fdm_model_id),
+                let scoring_id = match opts.rescore {
+                    Some(m) => m.scoring_id,
                     None => {
                         let find = |kind: ModelKind, id: Option<i64>| {
                             model_ids
                                 .iter()
                                 .find(|(k, from, _)| *k == kind && (id.is_none() || *from == id))
                                 .or_else(|| model_ids.iter().find(|(k, _, _)| *k == kind))
-                                .map_or(0, |(_, _, to)| *to)
+                                .map(|(_, _, to)| *to)
                         };
-                        (
-                            find(ModelKind::Idm, e.scored_by.0),
-                            find(ModelKind::Fdm, e.scored_by.1),
-                        )
+                        // The dataset's own scoring: its model set when it records one, else the
+                        // models it names with its sigma_w and norm.
+                        store.register_scoring(&NewScoring {
+                            scoring: &report.scoring,
+                            idm_model_id: find(ModelKind::Idm, e.scored_by.0),
+                            fdm_model_id: find(ModelKind::Fdm, e.scored_by.1),
+                            model_dir: None,
+                        })?
                     }
-                };
-                let sigma_w = match opts.rescore {
-                    Some(m) => m.scorer.settings.sigma_w,
-                    None => e.sigma_w.unwrap_or(f64::NAN),
                 };
                 store.save_attempt(&NewAttempt {
                     session_id: session.id,
@@ -187,18 +179,13 @@ fn write_dataset(
                     recorded_at_unix_s: crate::store::now_unix_s(),
                     frames: &[],
                     demonstration: Some(&e.demonstration),
-                    scored: Some(ScoredBy {
-                        report,
-                        idm_model_id,
-                        fdm_model_id,
-                        sigma_w,
-                        residual_norm: &norm,
-                    }),
+                    scored: Some(ScoredBy { report, scoring_id }),
                     insertion_outcome: e.insertion_outcome,
                     synthetic_state_json: None,
                     tracking: e.demonstration.stats,
                     base_from_mocap: None,
                     habit_tags: None,
+                    infeasibility_tags: None,
                 })?;
                 summary.accepted += usize::from(e.status == AttemptStatus::Accepted);
             }

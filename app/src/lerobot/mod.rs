@@ -123,5 +123,13 @@ pub fn column_docs() -> HashMap<&'static str, &'static str> {
             "false where motion capture lost the interface or the pipette",
         ),
         (features::GRIPPER, "finger opening of the hand-held interface, m"),
+        (
+            features::HABIT,
+            "ground truth of a synthetic demonstrator: the habit injected into the frame (1 wrist_beyond_limit, 2 leave_workspace, 3 jump, 4 acceleration, 5 glitch_train, 6 pause; 0 clean; -1 not known)",
+        ),
+        (
+            features::INFEASIBILITY,
+            "the arm limit the transition leaving the frame breaks (1 workspace, 2 rotation_limit, 3 speed, 4 acceleration; 0 feasible; -1 not judged)",
+        ),
     ])
 }

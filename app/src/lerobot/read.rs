@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use fabco_hw::{Demonstration, TrackingStats};
-use fabco_learning::FeasibilityReport;
+use fabco_learning::{FeasibilityReport, ResidualNorm, Scoring};
 
 use super::columns::Table;
 use super::features::{self as f, Info};
@@ -33,7 +33,10 @@ pub struct DatasetEpisode {
     /// sigma_w that scored it.
     pub sigma_w: Option<f64>,
     /// Residual norm that scored it.
-    pub residual_norm: Option<String>,
+    pub residual_norm: Option<ResidualNorm>,
+    /// The model set that scored it (SHA-256 of the IDM's and FDM's weights), when the dataset
+    /// records it.
+    pub model_set_sha256: Option<String>,
     /// Ids of the IDM and FDM that scored it, in the exporting store (see [`Dataset::models`]).
     pub scored_by: (Option<i64>, Option<i64>),
     /// The steps.
@@ -152,6 +155,7 @@ struct EpisodeRows {
     first_step_time_s: Vec<Option<f64>>,
     sigma_w: Vec<Option<f64>>,
     residual_norm: Vec<Option<String>>,
+    model_set_sha256: Vec<Option<String>>,
     models: Vec<(Option<i64>, Option<i64>)>,
 }
 
@@ -176,6 +180,7 @@ fn read_episode_rows(dir: &Path) -> LeRobotResult<EpisodeRows> {
         first_step_time_s: Vec::new(),
         sigma_w: Vec::new(),
         residual_norm: Vec::new(),
+        model_set_sha256: Vec::new(),
         models: Vec::new(),
     };
     for path in files {
@@ -225,6 +230,7 @@ fn read_episode_rows(dir: &Path) -> LeRobotResult<EpisodeRows> {
         e.first_step_time_s.extend(opt_f64("first_step_time_s")?);
         e.sigma_w.extend(opt_f64("sigma_w")?);
         e.residual_norm.extend(opt_str("residual_norm")?);
+        e.model_set_sha256.extend(opt_str("model_set_sha256")?);
         let opt_i64 = |name: &str| -> LeRobotResult<Vec<Option<i64>>> {
             if t.has(name) {
                 t.opt_i64(name)
@@ -374,6 +380,13 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
             stats: TrackingStats::default(),
         };
         demonstration.validate().map_err(|err| where_(err.to_string()))?;
+        let residual_norm = match rows.residual_norm[k].as_deref() {
+            None => None,
+            Some(n) => Some(
+                n.parse::<ResidualNorm>()
+                    .map_err(|_| where_(format!("unknown residual_norm `{n}` (l1 or l2)")))?,
+            ),
+        };
         let feasibility = match &file.feasibility {
             Some(c) => {
                 let w = pick(&c.w, r);
@@ -395,6 +408,11 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
                     idm_actions: action[..n - 1].iter().map(|v| six(v)).collect(),
                     valid: valid[..n - 1].to_vec(),
                     pose_w: w,
+                    scoring: Scoring {
+                        model_set_sha256: rows.model_set_sha256[k].clone().unwrap_or_default(),
+                        sigma_w: rows.sigma_w[k].unwrap_or(f64::NAN),
+                        norm: residual_norm.unwrap_or_default(),
+                    },
                 })
             }
             None => None,
@@ -421,7 +439,8 @@ pub fn read_dataset(dir: &Path) -> LeRobotResult<Dataset> {
             feedback_shown: rows.feedback_shown[k],
             insertion_outcome,
             sigma_w: rows.sigma_w[k],
-            residual_norm: rows.residual_norm[k].clone(),
+            residual_norm,
+            model_set_sha256: rows.model_set_sha256[k].clone(),
             scored_by: rows.models[k],
             demonstration,
             feasibility,

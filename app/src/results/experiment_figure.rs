@@ -1,35 +1,43 @@
-//! The weighting experiment's figure: success against dose per arm, one panel per habit and
-//! phase, the hierarchical-bootstrap interval as a band (plotters bitmap backend).
+//! The weighting experiment's figure: success against dose per arm, one panel per loss, habit
+//! and phase, the hierarchical-bootstrap interval as a band (plotters bitmap backend).
 
-use fabco_learning::experiment::weighting::{Arm, ExperimentSummary, WeightingDesign};
+use fabco_learning::experiment::weighting::{ExperimentSummary, WeightingDesign};
 use fabco_render::Image;
 use plotters::prelude::*;
 
-/// Okabe–Ito colours, one per arm in `Arm::ALL` order.
-fn colour(arm: Arm) -> RGBColor {
-    match arm {
-        Arm::Unweighted => RGBColor(0, 0, 0),
-        Arm::WeightedByW => RGBColor(0, 114, 178),
-        Arm::Oracle => RGBColor(0, 158, 115),
-        Arm::Shuffled => RGBColor(230, 159, 0),
-        Arm::Dropped => RGBColor(204, 121, 167),
-    }
+/// Okabe–Ito's eight colours and two greys, one per arm in the design's order (unweighted
+/// black).
+fn colour(k: usize) -> RGBColor {
+    const PALETTE: [RGBColor; 10] = [
+        RGBColor(0, 0, 0),
+        RGBColor(0, 114, 178),
+        RGBColor(86, 180, 233),
+        RGBColor(230, 159, 0),
+        RGBColor(213, 94, 0),
+        RGBColor(240, 228, 66),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(120, 120, 120),
+        RGBColor(180, 180, 180),
+    ];
+    PALETTE[k % PALETTE.len()]
 }
 
 /// Panels on a grid of at most three columns, each `panel` pixels square-ish.
 pub fn success_vs_dose(design: &WeightingDesign, summary: &ExperimentSummary) -> Result<Image, String> {
     let font = crate::figure_font::plotters_font();
     let n = summary.factors.len().max(1);
-    let cols = n.min(3);
+    let cols = design.factors.len().clamp(1, 3);
     let rows = n.div_ceil(cols);
     let (panel_w, panel_h) = (430u32, 330u32);
-    let (width, height) = (panel_w * cols as u32, panel_h * rows as u32 + 60);
+    let header = 90u32;
+    let (width, height) = (panel_w * cols as u32, panel_h * rows as u32 + header);
     let top_dose = design.doses.iter().copied().fold(0.0, f64::max).max(1e-6);
     let mut rgb = vec![255u8; (width * height * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let (title, body) = root.split_vertically(60);
+        let (title, body) = root.split_vertically(header);
         title
             .draw_text(
                 &format!(
@@ -41,27 +49,36 @@ pub fn success_vs_dose(design: &WeightingDesign, summary: &ExperimentSummary) ->
                 (12, 10),
             )
             .map_err(|e| e.to_string())?;
-        let mut legend_x = 12;
-        for &arm in &design.arms {
-            let c = colour(arm);
+        let (mut legend_x, mut legend_y) = (12, 44);
+        for (k, arm) in design.arms.iter().enumerate() {
+            let c = colour(k);
+            let label = arm.to_string();
+            let step = 34 + 8 * label.len() as i32;
+            if legend_x + step > width as i32 {
+                legend_x = 12;
+                legend_y += 24;
+            }
             title
                 .draw(&PathElement::new(
-                    vec![(legend_x, 44), (legend_x + 22, 44)],
+                    vec![(legend_x, legend_y), (legend_x + 22, legend_y)],
                     c.stroke_width(3),
                 ))
                 .map_err(|e| e.to_string())?;
             title
                 .draw_text(
-                    arm.label(),
+                    &label,
                     &(font, 14).into_font().color(&BLACK),
-                    (legend_x + 28, 36),
+                    (legend_x + 28, legend_y - 8),
                 )
                 .map_err(|e| e.to_string())?;
-            legend_x += 34 + 8 * arm.label().len() as i32;
+            legend_x += step;
         }
         for (f, area) in summary.factors.iter().zip(body.split_evenly((rows, cols))) {
             let mut chart = ChartBuilder::on(&area)
-                .caption(f.factor.describe(), (font, 16))
+                .caption(
+                    format!("{}, {} loss", f.factor.describe(), f.loss.as_str().to_uppercase()),
+                    (font, 16),
+                )
                 .margin(10)
                 .x_label_area_size(38)
                 .y_label_area_size(46)
@@ -80,7 +97,7 @@ pub fn success_vs_dose(design: &WeightingDesign, summary: &ExperimentSummary) ->
                 .map_err(|e| e.to_string())?;
             let arms = design.arms.len() as f64;
             for (k, &arm) in design.arms.iter().enumerate() {
-                let c = colour(arm);
+                let c = colour(k);
                 // Each arm a little to the side, so arms with the same success stay visible.
                 let dodge = (k as f64 - (arms - 1.0) / 2.0) * 0.008 * top_dose;
                 let pts: Vec<(f64, f64, f64, f64)> = design
@@ -90,7 +107,12 @@ pub fn success_vs_dose(design: &WeightingDesign, summary: &ExperimentSummary) ->
                         summary
                             .points
                             .iter()
-                            .find(|p| p.factor == f.factor && p.arm == arm && (p.dose - d).abs() < 1e-12)
+                            .find(|p| {
+                                p.factor == f.factor
+                                    && p.loss == f.loss
+                                    && p.arm == arm
+                                    && (p.dose - d).abs() < 1e-12
+                            })
                             .filter(|p| p.success.mean.is_finite())
                             .map(|p| {
                                 let lo = if p.success.low.is_finite() {

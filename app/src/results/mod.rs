@@ -17,7 +17,7 @@ use serde::Serialize;
 use fabco_hw::BenchConfig;
 
 use crate::domain::Condition;
-use crate::store::{JobKind, JobState, Store};
+use crate::store::{JobKind, JobState, ScoringRow, Store};
 
 pub mod experiment_figure;
 pub mod figures;
@@ -27,6 +27,8 @@ pub mod figures;
 pub struct TableOne {
     /// The evaluation job.
     pub job_id: i64,
+    /// The scoring its policies were trained on (`None`: not recorded).
+    pub scoring_id: Option<i64>,
     /// One cell per participant and method, in the order of the store.
     pub cells: Vec<SuccessCell>,
 }
@@ -85,6 +87,7 @@ pub fn table_one(store: &Store) -> Result<Option<TableOne>> {
     });
     Ok(Some(TableOne {
         job_id: job.id,
+        scoring_id: store.job_scoring(job.id)?,
         cells: table1(&groups),
     }))
 }
@@ -180,13 +183,33 @@ impl FeasibilityRow {
     }
 }
 
-/// Per participant with accepted demonstrations: their mean w per condition.
+/// Per participant with accepted demonstrations: their mean w per condition, as the bench
+/// scored them (the w each demonstrator was shown).
 pub fn feasibility_rows(store: &Store) -> Result<Vec<FeasibilityRow>> {
+    feasibility_rows_by(store, |d| d.mean_w)
+}
+
+/// [`feasibility_rows`] under the store's scoring `scoring_id` (a demonstration it did not score
+/// is left out).
+pub fn feasibility_rows_under(store: &Store, scoring_id: i64) -> Result<Vec<FeasibilityRow>> {
+    let scores = store.demonstration_scores(scoring_id)?;
+    feasibility_rows_by(store, |d| {
+        scores
+            .iter()
+            .find(|s| s.demonstration_id == d.id)
+            .and_then(|s| s.mean_w)
+    })
+}
+
+fn feasibility_rows_by(
+    store: &Store,
+    mean_w: impl Fn(&crate::store::DemonstrationRow) -> Option<f64>,
+) -> Result<Vec<FeasibilityRow>> {
     let mut out = Vec::new();
     for p in store.participants()? {
         let mut sides = [Vec::new(), Vec::new()];
         for (condition, d) in store.accepted_demonstrations(p.id)? {
-            if let Some(w) = d.mean_w {
+            if let Some(w) = mean_w(&d) {
                 sides[usize::from(condition == Condition::WithoutFeedback)].push(w);
             }
         }
@@ -204,10 +227,139 @@ pub fn feasibility_rows(store: &Store) -> Result<Vec<FeasibilityRow>> {
     Ok(out)
 }
 
+/// Which scorings a report's w came from: the bench's (shown in the feasibility table), and
+/// the one Table I's policies were trained on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoringProvenance {
+    /// The bench scorings of the accepted demonstrations, each with how many it scored.
+    pub shown: Vec<(ScoringRow, usize)>,
+    /// Accepted demonstrations without a bench scoring.
+    pub unscored: usize,
+    /// Table I's policies' scoring: `None` without a Table I; `Some(None)` when not recorded.
+    pub policies: Option<Option<ScoringRow>>,
+    /// The feasibility table under the policies' scoring, when it is not the one shown.
+    pub policies_rows: Option<Vec<FeasibilityRow>>,
+}
+
+impl ScoringProvenance {
+    /// True when Table I's policies learned from another w than the one shown.
+    pub fn differs(&self) -> bool {
+        match &self.policies {
+            Some(Some(p)) => self.shown.len() != 1 || self.shown[0].0.id != p.id,
+            _ => false,
+        }
+    }
+
+    /// The provenance in sentences, one per line (the Results screen shows the same lines).
+    pub fn lines(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.shown.is_empty() && self.unscored == 0 && self.policies.is_none() {
+            return out; // nothing recorded yet: nothing to say
+        }
+        match self.shown.as_slice() {
+            [] => out.push("No accepted demonstration is scored yet.".into()),
+            [(s, n)] => out.push(format!(
+                "Feasibility as the bench scored it (the w each demonstrator was shown): {}, {n} accepted demonstrations.",
+                s.describe()
+            )),
+            many => {
+                out.push(format!(
+                    "The accepted demonstrations were scored at the bench by {} scorings; their mean w are not comparable across scorings:",
+                    many.len()
+                ));
+                out.extend(many.iter().map(|(s, n)| format!("- {}: {n} demonstrations", s.describe())));
+            }
+        }
+        if self.unscored > 0 {
+            out.push(format!(
+                "{} accepted demonstrations carry no bench scoring.",
+                self.unscored
+            ));
+        }
+        match &self.policies {
+            None => {}
+            Some(None) => out.push(
+                "The scoring Table I's policies were trained on is not recorded (evaluated before scorings were recorded)."
+                    .into(),
+            ),
+            Some(Some(p)) if !self.differs() => out.push(format!(
+                "Table I's policies were trained on the same scoring ({}).",
+                p.describe()
+            )),
+            Some(Some(p)) => out.push(format!(
+                "Table I's policies were trained on another scoring than the one shown: {}. Their demonstrations' feasibility under it is shown beside.",
+                p.describe()
+            )),
+        }
+        out
+    }
+
+    /// The provenance as a Markdown section (with the feasibility table under the policies'
+    /// scoring when it differs).
+    pub fn markdown(&self) -> String {
+        let mut out = String::from("## Which models scored w\n\n");
+        for l in self.lines() {
+            out.push_str(&l);
+            out.push_str(if l.starts_with("- ") { "\n" } else { "\n\n" });
+        }
+        if let (Some(rows), Some(Some(p))) = (&self.policies_rows, &self.policies) {
+            out.push_str(&feasibility_markdown_titled(
+                &format!(
+                    "## Feasibility under the policies' scoring ({}; per-demonstration mean w of accepted demonstrations)",
+                    p.describe()
+                ),
+                rows,
+            ));
+        }
+        out
+    }
+}
+
+/// Where the report's w came from ([`ScoringProvenance`]); `table` is Table I, when there is one.
+pub fn scoring_provenance(store: &Store, table: Option<&TableOne>) -> Result<ScoringProvenance> {
+    let scorings = store.scorings()?;
+    let mut shown: Vec<(ScoringRow, usize)> = Vec::new();
+    let mut unscored = 0;
+    for p in store.participants()? {
+        for (_, d) in store.accepted_demonstrations(p.id)? {
+            match d.scoring_id.and_then(|id| scorings.iter().find(|s| s.id == id)) {
+                Some(s) => match shown.iter_mut().find(|(x, _)| x.id == s.id) {
+                    Some((_, n)) => *n += 1,
+                    None => shown.push((s.clone(), 1)),
+                },
+                None => unscored += 1,
+            }
+        }
+    }
+    let policies = table.map(|t| {
+        t.scoring_id
+            .and_then(|id| scorings.iter().find(|s| s.id == id).cloned())
+    });
+    let mut out = ScoringProvenance {
+        shown,
+        unscored,
+        policies,
+        policies_rows: None,
+    };
+    if out.differs()
+        && let Some(Some(p)) = &out.policies
+    {
+        out.policies_rows = Some(feasibility_rows_under(store, p.id)?);
+    }
+    Ok(out)
+}
+
 /// The feasibility table as Markdown.
 pub fn feasibility_markdown(rows: &[FeasibilityRow]) -> String {
-    let mut out = String::from(
-        "## Feasibility with vs without feedback (per-demonstration mean w of accepted demonstrations)\n\n| participant | with feedback | without feedback | Welch t | df | p |\n|---|---|---|---|---|---|\n",
+    feasibility_markdown_titled(
+        "## Feasibility with vs without feedback (per-demonstration mean w of accepted demonstrations, as the bench scored them)",
+        rows,
+    )
+}
+
+fn feasibility_markdown_titled(title: &str, rows: &[FeasibilityRow]) -> String {
+    let mut out = format!(
+        "{title}\n\n| participant | with feedback | without feedback | Welch t | df | p |\n|---|---|---|---|---|---|\n"
     );
     for r in rows {
         let with = mean_sd_text(r.side(true), r.with_feedback.len(), 3);
@@ -286,8 +438,13 @@ pub fn write_study_tables(
         written.extend([md, csv_path]);
     }
     let rows = feasibility_rows(store)?;
+    let provenance = scoring_provenance(store, table_one(store)?.as_ref())?;
     let md = dir.join("feasibility.md");
-    std::fs::write(&md, feasibility_markdown(&rows)).with_context(|| format!("writing {}", md.display()))?;
+    std::fs::write(
+        &md,
+        format!("{}\n{}", provenance.markdown(), feasibility_markdown(&rows)),
+    )
+    .with_context(|| format!("writing {}", md.display()))?;
     let csv_path = dir.join("feasibility.csv");
     let mut w =
         csv::Writer::from_path(&csv_path).with_context(|| format!("writing {}", csv_path.display()))?;

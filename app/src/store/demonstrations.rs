@@ -3,8 +3,8 @@
 //! each step, in one transaction.
 
 use fabco_hw::sim::HabitKind;
-use fabco_hw::{Demonstration, TrackerFrame, TrackingStats};
-use fabco_learning::FeasibilityReport;
+use fabco_hw::{Demonstration, InfeasibilityKind, TrackerFrame, TrackingStats};
+use fabco_learning::{FeasibilityReport, ResidualNorm, Scoring};
 use rusqlite::types::Value;
 use rusqlite::{OptionalExtension, params, params_from_iter};
 
@@ -17,14 +17,9 @@ use crate::domain::{AttemptStatus, Condition, OutcomeKind, StopReason, parse_ins
 pub struct ScoredBy<'a> {
     /// The report (per transition and per pose).
     pub report: &'a FeasibilityReport,
-    /// Store id of the IDM.
-    pub idm_model_id: i64,
-    /// Store id of the FDM.
-    pub fdm_model_id: i64,
-    /// sigma_w used.
-    pub sigma_w: f64,
-    /// "l1" or "l2".
-    pub residual_norm: &'a str,
+    /// The store's scoring that made it ([`Store::register_scoring`]): the models, sigma_w and
+    /// norm.
+    pub scoring_id: i64,
 }
 
 /// One attempt to store.
@@ -59,7 +54,16 @@ pub struct NewAttempt<'a> {
     /// The ground-truth tag of every resampled step (a synthetic demonstrator's injected
     /// habit), when known; as many as the demonstration's steps.
     pub habit_tags: Option<&'a [Option<HabitKind>]>,
+    /// The infeasibility tag of every resampled step (the limit the transition leaving it
+    /// breaks, [`fabco_hw::ArmLimits::tag_poses`]), when judged; as many as the steps.
+    pub infeasibility_tags: Option<&'a [Option<InfeasibilityKind>]>,
 }
+
+/// The scoring columns of a demonstration row: scoring id, IDM and FDM model ids, sigma_w, norm.
+type ScoringColumns = (i64, Option<i64>, Option<i64>, Option<f64>, String);
+
+/// What a step judged feasible stores as its infeasibility (NULL: not judged).
+const FEASIBLE: &str = "feasible";
 
 /// A stored attempt (without its frames and steps).
 #[derive(Debug, Clone, PartialEq)]
@@ -98,8 +102,11 @@ pub struct DemonstrationRow {
     pub control_period_s: Option<f64>,
     /// sigma_w of the feasibility that scored it.
     pub sigma_w: Option<f64>,
-    /// Residual norm of that feasibility ("l1" or "l2").
-    pub residual_norm: Option<String>,
+    /// Residual norm of that feasibility.
+    pub residual_norm: Option<ResidualNorm>,
+    /// The scoring of the w stored with its steps (the bench's: what the demonstrator was
+    /// shown); `None` when not scored.
+    pub scoring_id: Option<i64>,
     /// The insertion monitor's verdict (`None`: it never decided, or it was not recorded).
     pub insertion_outcome: Option<OutcomeKind>,
 }
@@ -127,6 +134,10 @@ pub struct StepRow {
     pub idm_action: Option<[f64; 6]>,
     /// The habit that changed the step (synthetic demonstrators only; `None`: clean or not known).
     pub habit: Option<HabitKind>,
+    /// The limit the transition leaving the step breaks (`None`: feasible or not judged).
+    pub infeasibility: Option<InfeasibilityKind>,
+    /// The step was judged against the arm's limits when stored (stored `feasible` or a limit).
+    pub infeasibility_judged: bool,
 }
 
 /// An attempt with its steps, loaded back.
@@ -136,6 +147,32 @@ pub struct StoredDemonstration {
     pub row: DemonstrationRow,
     /// Its steps.
     pub steps: Vec<StepRow>,
+}
+
+impl StoredDemonstration {
+    /// The bench scoring stored with the steps, as a report of `scoring` (the scoring row the
+    /// attempt names); `None` when the attempt was not scored or a step lacks its numbers.
+    pub fn stored_report(&self, scoring: &Scoring) -> Option<FeasibilityReport> {
+        let n = self.steps.len().checked_sub(1).filter(|n| *n > 0)?;
+        let mut r = FeasibilityReport {
+            transition_w: Vec::with_capacity(n),
+            residual: Vec::with_capacity(n),
+            idm_actions: Vec::with_capacity(n),
+            valid: Vec::with_capacity(n),
+            pose_w: Vec::with_capacity(n + 1),
+            scoring: scoring.clone(),
+        };
+        for (t, s) in self.steps.iter().enumerate() {
+            r.pose_w.push(s.w?);
+            if t < n {
+                r.transition_w.push(s.w?);
+                r.valid.push(s.valid?);
+                r.residual.push(s.residual?);
+                r.idm_actions.push(s.idm_action?);
+            }
+        }
+        Some(r)
+    }
 }
 
 fn finite_or_null(v: f64) -> Option<f64> {
@@ -179,6 +216,7 @@ fn step_columns() -> Vec<String> {
     c.extend(column_list("residual", &RESIDUAL_COLUMNS));
     c.extend(column_list("idm", &TWIST_COLUMNS));
     c.push("habit".into());
+    c.push("infeasibility".into());
     c
 }
 
@@ -220,6 +258,11 @@ fn check_attempt(a: &NewAttempt<'_>) -> StoreResult<()> {
         && tags.len() != d.len()
     {
         return bad(format!("{} habit tags for {} steps", tags.len(), d.len()));
+    }
+    if let (Some(d), Some(tags)) = (a.demonstration, a.infeasibility_tags)
+        && tags.len() != d.len()
+    {
+        return bad(format!("{} infeasibility tags for {} steps", tags.len(), d.len()));
     }
     if let Some(d) = a.demonstration {
         d.validate().map_err(|e| StoreError::Invalid {
@@ -270,7 +313,7 @@ impl Store {
                         (SELECT count(*) FROM tracker_frames f WHERE f.demonstration_id = d.id) AS frames,
                         (SELECT count(*) FROM demonstration_steps s WHERE s.demonstration_id = d.id) AS steps,
                         d.base_from_mocap_json, d.control_period_s, d.sigma_w, d.residual_norm,
-                        d.insertion_outcome
+                        d.insertion_outcome, d.scoring_id
                  FROM demonstrations d WHERE d.session_id = ?1 ORDER BY d.attempt",
             )
             .map_err(|e| self.err(e))?;
@@ -304,7 +347,8 @@ impl Store {
                     .transpose()?,
                 control_period_s: r.get("control_period_s")?,
                 sigma_w: r.get("sigma_w")?,
-                residual_norm: r.get("residual_norm")?,
+                residual_norm: parse_optional_text(r, "residual_norm", super::scorings::parse_norm)?,
+                scoring_id: r.get("scoring_id")?,
                 insertion_outcome: parse_optional_text(r, "insertion_outcome", parse_insertion_outcome)?
                     .flatten(),
             })
@@ -396,6 +440,7 @@ impl Store {
                         .all(Option::is_some)
                         .then(|| std::array::from_fn(|k| v[k].unwrap_or(f64::NAN))))
                 };
+                let infeasibility: Option<String> = r.get("infeasibility")?;
                 Ok(StepRow {
                     time_s: r.get("time_s")?,
                     interface: six("interface", &POSE6_COLUMNS)?,
@@ -407,6 +452,14 @@ impl Store {
                     residual: opt6("residual", &RESIDUAL_COLUMNS)?,
                     idm_action: opt6("idm", &TWIST_COLUMNS)?,
                     habit: parse_optional_text(r, "habit", HabitKind::parse)?,
+                    infeasibility: match infeasibility.as_deref() {
+                        None | Some(FEASIBLE) => None,
+                        Some(t) => Some(
+                            InfeasibilityKind::parse(t)
+                                .ok_or_else(|| super::unknown_text("infeasibility", t))?,
+                        ),
+                    },
+                    infeasibility_judged: infeasibility.is_some(),
                 })
             })
             .map_err(|e| self.err(e))?
@@ -441,6 +494,14 @@ fn insert_attempt(tx: &rusqlite::Connection, a: &NewAttempt<'_>) -> rusqlite::Re
         None
     };
     let stats = serde_json::to_string(&a.tracking).unwrap_or_default();
+    let scoring: Option<ScoringColumns> = match a.scored {
+        Some(s) => Some(tx.query_row(
+            "SELECT id, idm_model_id, fdm_model_id, sigma_w, residual_norm FROM scorings WHERE id = ?1",
+            [s.scoring_id],
+            |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?)),
+        )?),
+        None => None,
+    };
     let (mean_w, below) = a.scored.map_or((None, None), |s| {
         (
             finite_or_null(s.report.mean_w()),
@@ -451,8 +512,8 @@ fn insert_attempt(tx: &rusqlite::Connection, a: &NewAttempt<'_>) -> rusqlite::Re
         "INSERT INTO demonstrations (session_id, attempt, accepted_index, status, stop_reason, reject_reason,
             feedback_shown, recorded_at_unix_s, decided_at_unix_s, control_period_s, tracking_stats_json,
             idm_model_id, fdm_model_id, sigma_w, residual_norm, mean_w, share_below_half, insertion_outcome,
-            base_from_mocap_json)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19)",
+            base_from_mocap_json, scoring_id)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20)",
         params![
             a.session_id,
             attempt,
@@ -465,17 +526,21 @@ fn insert_attempt(tx: &rusqlite::Connection, a: &NewAttempt<'_>) -> rusqlite::Re
             now_unix_s(),
             a.demonstration.map(|d| d.control_period_secs),
             stats,
-            a.scored.map(|s| s.idm_model_id),
-            a.scored.map(|s| s.fdm_model_id),
-            a.scored.map(|s| s.sigma_w),
-            a.scored.map(|s| s.residual_norm),
+            scoring.as_ref().and_then(|s| s.1),
+            scoring.as_ref().and_then(|s| s.2),
+            scoring.as_ref().and_then(|s| s.3),
+            scoring.as_ref().map(|s| s.4.clone()),
             mean_w,
             below,
             a.insertion_outcome.map(OutcomeKind::as_str),
             a.base_from_mocap.and_then(|t| serde_json::to_string(&t).ok()),
+            scoring.as_ref().map(|s| s.0),
         ],
     )?;
     let id = tx.last_insert_rowid();
+    if let Some(s) = a.scored {
+        super::scorings::insert_scores(tx, id, s.scoring_id, s.report)?;
+    }
     {
         let mut stmt = tx.prepare_cached(&insert_sql("tracker_frames", &frame_columns()))?;
         for (k, f) in a.frames.iter().enumerate() {
@@ -511,6 +576,12 @@ fn insert_attempt(tx: &rusqlite::Connection, a: &NewAttempt<'_>) -> rusqlite::Re
             }
             let habit = a.habit_tags.and_then(|tags| tags.get(t).copied().flatten());
             v.push(habit.map_or(Value::Null, |h| Value::Text(h.as_str().to_owned())));
+            let judged = a.infeasibility_tags.and_then(|tags| tags.get(t).copied());
+            v.push(match judged {
+                None => Value::Null,
+                Some(None) => Value::Text(FEASIBLE.to_owned()),
+                Some(Some(k)) => Value::Text(k.as_str().to_owned()),
+            });
             stmt.execute(params_from_iter(v))?;
         }
     }

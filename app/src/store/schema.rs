@@ -231,8 +231,68 @@ fn migration_6() -> String {
     "ALTER TABLE demonstration_steps ADD COLUMN habit TEXT;".to_owned()
 }
 
+/// Version 7: scorings. A scoring is the IDM/FDM pair that made a w (the SHA-256 of both
+/// models' weights and settings, and their model ids), sigma_w and the norm. Every scored
+/// attempt names its bench scoring (`demonstrations.scoring_id`: the w the demonstrator was
+/// shown, per step in `demonstration_steps`); `demonstration_scores` keeps every scoring of a
+/// demonstration (the bench's and later ones, such as a policies job's with other models); a
+/// policies or evaluation job names the scoring its policies were trained on. Attempts stored
+/// before keep their model ids, sigma_w and norm as a scoring whose model-set digest is NULL
+/// (not recorded).
+fn migration_7() -> String {
+    "
+CREATE TABLE scorings (
+    id INTEGER PRIMARY KEY,
+    -- SHA-256 of the IDM's and FDM's weights and settings; NULL: not recorded.
+    model_set_sha256 TEXT CHECK (model_set_sha256 IS NULL OR length(model_set_sha256) = 64),
+    idm_model_id INTEGER REFERENCES models(id),
+    fdm_model_id INTEGER REFERENCES models(id),
+    -- NULL: not recorded (a dataset from elsewhere).
+    sigma_w REAL CHECK (sigma_w IS NULL OR sigma_w > 0),
+    residual_norm TEXT NOT NULL CHECK (residual_norm IN ('l1', 'l2')),
+    model_dir TEXT,
+    created_at_unix_s REAL NOT NULL
+);
+CREATE UNIQUE INDEX scorings_by_digest ON scorings (model_set_sha256, sigma_w, residual_norm)
+    WHERE model_set_sha256 IS NOT NULL;
+INSERT INTO scorings (idm_model_id, fdm_model_id, sigma_w, residual_norm, created_at_unix_s)
+    SELECT DISTINCT idm_model_id, fdm_model_id, sigma_w, coalesce(residual_norm, 'l1'), 0
+    FROM demonstrations WHERE mean_w IS NOT NULL OR sigma_w IS NOT NULL;
+ALTER TABLE demonstrations ADD COLUMN scoring_id INTEGER REFERENCES scorings(id);
+UPDATE demonstrations SET scoring_id = (
+    SELECT s.id FROM scorings s
+    WHERE s.idm_model_id IS demonstrations.idm_model_id AND s.fdm_model_id IS demonstrations.fdm_model_id
+      AND s.sigma_w IS demonstrations.sigma_w AND s.residual_norm = coalesce(demonstrations.residual_norm, 'l1'))
+WHERE mean_w IS NOT NULL OR sigma_w IS NOT NULL;
+CREATE TABLE demonstration_scores (
+    demonstration_id INTEGER NOT NULL REFERENCES demonstrations(id),
+    scoring_id INTEGER NOT NULL REFERENCES scorings(id),
+    mean_w REAL,
+    share_below_half REAL,
+    -- w per step as a JSON array (null where not finite), aligned with demonstration_steps.
+    step_w_json TEXT NOT NULL,
+    PRIMARY KEY (demonstration_id, scoring_id)
+) WITHOUT ROWID;
+INSERT INTO demonstration_scores (demonstration_id, scoring_id, mean_w, share_below_half, step_w_json)
+    SELECT d.id, d.scoring_id, d.mean_w, d.share_below_half,
+        (SELECT json_group_array(w) FROM
+            (SELECT w FROM demonstration_steps s WHERE s.demonstration_id = d.id ORDER BY s.step))
+    FROM demonstrations d WHERE d.scoring_id IS NOT NULL;
+ALTER TABLE training_jobs ADD COLUMN scoring_id INTEGER REFERENCES scorings(id);
+"
+    .to_owned()
+}
+
+/// Version 8: every resampled step keeps its infeasibility tag, from the bench's limits at save
+/// time: the limit the transition leaving the step breaks (`workspace`, `rotation_limit`,
+/// `speed`, `acceleration`), `feasible` when it breaks none; NULL: not judged (stored before,
+/// or without the bench's limits).
+fn migration_8() -> String {
+    "ALTER TABLE demonstration_steps ADD COLUMN infeasibility TEXT;".to_owned()
+}
+
 /// The newest schema this build knows.
-pub const SCHEMA_VERSION: i64 = 6;
+pub const SCHEMA_VERSION: i64 = 8;
 
 fn migrations() -> Vec<String> {
     vec![
@@ -242,6 +302,8 @@ fn migrations() -> Vec<String> {
         migration_4(),
         migration_5(),
         migration_6(),
+        migration_7(),
+        migration_8(),
     ]
 }
 
@@ -293,7 +355,7 @@ mod tests {
                 |r| r.get(0),
             )
             .expect("columns");
-        assert_eq!(cols, 3 + 6 + 6 + 1 + 1 + 2 + 6 + 6 + 1);
+        assert_eq!(cols, 3 + 6 + 6 + 1 + 1 + 2 + 6 + 6 + 1 + 1);
     }
 
     #[test]

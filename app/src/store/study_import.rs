@@ -21,14 +21,24 @@ pub struct ImportSummary {
 }
 
 impl Store {
-    /// Write `results` (scored by the models with store ids `idm_model_id` /
-    /// `fdm_model_id`); participant codes get `code_prefix` in front ("seed0-P1") so several
-    /// studies can share a store. One transaction per attempt.
+    /// Write `results` (every demonstration scored by the store's scoring `scoring_id`, the
+    /// study's); participant codes get `code_prefix` in front ("seed0-P1") so several studies
+    /// can share a store. One transaction: the study lands whole or not at all.
     pub fn import_study(
         &mut self,
         results: &StudyResults,
-        idm_model_id: i64,
-        fdm_model_id: i64,
+        scoring_id: i64,
+        code_prefix: &str,
+        profiles: &[(String, String)],
+        bench: &BenchIdentity,
+    ) -> StoreResult<ImportSummary> {
+        self.batch(|store| store.write_study(results, scoring_id, code_prefix, profiles, bench))
+    }
+
+    fn write_study(
+        &mut self,
+        results: &StudyResults,
+        scoring_id: i64,
         code_prefix: &str,
         profiles: &[(String, String)],
         bench: &BenchIdentity,
@@ -40,7 +50,6 @@ impl Store {
                 names.push(&d.participant);
             }
         }
-        let norm = results.feasibility.norm.to_string();
         for name in names {
             let code = format!("{code_prefix}{name}");
             if self.participant_by_code(&code)?.is_some() {
@@ -98,6 +107,7 @@ impl Store {
                         },
                         base_from_mocap: None,
                         habit_tags: None,
+                        infeasibility_tags: None,
                     })?;
                     summary.rejected += 1;
                 }
@@ -112,10 +122,7 @@ impl Store {
                     demonstration: Some(&d.demonstration),
                     scored: Some(ScoredBy {
                         report: &d.feasibility,
-                        idm_model_id,
-                        fdm_model_id,
-                        sigma_w: results.feasibility.sigma_w,
-                        residual_norm: &norm,
+                        scoring_id,
                     }),
                     insertion_outcome: d.insertion_outcome,
                     synthetic_state_json: None,
@@ -123,6 +130,8 @@ impl Store {
                     base_from_mocap: None,
                     habit_tags: (d.habit_tags.len() == d.demonstration.len())
                         .then_some(d.habit_tags.as_slice()),
+                    infeasibility_tags: (d.infeasibility_tags.len() == d.demonstration.len())
+                        .then_some(d.infeasibility_tags.as_slice()),
                 })?;
                 summary.accepted += 1;
             }

@@ -108,6 +108,10 @@ fn evaluate(
     selected: &SelectedBackend,
     operator: &OperatorPanel,
 ) -> Result<()> {
+    // The policies' scoring travels with their rollouts: Table I names the w they learned from.
+    if let Some(scoring) = store.job_scoring(settings.policies_job)? {
+        store.set_job_scoring(job_id, scoring)?;
+    }
     let trials = PairedTrials::new(bench, settings.trials, settings.seed);
     let total = (settings.participants.len() * Method::ALL.len()).max(1);
     let mut done = 0usize;

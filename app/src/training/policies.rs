@@ -1,20 +1,25 @@
 //! The policies job: for each participant, the four methods of the paper (FABCO, FABCO w/o
 //! weighting, FABCO w/o FB, BCO) from that participant's accepted demonstrations in the store.
 //! The loop over participants and methods is the pipeline's (`train_policy_set`, as in
-//! `fabco study`). Every demonstration is scored again with the selected IDM / FDM (the same labels and w for
-//! all four methods, whatever models scored it at the bench); the policies go into
-//! `<models_dir>/job<id>-policies/<participant>/<method>/`, complete or not at all.
+//! `fabco study`). Every demonstration is taken under the job's scoring (the selected IDM / FDM
+//! with its sigma_w and norm): a demonstration the bench scored with exactly that scoring keeps
+//! its stored w, any other is scored again by the pipeline's scoring stage; the job's scoring and
+//! every demonstration's scores under it are recorded in the store before any policy trains, so
+//! the report can show the w the policies learned from. The same labels and w serve all four
+//! methods; the policies go into `<models_dir>/job<id>-policies/<participant>/<method>/`,
+//! complete or not at all, each recording its scoring in its metadata.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use fabco_hw::Demonstration;
 use fabco_learning::backend::BackendChoice;
-use fabco_learning::pipeline::{ModelSetDir, ParticipantDemonstrations, train_policy_set};
+use fabco_learning::pipeline::{
+    ModelSetDir, ParticipantDemonstrations, PoseSequence, Scorer, score_or_reuse, train_policy_set,
+};
 use fabco_learning::policy::LabelSource;
 use fabco_learning::{
-    FeasibilityModel, FeasibilityReport, FeasibilitySettings, Method, PolicySettings, SelectedBackend,
-    StudyPreset,
+    FeasibilityReport, FeasibilitySettings, Method, PolicySettings, SelectedBackend, StudyPreset,
 };
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +40,9 @@ pub struct PoliciesJobSettings {
     pub dynamics_dir: PathBuf,
     /// Feasibility settings (σ, residual norm).
     pub feasibility: FeasibilitySettings,
+    /// How FABCO and FABCO w/o FB weight their rows (jobs written before it: w, the paper's).
+    #[serde(default)]
+    pub weighting: fabco_learning::WeightingRule,
 }
 
 impl PoliciesJobSettings {
@@ -51,6 +59,7 @@ impl PoliciesJobSettings {
             participants,
             dynamics_dir,
             feasibility,
+            weighting: fabco_learning::WeightingRule::default(),
         })
     }
 
@@ -78,29 +87,70 @@ pub fn demonstration_of(steps: &[StepRow], control_period_secs: f64) -> Demonstr
     }
 }
 
-/// A participant's accepted demonstrations per condition, scored by `scorer`.
+/// A participant's accepted demonstrations per condition, under the job's scoring.
 struct Scored {
     code: String,
     with_feedback: Vec<(Demonstration, FeasibilityReport)>,
     without_feedback: Vec<(Demonstration, FeasibilityReport)>,
 }
 
-fn load_scored(store: &Store, participant: i64, scorer: &FeasibilityModel, period_s: f64) -> Result<Scored> {
+/// One accepted demonstration as stored, with its bench scoring.
+struct Loaded {
+    id: i64,
+    condition: Condition,
+    demo: Demonstration,
+    stored: Option<FeasibilityReport>,
+}
+
+/// The accepted demonstrations of `participant` under `scorer`'s scoring, recorded in the store
+/// as scores of the store's scoring `scoring_id` (in one transaction).
+fn load_scored(
+    store: &mut Store,
+    participant: i64,
+    scorer: &Scorer,
+    scoring_id: i64,
+    period_s: f64,
+) -> Result<Scored> {
     let p = store.participant(participant)?;
+    let scorings = store.scorings()?;
+    let mut loaded = Vec::new();
+    for (condition, row) in store.accepted_demonstrations(participant)? {
+        let stored = store.load_demonstration(row.id)?;
+        let bench_scoring = row
+            .scoring_id
+            .and_then(|id| scorings.iter().find(|s| s.id == id))
+            .map(|s| s.scoring.clone());
+        loaded.push(Loaded {
+            id: row.id,
+            condition,
+            demo: demonstration_of(&stored.steps, period_s),
+            stored: bench_scoring.and_then(|s| stored.stored_report(&s)),
+        });
+    }
+    let seqs: Vec<(PoseSequence<'_>, Option<&FeasibilityReport>)> = loaded
+        .iter()
+        .map(|l| ((&l.demo).into(), l.stored.as_ref()))
+        .collect();
+    let rescored =
+        score_or_reuse(scorer, &seqs).with_context(|| format!("scoring the demonstrations of {}", p.code))?;
+    log::info!(
+        "{}: {} demonstrations under {}, {} kept as the bench scored them",
+        p.code,
+        loaded.len(),
+        scorer.scoring().describe(),
+        rescored.reused
+    );
+    let ids: Vec<(i64, &FeasibilityReport)> = loaded.iter().map(|l| l.id).zip(&rescored.reports).collect();
+    store.record_scores(scoring_id, &ids)?;
     let mut out = Scored {
         code: p.code.clone(),
         with_feedback: Vec::new(),
         without_feedback: Vec::new(),
     };
-    for (condition, row) in store.accepted_demonstrations(participant)? {
-        let stored = store.load_demonstration(row.id)?;
-        let demo = demonstration_of(&stored.steps, period_s);
-        let report = scorer
-            .score(&demo.interface, Some(&demo.tracked))
-            .with_context(|| format!("scoring demonstration {} of {}", row.id, p.code))?;
-        match condition {
-            Condition::WithFeedback => out.with_feedback.push((demo, report)),
-            Condition::WithoutFeedback => out.without_feedback.push((demo, report)),
+    for (l, report) in loaded.into_iter().zip(rescored.reports) {
+        match l.condition {
+            Condition::WithFeedback => out.with_feedback.push((l.demo, report)),
+            Condition::WithoutFeedback => out.without_feedback.push((l.demo, report)),
         }
     }
     Ok(out)
@@ -190,8 +240,15 @@ fn train(
     period_s: f64,
     partial: &Path,
 ) -> Result<()> {
-    let (idm, fdm) = ModelSetDir::new(&settings.dynamics_dir).load_models(&selected.device)?;
-    let scorer = FeasibilityModel::new(idm, fdm, settings.feasibility)?;
+    let scorer = Scorer::load(
+        &ModelSetDir::new(&settings.dynamics_dir),
+        settings.feasibility,
+        &selected.device,
+    )?;
+    let ids =
+        crate::dynamics_models::register(store, &settings.dynamics_dir, &format!("policies job {job_id}"))?;
+    let scoring_id = crate::dynamics_models::register_scoring(store, &scorer, ids)?;
+    store.set_job_scoring(job_id, scoring_id)?;
     let action_norm = scorer.idm().meta.normalization.action.clone();
     if partial.exists() {
         std::fs::remove_dir_all(partial).with_context(|| format!("removing {}", partial.display()))?;
@@ -202,7 +259,18 @@ fn train(
             text: format!("scoring the demonstrations of participant {participant}"),
             progress: 0.0,
         });
-        scored.push(load_scored(store, participant, &scorer, period_s)?);
+        scored.push(load_scored(store, participant, &scorer, scoring_id, period_s)?);
+    }
+    settings.weighting.validate()?;
+    if settings.weighting.needs_calibration() {
+        let held_out = ModelSetDir::new(&settings.dynamics_dir).held_out_robot_motion()?;
+        let calibrated = scorer.calibrate_sigma_w(&held_out, 0.95, 0.5)?.sigma_w;
+        let from = scorer.settings().sigma_w;
+        for s in &mut scored {
+            for (_, r) in s.with_feedback.iter_mut().chain(s.without_feedback.iter_mut()) {
+                *r = r.at_sigma_w(from, calibrated)?;
+            }
+        }
     }
     let participants: Vec<ParticipantDemonstrations<'_>> = scored
         .iter()
@@ -215,8 +283,11 @@ fn train(
     let mut progress = JobProgress::new(ctx, store, job_id);
     let trained = train_policy_set(
         &participants,
-        &settings.policy,
-        LabelSource::Idm,
+        &fabco_learning::pipeline::PolicySetSettings {
+            policy: &settings.policy,
+            weighting: &settings.weighting,
+            labels: LabelSource::Idm,
+        },
         &action_norm,
         selected,
         &mut progress,

@@ -8,7 +8,7 @@ pub mod mocap;
 pub use arm::{SimArm, nominal_tool_rotation};
 pub use demonstrator::{
     HabitKind, HabitSizes, HandMotion, InjectedHabits, Injection, InjectionPhase, MotionPhase, Participant,
-    ParticipantConfig, SHIPPED_PARTICIPANTS, Traits,
+    ParticipantConfig, SHIPPED_PARTICIPANTS, Traits, inject_into_recorded,
 };
 pub use inversion::{PlantInversion, invert_plant};
 pub use mocap::{MotionSource, PoseNoise, SimTracker};

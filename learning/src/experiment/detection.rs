@@ -11,7 +11,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{LearningError, LearningResult};
-use crate::feasibility::FeasibilityModel;
+use crate::pipeline::{Scorer, score_demonstration};
 use crate::resampling::auroc;
 
 /// What to measure.
@@ -81,6 +81,17 @@ impl TagScores {
         }
     }
 
+    /// Add transition rows: w, whether each is tagged, whether each was valid (invalid ones are
+    /// left out).
+    pub fn push_flags(&mut self, w: &[f64], tagged: &[bool], valid: &[bool]) {
+        for ((wk, tag), ok) in w.iter().zip(tagged).zip(valid) {
+            if *ok && wk.is_finite() {
+                self.w.push(*wk);
+                self.tagged.push(*tag);
+            }
+        }
+    }
+
     /// The summary.
     pub fn summary(&self) -> TagDetection {
         let mean = |pick: bool| {
@@ -109,7 +120,7 @@ impl TagScores {
 /// Measure every factor of `s` on `participants`.
 pub fn habit_detection(
     bench: &BenchConfig,
-    scorer: &FeasibilityModel,
+    scorer: &Scorer,
     participants: &[ParticipantConfig],
     s: &DetectionSettings,
 ) -> LearningResult<Vec<DetectionRow>> {
@@ -136,7 +147,7 @@ pub fn habit_detection(
             for _ in 0..s.demonstrations {
                 let (motion, demo, _) =
                     super::takes::take_with_retries(&person, &scene, bench, &mut rng, Some(&injection))?;
-                let report = scorer.score(&demo.interface, Some(&demo.tracked))?;
+                let report = score_demonstration(scorer, (&demo).into())?;
                 scores.push(&report.pose_w, &motion.habit_tags(&demo.time_secs));
             }
         }

@@ -243,6 +243,20 @@ impl ModelSetDir {
         RobotDataset::load_csv(&path)
     }
 
+    /// The robot motion held out from the models' training, split again as the manifest
+    /// records (what sigma_w is calibrated on); an error when the manifest records no split.
+    pub fn held_out_robot_motion(&self) -> LearningResult<Vec<fabco_hw::RobotTrajectory>> {
+        let (m, _) = self.read_manifest()?;
+        let Some(split) = m.split.clone() else {
+            return Err(LearningError::NotEnoughData(format!(
+                "{} does not record how its robot motion was split, so its held-out motion is unknown",
+                self.dir.display()
+            )));
+        };
+        let data = self.load_robot_motion(&m)?;
+        Ok(data.split(split.validation_fraction, split.seed)?.1)
+    }
+
     /// The models and their robot data when the folder was made from `key`; `None` (and a
     /// warning when the files are there but unusable) otherwise.
     pub fn cached(

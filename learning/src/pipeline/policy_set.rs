@@ -1,6 +1,6 @@
 //! A participant's demonstrations → the four policies of the paper (FABCO, FABCO w/o
-//! weighting, FABCO w/o FB, BCO), each from the demonstrations of its condition, weighted by w
-//! or not. The study and the app's policies job run this loop; what happens to each trained
+//! weighting, FABCO w/o FB, BCO), each from the demonstrations of its condition, the weighted
+//! methods by a [`WeightingRule`] (the paper's: w), the others unweighted. The study and the app's policies job run this loop; what happens to each trained
 //! policy (evaluated, saved) is the caller's.
 
 use fabco_hw::Demonstration;
@@ -11,6 +11,7 @@ use crate::data::MinMax;
 use crate::error::LearningResult;
 use crate::feasibility::FeasibilityReport;
 use crate::policy::{LabelSource, Method, Policy, PolicyData, PolicySettings};
+use crate::weighting::WeightingRule;
 
 /// One participant's scored demonstrations, per condition.
 #[derive(Debug, Clone, Default)]
@@ -34,6 +35,18 @@ impl<'a> ParticipantDemonstrations<'a> {
     }
 }
 
+/// How a policy set trains: the network and optimiser, how the weighted methods weight their
+/// rows, and where the action labels come from.
+#[derive(Debug, Clone, Copy)]
+pub struct PolicySetSettings<'a> {
+    /// Network and training of every policy.
+    pub policy: &'a PolicySettings,
+    /// The rule of FABCO and FABCO w/o FB (the others are unweighted).
+    pub weighting: &'a WeightingRule,
+    /// Action labels.
+    pub labels: LabelSource,
+}
+
 /// A policy just trained, handed to the caller.
 #[derive(Debug)]
 pub struct TrainedPolicy<'s> {
@@ -48,23 +61,34 @@ pub struct TrainedPolicy<'s> {
 }
 
 /// Train every method of [`Method::ALL`] for every participant, in that order, handing each
-/// policy to `on_trained` as soon as it is trained. The epochs of model "`<participant>
+/// policy to `on_trained` as soon as it is trained. The weighted methods weight by `set.weighting` (for
+/// [`WeightingRule::WCalibrated`] the reports must be at the calibrated sigma_w already:
+/// [`FeasibilityReport::at_sigma_w`]). The epochs of model "`<participant>
 /// <method label>`" go to `progress`.
 pub fn train_policy_set(
     participants: &[ParticipantDemonstrations<'_>],
-    settings: &PolicySettings,
-    labels: LabelSource,
+    set: &PolicySetSettings<'_>,
     action_norm: &MinMax,
     backend: &SelectedBackend,
     progress: &mut dyn PipelineProgress,
     on_trained: &mut dyn FnMut(TrainedPolicy<'_>) -> LearningResult<()>,
 ) -> LearningResult<()> {
+    let PolicySetSettings {
+        policy: settings,
+        weighting: rule,
+        labels,
+    } = *set;
     let all_epochs = (participants.len() * Method::ALL.len() * settings.train.epochs).max(1) as f32;
     let mut epochs_before = 0usize;
     for p in participants {
         for method in Method::ALL {
+            let method_rule = if method.weighted() {
+                *rule
+            } else {
+                WeightingRule::Unweighted
+            };
             let data =
-                PolicyData::from_pairs(p.for_method(method).iter().copied(), method.weighted(), labels)?;
+                PolicyData::from_pairs_weighted(p.for_method(method).iter().copied(), &method_rule, labels)?;
             progress.stage(
                 &format!(
                     "{}: training {} on {} rows",

@@ -104,6 +104,8 @@ pub struct StudyConfig {
     pub dynamics_cache: Option<PathBuf>,
     /// Action labels of the policies (the IDM; finite differences only as a diagnostic).
     pub labels: LabelSource,
+    /// How FABCO and FABCO w/o FB weight their rows (the paper's: w).
+    pub weighting: crate::weighting::WeightingRule,
     /// What the model-set folder of the dynamics cache records as having made its models
     /// (the command line).
     pub made_by: String,

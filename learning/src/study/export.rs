@@ -104,8 +104,10 @@ struct DemonstrationStepRow<'a> {
     res_rx: f64,
     res_ry: f64,
     res_rz: f64,
-    /// The habit that made the row infeasible (or the pause), empty for a clean row.
+    /// The habit injected into the row (the pause included), empty for a clean row.
     habit: &'a str,
+    /// The arm limit the transition leaving the row breaks, empty when feasible.
+    infeasibility: &'a str,
 }
 
 /// One step of a rollout in `rollouts.csv` (the twist the safety layer sent; 0 on the last).
@@ -273,6 +275,12 @@ impl StudyResults {
                         res_ry: r[4],
                         res_rz: r[5],
                         habit: d.habit_tags.get(k).copied().flatten().map_or("", |h| h.as_str()),
+                        infeasibility: d
+                            .infeasibility_tags
+                            .get(k)
+                            .copied()
+                            .flatten()
+                            .map_or("", |x| x.as_str()),
                     }
                 })
             }),

@@ -49,15 +49,7 @@ pub fn run_study(
     }
     let models = stages::dynamics::dynamics_models(bench, cfg, backend, on_event)?;
     let demonstrations = stages::demonstrations::demonstrations(bench, cfg, &models.scorer, on_event)?;
-    let policies = stages::policies::policies(
-        bench,
-        cfg,
-        &models.scorer,
-        &demonstrations,
-        backend,
-        gate,
-        on_event,
-    )?;
+    let policies = stages::policies::policies(bench, cfg, &models, &demonstrations, backend, gate, on_event)?;
     let table1 = stages::statistics::table1(&policies);
     let feasibility_comparison =
         stages::statistics::feasibility_comparison(&cfg.participants, &demonstrations);
@@ -79,6 +71,7 @@ pub fn run_study(
         dynamics_seed: cfg.dynamics_seed,
         backend: backend.description.clone(),
         feasibility: cfg.feasibility,
+        scoring: models.scorer.scoring().clone(),
         labels: cfg.labels,
         idm_input,
         dynamics_eval: models.dynamics_eval,

@@ -44,6 +44,13 @@ impl StudyResults {
             self.idm_input.name(),
             self.idm_input.describe()
         );
+        let _ = writeln!(
+            s,
+            "w of every demonstration, and so the labels and weights of every policy, from one \
+             scoring: {} (scoring {}).\n",
+            self.scoring.describe(),
+            &self.scoring.sha256()[..12.min(self.scoring.sha256().len())]
+        );
         if self.labels != LabelSource::Idm {
             let _ = writeln!(
                 s,

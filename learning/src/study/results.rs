@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::DynamicsEval;
 use crate::evaluate::Rollout;
-use crate::feasibility::{FeasibilityReport, FeasibilitySettings, SigmaCalibration};
+use crate::feasibility::{FeasibilityReport, FeasibilitySettings, Scoring, SigmaCalibration};
 use crate::idm_input::IdmInput;
 use crate::label_quality::LabelQualityRow;
 use crate::policy::{LabelSource, Method};
@@ -77,6 +77,10 @@ pub struct DemoRecord {
     /// The ground-truth tag of every row: the habit that changed it (`None`: a clean row).
     #[serde(default)]
     pub habit_tags: Vec<Option<fabco_hw::sim::HabitKind>>,
+    /// Per resampled step, the limit the transition leaving it breaks (the bench's limits;
+    /// results written before it: empty).
+    #[serde(default)]
+    pub infeasibility_tags: Vec<Option<fabco_hw::InfeasibilityKind>>,
 }
 
 /// A take the motion-capture checks rejected.
@@ -181,6 +185,10 @@ pub struct StudyResults {
     pub backend: String,
     /// Feasibility settings used.
     pub feasibility: FeasibilitySettings,
+    /// The scoring of every demonstration (and so of every policy's labels and w); results
+    /// written before it was recorded: not recorded.
+    #[serde(default)]
+    pub scoring: Scoring,
     /// Where the policies' action labels came from.
     pub labels: LabelSource,
     /// The IDM's representation (results written before this existed: the paper's literal one).

@@ -7,7 +7,7 @@ use fabco_hw::sim::{HabitKind, HabitSizes, ParticipantConfig};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::experiment::{DetectionSettings, detection, habit_detection};
 use fabco_learning::pipeline::{DynamicsBuild, ModelSetDir, build_dynamics_set};
-use fabco_learning::{DynamicsPreset, FeasibilityModel, FeasibilitySettings};
+use fabco_learning::{DynamicsPreset, FeasibilitySettings, Scorer};
 
 use crate::cli::DetectArgs;
 use crate::commands::TerminalProgress;
@@ -36,7 +36,7 @@ pub fn run(bench: &BenchConfig, d: &DetectArgs, choice: BackendChoice) -> Result
             (set.idm, set.fdm)
         }
     };
-    let scorer = FeasibilityModel::new(idm, fdm, FeasibilitySettings::default())?;
+    let scorer = Scorer::new(idm, fdm, FeasibilitySettings::default())?;
     let s = DetectionSettings {
         factors: HabitKind::ALL.iter().map(|&k| (k, d.phase)).collect(),
         sizes,
@@ -52,5 +52,6 @@ pub fn run(bench: &BenchConfig, d: &DetectArgs, choice: BackendChoice) -> Result
         s.sizes
     );
     println!("{}", detection::markdown(&rows));
+    println!("w from {}.", scorer.scoring().describe());
     Ok(())
 }

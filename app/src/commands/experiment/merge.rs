@@ -21,7 +21,7 @@ pub fn run(a: &MergeArgs) -> Result<()> {
             .ok_or_else(|| anyhow::anyhow!("{} lost its design", a.out.display()))?;
         let figure = a.out.join(report::FIGURE_FILE);
         write_figure(&design, &summary, &figure)?;
-        print_readings(&summary);
+        print_readings(&design, &summary);
         for f in files.iter().chain(std::iter::once(&figure)) {
             println!("wrote {}", f.display());
         }

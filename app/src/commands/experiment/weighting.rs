@@ -8,9 +8,10 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use fabco_hw::BenchConfig;
 use fabco_hw::sim::ParticipantConfig;
+use fabco_learning::Loss;
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::experiment::weighting::{
-    self, Arm, CellDone, ExperimentSummary, Factor, WeightingDesign, WeightingRun, report,
+    self, Arm, CellDone, ExperimentSummary, Extension, Factor, WeightingDesign, WeightingRun, report,
 };
 
 use crate::cli::WeightingArgs;
@@ -19,9 +20,20 @@ use crate::commands::TerminalProgress;
 /// The design `a` asks for, validated.
 pub fn design_from(bench: &BenchConfig, a: &WeightingArgs) -> Result<WeightingDesign> {
     let participants = ParticipantConfig::load_or_shipped(&a.participants)?;
-    let mut d = WeightingDesign::preset(&a.preset, &participants, &weighting::bench_digest(bench))?;
-    if let Some(n) = a.seeds {
-        d.seeds = (0..n).collect();
+    let digest = weighting::bench_digest(bench);
+    let mut d = WeightingDesign::preset(&a.preset, weighting::design_base(bench, &participants, &digest))?;
+    if !a.arms.is_empty() {
+        d.arms = a.arms.iter().map(|x| Arm::parse(x)).collect::<Result<_, _>>()?;
+    }
+    if !a.losses.is_empty() {
+        d.losses = a
+            .losses
+            .iter()
+            .map(|x| Loss::parse(x))
+            .collect::<Result<_, _>>()?;
+    }
+    if let Some(s) = a.sigma_w {
+        d.sigma_w = s;
     }
     if !a.factors.is_empty() {
         d.factors = a
@@ -46,8 +58,73 @@ pub fn design_from(bench: &BenchConfig, a: &WeightingArgs) -> Result<WeightingDe
     if let Some(p) = a.dynamics {
         p.name().clone_into(&mut d.dynamics_preset);
     }
+    if let Some(store) = &a.demonstrations_from {
+        let demos = recorded_demonstrations(store, bench)?;
+        let (base, _) = weighting::base::prepare_base(&store.display().to_string(), &demos)?;
+        d.on_recorded(base);
+    }
+    // The seeds last: the power calculation depends on the arms and factors.
+    // An extension adds seeds to the folder's design: the design itself keeps its own.
+    let seeds = match &a.extend {
+        Some(_) => WeightingDesign::read(&a.out)?.map(|d| d.seeds.len() as u64),
+        None => a.seeds,
+    };
+    match seeds {
+        Some(n) => {
+            d.size_by_power(Some(n as usize));
+            d.underpowered &= a.underpowered;
+        }
+        // A preset sized below its power on purpose (smoke) keeps its seeds.
+        None if d.underpowered => d.refresh_power(),
+        None => d.size_by_power(None),
+    }
     d.validate()?;
     Ok(d)
+}
+
+/// Every accepted demonstration of the store at `path` (read only), by participant.
+pub fn recorded_demonstrations(
+    path: &Path,
+    bench: &BenchConfig,
+) -> Result<Vec<weighting::base::RecordedDemonstration>> {
+    if !path.is_file() {
+        anyhow::bail!("--demonstrations-from {}: no such store", path.display());
+    }
+    let store = crate::store::Store::open(path)
+        .with_context(|| format!("opening {} for --demonstrations-from", path.display()))?;
+    let mut out = Vec::new();
+    for p in store.participants()? {
+        for (_, row) in store.accepted_demonstrations(p.id)? {
+            let stored = store.load_demonstration(row.id)?;
+            let period = row.control_period_s.unwrap_or(bench.arm.control_period_secs);
+            out.push(weighting::base::RecordedDemonstration {
+                participant: p.code.clone(),
+                demonstration: crate::training::policies::demonstration_of(&stored.steps, period),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The folder's design and extensions, with the extension `a` asks for recorded first.
+fn extensions_of(design: &WeightingDesign, a: &WeightingArgs) -> Result<Vec<Extension>> {
+    if let (Some(name), Some(n)) = (&a.extend, a.seeds) {
+        if WeightingDesign::read(&a.out)?.is_none() {
+            anyhow::bail!(
+                "--extend adds seeds to the design of an experiment folder, and {} has none yet: run the design first",
+                a.out.display()
+            );
+        }
+        let e = Extension::record(
+            &a.out,
+            design,
+            name,
+            n as usize,
+            a.extend_reason.as_deref().unwrap_or("(no reason given)"),
+        )?;
+        println!("extension `{}`: seeds {:?} added to the design", e.name, e.seeds);
+    }
+    Ok(Extension::read_all(&a.out)?)
 }
 
 /// Run it.
@@ -56,17 +133,29 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
         anyhow::bail!("--jobs must be at least 1");
     }
     let design = design_from(bench, a)?;
-    weighting::selected_cells(&design, a.cell)?;
     design.check_against(&a.out)?;
+    let extensions = if a.list_cells && a.extend.is_none() {
+        Extension::read_all(&a.out)?
+    } else {
+        extensions_of(&design, a)?
+    };
+    let full = weighting::extended(&design, &extensions);
+    weighting::selected_cells(&full, a.cell)?;
     if a.list_cells {
-        list_cells(&design, &a.out);
+        list_cells(&full, &a.out);
         return Ok(());
+    }
+    if let Some(store) = &a.demonstrations_from {
+        let demos = recorded_demonstrations(store, bench)?;
+        let (_, text) = weighting::base::prepare_base(&store.display().to_string(), &demos)?;
+        weighting::base::save_base(&a.out, &text)?;
     }
     let selected = backend::select(choice)?;
     let made_by = std::env::args().collect::<Vec<_>>().join(" ");
     let run = WeightingRun {
         bench,
         design: &design,
+        extensions: &extensions,
         backend: &selected,
         out: &a.out,
         only: a.cell,
@@ -76,12 +165,14 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)),
     };
     println!(
-        "Weighting experiment ({} design) in {}: {} cells, {} arms, {} seeds, {} cells at once",
-        design.preset,
+        "Weighting experiment ({} design) in {}: {} cells, {} arms x {} losses, {} seeds ({}), {} cells at once",
+        full.preset,
         a.out.display(),
-        design.cells().len(),
-        design.arms.len(),
-        design.seeds.len(),
+        full.cells().len(),
+        full.arms.len(),
+        full.losses.len(),
+        full.seeds.len(),
+        full.power.describe(),
         run.jobs
     );
     let started = Instant::now();
@@ -105,7 +196,7 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
         Some((summary, files)) => {
             let figure = a.out.join(report::FIGURE_FILE);
             write_figure(&design, &summary, &figure)?;
-            print_readings(&summary);
+            print_readings(&design, &summary);
             for f in files.iter().chain(std::iter::once(&figure)) {
                 println!("wrote {}", f.display());
             }
@@ -119,8 +210,8 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
     Ok(())
 }
 
-/// One line per finished cell: its w, each arm's success and the time left (`jobs` cells at
-/// once).
+/// One line per finished cell: its w, each arm's success per loss and the time left (`jobs`
+/// cells at once).
 fn print_cell(done: &CellDone<'_>, jobs: usize, ran_secs: &mut Vec<f64>) {
     let r = done.result;
     if done.secs > 0.0 {
@@ -131,7 +222,7 @@ fn print_cell(done: &CellDone<'_>, jobs: usize, ran_secs: &mut Vec<f64>) {
         .iter()
         .map(|a| {
             let ok = a.success.iter().filter(|s| **s).count();
-            format!("{} {ok}/{}", short(a.arm), a.success.len())
+            format!("{}/{} {ok}/{}", a.loss.as_str(), a.arm, a.success.len())
         })
         .collect();
     let eta = if ran_secs.is_empty() {
@@ -152,16 +243,6 @@ fn print_cell(done: &CellDone<'_>, jobs: usize, ran_secs: &mut Vec<f64>) {
         arms.join("  "),
         done.left
     );
-}
-
-fn short(arm: Arm) -> &'static str {
-    match arm {
-        Arm::Unweighted => "unw",
-        Arm::WeightedByW => "w",
-        Arm::Oracle => "oracle",
-        Arm::Shuffled => "shuf",
-        Arm::Dropped => "drop",
-    }
 }
 
 fn list_cells(design: &WeightingDesign, out: &Path) {
@@ -190,18 +271,36 @@ pub fn write_figure(design: &WeightingDesign, summary: &ExperimentSummary, path:
     Ok(())
 }
 
-/// The reading per factor on the terminal.
-pub fn print_readings(summary: &ExperimentSummary) {
-    println!("\nReading per habit and phase:");
-    for f in &summary.factors {
+/// The readings per loss, rule and factor on the terminal, and the positive control.
+pub fn print_readings(design: &WeightingDesign, summary: &ExperimentSummary) {
+    if let Some(c) = &summary.control {
         println!(
-            "  {:<35} AUROC {}  harm {}  w − unweighted {}: {}",
-            f.factor.describe(),
-            f.auroc.map_or_else(|| "–".into(), |a| format!("{a:.3}")),
-            f.harm.map_or_else(|| "–".into(), |h| h.describe(100.0, 1)),
-            f.weighting_effect
-                .map_or_else(|| "–".into(), |h| h.describe(100.0, 1)),
-            f.reading.describe()
+            "\nPositive control: {}",
+            if c.passes {
+                "passes"
+            } else {
+                "FAILS (no reading of this design counts)"
+            }
         );
+    }
+    for &loss in &design.losses {
+        println!(
+            "\n{} loss, arm − unweighted averaged over the non-zero doses:",
+            loss.as_str()
+        );
+        for c in summary
+            .contrasts
+            .iter()
+            .filter(|c| c.loss == loss && c.reference == Arm::UNWEIGHTED)
+        {
+            println!(
+                "  {:<35} {:<22} {:>24}  p(Holm) {}  {}",
+                c.factor.describe(),
+                c.arm.to_string(),
+                c.difference.map_or_else(|| "–".into(), |h| h.describe(100.0, 1)),
+                c.p_holm.map_or_else(|| "–".into(), |p| format!("{p:.3}")),
+                c.reading.map_or("–", |r| r.describe())
+            );
+        }
     }
 }

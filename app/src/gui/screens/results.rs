@@ -10,7 +10,8 @@ use crate::gui::state::AppState;
 use crate::lerobot::export::{ExportFilter, export_dataset};
 use crate::results::figures::{TransitionPoint, transition};
 use crate::results::{
-    FeasibilityRow, TableOne, failures_text, feasibility_rows, success_text, table_one, write_study_tables,
+    FeasibilityRow, ScoringProvenance, TableOne, failures_text, feasibility_rows, scoring_provenance,
+    success_text, table_one, write_study_tables,
 };
 use crate::store::QuestionnaireRow;
 use crate::tlx::TlxScale;
@@ -24,6 +25,7 @@ struct Computed {
     rows: Vec<WorkloadRow>,
     table_one: Option<TableOne>,
     feasibility: Vec<FeasibilityRow>,
+    provenance: ScoringProvenance,
     transition: Vec<TransitionPoint>,
 }
 
@@ -57,6 +59,8 @@ impl ResultsScreen {
         let questionnaires = state.store.questionnaires().map_err(|e| e.to_string())?;
         let table_one = table_one(&state.store).map_err(|e| format!("{e:#}"))?;
         let feasibility = feasibility_rows(&state.store).map_err(|e| format!("{e:#}"))?;
+        let provenance =
+            scoring_provenance(&state.store, table_one.as_ref()).map_err(|e| format!("{e:#}"))?;
         let transition = transition(&state.store).map_err(|e| format!("{e:#}"))?;
         let rows = workload_table(&questionnaires, self.scale);
         self.computed = Some(Computed {
@@ -65,6 +69,7 @@ impl ResultsScreen {
             rows,
             table_one,
             feasibility,
+            provenance,
             transition,
         });
         Ok(())
@@ -103,6 +108,7 @@ impl ResultsScreen {
         table_one_ui(ui, c.table_one.as_ref());
         ui.add_space(8.0);
         feasibility_ui(ui, &c.feasibility);
+        provenance_ui(ui, &c.provenance);
         transition_ui(ui, &c.transition);
         ui.add_space(8.0);
         ui.strong("NASA-TLX workload (newest finished questionnaire per participant and condition)");
@@ -273,38 +279,55 @@ fn feasibility_ui(ui: &mut egui::Ui, rows: &[FeasibilityRow]) {
         ui.label("No accepted demonstrations yet.");
         return;
     }
-    egui::Grid::new("feasibility")
-        .striped(true)
-        .num_columns(5)
-        .show(ui, |ui| {
-            for h in [
-                "participant",
-                "with feedback",
-                "without feedback",
-                "Welch t (df)",
-                "p",
-            ] {
-                ui.strong(h);
+    feasibility_grid_ui(ui, "feasibility", rows);
+}
+
+/// Which models scored the w above, and what Table I's policies learned from; the feasibility
+/// under the policies' scoring when it is another.
+fn provenance_ui(ui: &mut egui::Ui, p: &ScoringProvenance) {
+    for line in p.lines() {
+        if p.differs() && line.starts_with("Table I") {
+            ui.colored_label(ui.visuals().warn_fg_color, line);
+        } else {
+            ui.label(line);
+        }
+    }
+    if let Some(rows) = &p.policies_rows {
+        ui.strong("Feasibility under the policies' scoring");
+        feasibility_grid_ui(ui, "feasibility_policies", rows);
+    }
+}
+
+fn feasibility_grid_ui(ui: &mut egui::Ui, id: &str, rows: &[FeasibilityRow]) {
+    egui::Grid::new(id).striped(true).num_columns(5).show(ui, |ui| {
+        for h in [
+            "participant",
+            "with feedback",
+            "without feedback",
+            "Welch t (df)",
+            "p",
+        ] {
+            ui.strong(h);
+        }
+        ui.end_row();
+        for r in rows {
+            ui.label(&r.participant);
+            for with in [true, false] {
+                let n = if with {
+                    r.with_feedback.len()
+                } else {
+                    r.without_feedback.len()
+                };
+                ui.label(crate::results::mean_sd_text(r.side(with), n, 3));
             }
+            ui.label(
+                r.welch
+                    .map_or("-".into(), |w| format!("{:.2} ({:.1})", w.t, w.df)),
+            );
+            ui.label(p_text(r.welch.map(|w| w.p_two_sided)));
             ui.end_row();
-            for r in rows {
-                ui.label(&r.participant);
-                for with in [true, false] {
-                    let n = if with {
-                        r.with_feedback.len()
-                    } else {
-                        r.without_feedback.len()
-                    };
-                    ui.label(crate::results::mean_sd_text(r.side(with), n, 3));
-                }
-                ui.label(
-                    r.welch
-                        .map_or("-".into(), |w| format!("{:.2} ({:.1})", w.t, w.df)),
-                );
-                ui.label(p_text(r.welch.map(|w| w.p_two_sided)));
-                ui.end_row();
-            }
-        });
+        }
+    });
 }
 
 /// The feasibility transition: mean w over participants per accepted demonstration, a ± SD

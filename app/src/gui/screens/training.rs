@@ -103,6 +103,7 @@ struct History {
 struct PoliciesForm {
     preset: String,
     chosen: std::collections::BTreeSet<i64>,
+    weighting: fabco_learning::WeightingRule,
 }
 
 impl Default for PoliciesForm {
@@ -110,8 +111,25 @@ impl Default for PoliciesForm {
         Self {
             preset: "smoke".into(),
             chosen: Default::default(),
+            weighting: fabco_learning::WeightingRule::default(),
         }
     }
+}
+
+/// The weighting rules the form offers (the weighting experiment's, with the bench's dilation
+/// window), the paper's first.
+fn offered_rules(bench: &fabco_hw::BenchConfig) -> [fabco_learning::WeightingRule; 6] {
+    use fabco_learning::WeightingRule as R;
+    [
+        R::W,
+        R::Unweighted,
+        R::WCalibrated,
+        R::THRESHOLD,
+        R::Dilated {
+            window_steps: fabco_learning::weighting::dilation_window_steps(bench),
+        },
+        R::DEMO_P10,
+    ]
 }
 
 /// The training screen.
@@ -348,6 +366,21 @@ impl TrainingScreen {
                     })
                     .response
                     .labelled_by(l.id);
+                let l = ui.label("Weighting of FABCO and w/o FB");
+                egui::ComboBox::from_id_salt("policies-weighting")
+                    .selected_text(form.weighting.name())
+                    .show_ui(ui, |ui| {
+                        for rule in offered_rules(&state.bench) {
+                            let text = if rule == fabco_learning::WeightingRule::W {
+                                "w (the paper's)".to_owned()
+                            } else {
+                                rule.name()
+                            };
+                            ui.selectable_value(&mut form.weighting, rule, text);
+                        }
+                    })
+                    .response
+                    .labelled_by(l.id);
             });
             if history.participants.is_empty() {
                 ui.label("No participants yet.");
@@ -384,6 +417,10 @@ impl TrainingScreen {
         {
             let started =
                 PoliciesJobSettings::from_preset(&form.preset, participants, dynamics, state.feasibility)
+                    .map(|s| PoliciesJobSettings {
+                        weighting: form.weighting,
+                        ..s
+                    })
                     .and_then(|s| {
                         let ctx = ui.ctx().clone();
                         state.start_policy_training(s, move || ctx.request_repaint())

@@ -16,6 +16,10 @@
 //!   moves in one control step at its speed limit.
 //! - `acceleration`: a sideways flick whose peak acceleration is `sizes.acceleration_mps2`
 //!   (above the arm's acceleration limit) while its peak speed stays at the speed limit.
+//! - `glitch_train`: a run of one-step jumps, as when the motion capture swaps two markers of
+//!   the interface: for `sizes.glitch_train_secs`, every `sizes.glitch_every_secs` the pose jumps
+//!   sideways by `sizes.glitch_m` for `sizes.glitch_secs` and back. Each jump is further than the
+//!   arm moves in one control step; between the jumps the motion is the clean one (and untagged).
 //! - `pause` (the control): the hand holds still for `sizes.pause_secs`. A robot can follow
 //!   it; a feasibility score that flags it is wrong.
 //!
@@ -45,17 +49,20 @@ pub enum HabitKind {
     Jump,
     /// A flick above the acceleration limit.
     Acceleration,
+    /// A run of one-step jumps (a marker swap of the motion capture).
+    GlitchTrain,
     /// A feasible pause (the control).
     Pause,
 }
 
 impl HabitKind {
     /// Every kind, the infeasible ones first.
-    pub const ALL: [Self; 5] = [
+    pub const ALL: [Self; 6] = [
         Self::WristBeyondLimit,
         Self::LeaveWorkspace,
         Self::Jump,
         Self::Acceleration,
+        Self::GlitchTrain,
         Self::Pause,
     ];
 
@@ -66,6 +73,7 @@ impl HabitKind {
             Self::LeaveWorkspace => "leave_workspace",
             Self::Jump => "jump",
             Self::Acceleration => "acceleration",
+            Self::GlitchTrain => "glitch_train",
             Self::Pause => "pause",
         }
     }
@@ -78,6 +86,20 @@ impl HabitKind {
     /// False for the control (a pause the robot can follow).
     pub fn is_infeasible(self) -> bool {
         self != Self::Pause
+    }
+
+    /// A small positive code for numeric columns (its place in [`HabitKind::ALL`] + 1; 0 is
+    /// "clean").
+    pub fn code(self) -> i64 {
+        Self::ALL
+            .iter()
+            .position(|k| *k == self)
+            .map_or(0, |i| i as i64 + 1)
+    }
+
+    /// The kind of a code ([`HabitKind::code`]); 0 and unknown codes are `None`.
+    pub fn from_code(code: i64) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.code() == code)
     }
 }
 
@@ -142,6 +164,14 @@ pub struct HabitSizes {
     pub excursion_hold_secs: f64,
     /// How long a jump is held before the hand jumps back, seconds.
     pub jump_hold_secs: f64,
+    /// The sideways jump of each glitch of a glitch train, metres.
+    pub glitch_m: f64,
+    /// How long each glitch lasts, seconds (one control step at the shipped bench).
+    pub glitch_secs: f64,
+    /// Time from one glitch to the next, seconds.
+    pub glitch_every_secs: f64,
+    /// How long the train of glitches lasts, seconds.
+    pub glitch_train_secs: f64,
 }
 
 impl Default for HabitSizes {
@@ -154,6 +184,10 @@ impl Default for HabitSizes {
             pause_secs: 1.0,
             excursion_hold_secs: 1.0,
             jump_hold_secs: 0.2,
+            glitch_m: 0.03,
+            glitch_secs: 0.1,
+            glitch_every_secs: 0.3,
+            glitch_train_secs: 1.2,
         }
     }
 }
@@ -169,6 +203,10 @@ impl HabitSizes {
             ("pause_secs", self.pause_secs),
             ("excursion_hold_secs", self.excursion_hold_secs),
             ("jump_hold_secs", self.jump_hold_secs),
+            ("glitch_m", self.glitch_m),
+            ("glitch_secs", self.glitch_secs),
+            ("glitch_every_secs", self.glitch_every_secs),
+            ("glitch_train_secs", self.glitch_train_secs),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(HwError::InvalidConfig {
@@ -176,6 +214,15 @@ impl HabitSizes {
                     reason: format!("must be positive, got {v}"),
                 });
             }
+        }
+        if self.glitch_secs >= self.glitch_every_secs {
+            return Err(HwError::InvalidConfig {
+                field: format!("{origin}: {section}.glitch_secs"),
+                reason: format!(
+                    "a glitch ({} s) must be shorter than the time between glitches ({} s)",
+                    self.glitch_secs, self.glitch_every_secs
+                ),
+            });
         }
         Ok(())
     }
@@ -195,6 +242,8 @@ pub struct InjectedHabits {
     pub jump_share: f64,
     /// Share of demonstrations with a flick above the acceleration limit.
     pub acceleration_share: f64,
+    /// Share of demonstrations with a glitch train.
+    pub glitch_train_share: f64,
     /// Share of demonstrations with a pause.
     pub pause_share: f64,
     /// Their sizes.
@@ -209,6 +258,7 @@ impl InjectedHabits {
             HabitKind::LeaveWorkspace => self.leave_workspace_share,
             HabitKind::Jump => self.jump_share,
             HabitKind::Acceleration => self.acceleration_share,
+            HabitKind::GlitchTrain => self.glitch_train_share,
             HabitKind::Pause => self.pause_share,
         }
     }
@@ -268,6 +318,9 @@ pub(super) struct PlacedInjection {
     offset_m: DVec3,
     /// Rotation about fixed x at full offset, radians.
     rotation_x_rad: f64,
+    /// A pulse train (the glitch train): each pulse's length and the time between pulses,
+    /// seconds; the offset applies only inside a pulse.
+    pulses: Option<(f64, f64)>,
 }
 
 /// The bench's limits as a demonstrator's habits need them.
@@ -276,6 +329,17 @@ pub(super) struct HabitLimits {
     pub(super) pose: PoseLimits,
     pub(super) linear_speed_mps: f64,
     pub(super) angular_speed_radps: f64,
+}
+
+impl HabitLimits {
+    /// The limits of `bench`.
+    pub(super) fn of_bench(bench: &crate::config::BenchConfig) -> Self {
+        Self {
+            pose: PoseLimits::from_config(bench),
+            linear_speed_mps: bench.arm.tcp_speed_limit_mps,
+            angular_speed_radps: bench.arm.tcp_angular_speed_limit_radps,
+        }
+    }
 }
 
 /// min-jerk's peak speed over its average.
@@ -302,6 +366,7 @@ impl PlacedInjection {
             ramp_secs: 0.0,
             offset_m: DVec3::ZERO,
             rotation_x_rad: 0.0,
+            pulses: None,
         };
         match inj.kind {
             HabitKind::WristBeyondLimit => {
@@ -342,6 +407,11 @@ impl PlacedInjection {
                 p.offset_m = side * amplitude;
                 p.window_secs = FLICK_SECS;
             }
+            HabitKind::GlitchTrain => {
+                p.offset_m = side * s.glitch_m;
+                p.window_secs = s.glitch_train_secs;
+                p.pulses = Some((s.glitch_secs, s.glitch_every_secs));
+            }
             HabitKind::Pause => p.window_secs = s.pause_secs,
         }
         p
@@ -350,7 +420,15 @@ impl PlacedInjection {
     /// True when motion time `t_secs` lies inside the window it changes (its ends excluded:
     /// there the offset is zero).
     pub(super) fn changes(&self, t_secs: f64) -> bool {
-        t_secs > self.t0_secs && t_secs < self.t0_secs + self.window_secs
+        let inside = t_secs > self.t0_secs && t_secs < self.t0_secs + self.window_secs;
+        match self.pulses {
+            // Inside one of the pulses that start at t0, t0 + every, ... (their ends excluded).
+            Some((length, every)) => {
+                let u = (t_secs - self.t0_secs).rem_euclid(every);
+                inside && u > 0.0 && u < length
+            }
+            None => inside,
+        }
     }
 
     /// The time of the planned motion to sample at `t_secs` (a pause holds, then the rest of
@@ -391,7 +469,7 @@ impl PlacedInjection {
                 let down = super::motion::min_jerk((self.window_secs - u) / self.ramp_secs);
                 up.min(down)
             }
-            HabitKind::Jump => 1.0,
+            HabitKind::Jump | HabitKind::GlitchTrain => 1.0,
             HabitKind::Acceleration => 0.5 * (1.0 - (std::f64::consts::TAU * u / self.window_secs).cos()),
             HabitKind::Pause => 0.0,
         };

@@ -39,6 +39,7 @@ mod config;
 mod habits;
 mod motion;
 mod participant;
+pub mod recorded;
 #[cfg(test)]
 mod tests;
 
@@ -46,3 +47,4 @@ pub use config::{Adaptation, ParticipantConfig, SHIPPED_PARTICIPANTS, Style, Tra
 pub use habits::{HabitKind, HabitSizes, InjectedHabits, Injection, InjectionPhase};
 pub use motion::{HandMotion, MotionPhase};
 pub use participant::Participant;
+pub use recorded::inject_into_recorded;

@@ -7,7 +7,6 @@ use rand_distr::{Distribution, Normal};
 
 use crate::config::BenchConfig;
 use crate::error::HwResult;
-use crate::limits::PoseLimits;
 use crate::pose::Pose;
 use crate::task::{TaskScene, TaskStart};
 
@@ -32,11 +31,7 @@ impl Participant {
             current: config.habits,
             config,
             linear_limit_mps: bench.arm.tcp_speed_limit_mps,
-            habit_limits: HabitLimits {
-                pose: PoseLimits::from_config(bench),
-                linear_speed_mps: bench.arm.tcp_speed_limit_mps,
-                angular_speed_radps: bench.arm.tcp_angular_speed_limit_radps,
-            },
+            habit_limits: HabitLimits::of_bench(bench),
         }
     }
 

@@ -1,104 +1,156 @@
-//! The rows each arm trains on: one set of demonstrations, one set of rows (state, IDM label,
-//! w, ground-truth tag), and per arm the weights (or, for `dropped`, the rows) that differ.
+//! The rows each arm trains on: one set of demonstrations, one set of rows (state, IDM label, w,
+//! the two ground-truth tags), and per arm the weights (or, for `dropped`, the rows) that
+//! differ. Every arm sees the same rows in the same order, so that at dose 0 an arm whose weights
+//! are all 1 trains exactly as `unweighted`.
 
 use fabco_hw::Demonstration;
+use fabco_hw::InfeasibilityKind;
 use fabco_hw::sim::HabitKind;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 
-use super::design::Arm;
+use super::design::{Arm, LabelCorruption};
 use crate::error::{LearningError, LearningResult};
 use crate::feasibility::FeasibilityReport;
 use crate::policy::{LabelSource, PolicyData, PolicyFit};
 use crate::train::Checkpoint;
+use crate::weighting::WeightingRule;
 
-/// Seed salt of the within-demonstration shuffle of w.
+/// Seed salt of the shuffle of w.
 const SHUFFLE_SALT: u64 = 0x5A0F;
 
-/// The training rows of a cell with w as their weights, and which rows an injected habit made.
+/// One demonstration of a cell: the recording, its feasibility and, per pose, the habit tag;
+/// per transition, the infeasibility tag.
+#[derive(Debug, Clone, Copy)]
+pub struct TaggedDemonstration<'a> {
+    /// The recording.
+    pub demonstration: &'a Demonstration,
+    /// Its feasibility at the design's sigma_w.
+    pub report: &'a FeasibilityReport,
+    /// Per pose: the habit injected there.
+    pub habit: &'a [Option<HabitKind>],
+    /// Per transition: the limit it breaks ([`fabco_hw::ArmLimits::tag_transitions`]).
+    pub infeasible: &'a [Option<InfeasibilityKind>],
+}
+
+/// The training rows of a cell with w as their weights, and the ground truth of each row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellRows {
-    /// States, IDM labels, w, demonstration of each row.
+    /// States, IDM labels (corrupted where the design says), w, demonstration of each row.
     pub data: PolicyData,
     /// True for a row (transition) with a habit at either end.
-    pub injected: Vec<bool>,
+    pub habit: Vec<bool>,
+    /// True for a row whose transition leaves the arm's limits.
+    pub infeasible: Vec<bool>,
+    /// Per demonstration, its feasibility report.
+    reports: Vec<FeasibilityReport>,
+    /// sigma_w of the reports, and the calibrated one.
+    sigma_w: (f64, f64),
 }
 
 impl CellRows {
-    /// The rows of `demos` (each with its feasibility and per-pose ground-truth tags), in the
-    /// order [`PolicyData::from_pairs`] makes them.
-    pub fn new(demos: &[(&Demonstration, &FeasibilityReport, &[Option<HabitKind>])]) -> LearningResult<Self> {
-        let data = PolicyData::from_pairs(demos.iter().map(|(d, r, _)| (*d, *r)), true, LabelSource::Idm)?;
-        let mut injected = Vec::with_capacity(data.len());
-        for (i, (d, r, tags)) in demos.iter().enumerate() {
-            if tags.len() != d.len() {
+    /// The rows of `demos`, in the order [`PolicyData::from_pairs_weighted`] makes them, the
+    /// labels of the injected habit's infeasible rows corrupted by `corruption`; `sigma_w` is the reports' and
+    /// `calibrated_sigma_w` the `w-calibrated` arm's.
+    pub fn new(
+        demos: &[TaggedDemonstration<'_>],
+        corruption: Option<&LabelCorruption>,
+        sigma_w: f64,
+        calibrated_sigma_w: f64,
+    ) -> LearningResult<Self> {
+        let mut data = PolicyData::from_pairs_weighted(
+            demos.iter().map(|d| (d.demonstration, d.report)),
+            &WeightingRule::W,
+            LabelSource::Idm,
+        )?;
+        let (mut habit, mut infeasible) = (Vec::with_capacity(data.len()), Vec::with_capacity(data.len()));
+        for (i, d) in demos.iter().enumerate() {
+            let n = d.demonstration.len();
+            if d.habit.len() != n || d.infeasible.len() + 1 != n {
                 return Err(LearningError::Dimension {
-                    what: format!("habit tags of demonstration {i}"),
-                    expected: d.len(),
-                    got: tags.len(),
+                    what: format!("tags of demonstration {i}"),
+                    expected: n,
+                    got: d.habit.len().min(d.infeasible.len() + 1),
                 });
             }
-            for t in 0..d.len() - 1 {
-                if r.valid[t] {
-                    injected.push(tags[t].is_some() || tags[t + 1].is_some());
+            for t in 0..n - 1 {
+                if d.report.valid[t] {
+                    habit.push(d.habit[t].is_some() || d.habit[t + 1].is_some());
+                    infeasible.push(d.infeasible[t].is_some());
                 }
             }
         }
-        debug_assert_eq!(injected.len(), data.len());
-        Ok(Self { data, injected })
+        debug_assert_eq!(habit.len(), data.len());
+        if let Some(c) = corruption {
+            for ((a, bad), injected) in data.actions.iter_mut().zip(&infeasible).zip(&habit) {
+                if *bad && *injected {
+                    for (x, o) in a.iter_mut().zip(&c.offset_twist) {
+                        *x += o;
+                    }
+                }
+            }
+        }
+        Ok(Self {
+            data,
+            habit,
+            infeasible,
+            reports: demos.iter().map(|d| d.report.clone()).collect(),
+            sigma_w: (sigma_w, calibrated_sigma_w),
+        })
     }
 
-    /// The rows and the fit of `arm`. `seed` seeds the shuffle.
-    pub fn for_arm(&self, arm: Arm, seed: u64) -> (PolicyData, PolicyFit) {
-        let fit = |weighted| PolicyFit {
+    /// The rows of weight-1 copies of `self.data` with `weights`.
+    fn with_weights(&self, weights: Vec<f64>) -> PolicyData {
+        PolicyData {
+            weights,
+            ..self.data.clone()
+        }
+    }
+
+    /// The weights `rule` gives the rows (the same rows as `self.data`).
+    pub fn rule_weights(&self, rule: &WeightingRule) -> Vec<f64> {
+        let (sigma, calibrated) = self.sigma_w;
+        let mut out = Vec::with_capacity(self.data.len());
+        for r in &self.reports {
+            let weights = match (rule.needs_calibration(), r.at_sigma_w(sigma, calibrated)) {
+                (true, Ok(at)) => WeightingRule::W.transition_weights(&at),
+                (true, Err(_)) => vec![f64::NAN; r.transition_w.len()],
+                (false, _) => rule.transition_weights(r),
+            };
+            out.extend(
+                weights
+                    .iter()
+                    .zip(&r.valid)
+                    .filter(|(_, ok)| **ok)
+                    .map(|(w, _)| *w),
+            );
+        }
+        debug_assert_eq!(out.len(), self.data.len());
+        out
+    }
+
+    /// The rows and the fit of `arm` under the design's `checkpoint`. `seed` seeds the shuffle.
+    pub fn for_arm(&self, arm: Arm, seed: u64, checkpoint: Checkpoint) -> (PolicyData, PolicyFit) {
+        let fit = |weighted, drop| PolicyFit {
             weighted,
-            checkpoint: Checkpoint::LastEpoch,
+            checkpoint,
+            drop_zero_weight_rows: drop,
         };
-        let mut data = self.data.clone();
+        let zero_on = |tags: &[bool]| tags.iter().map(|t| if *t { 0.0 } else { 1.0 }).collect();
         match arm {
-            Arm::Unweighted => {
-                data.weights.fill(1.0);
-                (data, fit(false))
+            Arm::Rule(WeightingRule::Unweighted) => {
+                (self.with_weights(vec![1.0; self.data.len()]), fit(false, false))
             }
-            Arm::WeightedByW => (data, fit(true)),
-            Arm::Oracle => {
-                for (w, inj) in data.weights.iter_mut().zip(&self.injected) {
-                    *w = if *inj { 0.0 } else { 1.0 };
-                }
-                (data, fit(true))
-            }
+            Arm::Rule(rule) => (self.with_weights(self.rule_weights(&rule)), fit(true, false)),
+            Arm::InfeasibilityOracle => (self.with_weights(zero_on(&self.infeasible)), fit(true, false)),
+            Arm::HabitOracle => (self.with_weights(zero_on(&self.habit)), fit(true, false)),
+            Arm::Dropped => (self.with_weights(zero_on(&self.habit)), fit(false, true)),
             Arm::Shuffled => {
-                shuffle_within_demonstrations(&mut data, seed);
-                (data, fit(true))
-            }
-            Arm::Dropped => {
-                let keep = |i: &usize| !self.injected[*i];
-                let rows: Vec<usize> = (0..data.len()).filter(keep).collect();
-                let pick = |v: &[[f64; 6]]| rows.iter().map(|&i| v[i]).collect::<Vec<_>>();
-                let out = PolicyData {
-                    states: rows.iter().map(|&i| data.states[i]).collect(),
-                    actions: pick(&data.actions),
-                    weights: vec![1.0; rows.len()],
-                    demonstration: rows.iter().map(|&i| data.demonstration[i]).collect(),
-                };
-                (out, fit(false))
+                let mut w = self.data.weights.clone();
+                w.shuffle(&mut rand::rngs::StdRng::seed_from_u64(seed ^ SHUFFLE_SALT));
+                (self.with_weights(w), fit(true, false))
             }
         }
-    }
-}
-
-/// Permute the weights among the rows of each demonstration (seeded): every demonstration keeps
-/// its multiset of weights, the rows lose theirs.
-pub fn shuffle_within_demonstrations(data: &mut PolicyData, seed: u64) {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ SHUFFLE_SALT);
-    let mut start = 0;
-    while start < data.len() {
-        let demo = data.demonstration[start];
-        let end = (start..data.len())
-            .find(|&i| data.demonstration[i] != demo)
-            .unwrap_or(data.len());
-        data.weights[start..end].shuffle(&mut rng);
-        start = end;
     }
 }
 
@@ -107,71 +159,86 @@ mod tests {
     use super::*;
 
     /// Three demonstrations of 4, 3 and 5 rows with distinct weights; rows 1, 2 of the first
-    /// and 4 of the last injected.
+    /// and 4 of the last of a habit, row 2 of the first infeasible.
     fn rows() -> CellRows {
         let demos = [4usize, 3, 5];
         let mut data = PolicyData::default();
-        let mut injected = Vec::new();
+        let (mut habit, mut infeasible, mut reports) = (Vec::new(), Vec::new(), Vec::new());
         for (d, n) in demos.iter().enumerate() {
+            let mut w = Vec::new();
             for t in 0..*n {
                 data.states.push([t as f64; crate::policy::STATE_DIM]);
                 data.actions.push([d as f64; 6]);
-                data.weights.push(0.05 + 0.07 * (d * 10 + t) as f64);
+                let x = 0.05 + 0.07 * (d * 10 + t) as f64;
+                data.weights.push(x);
+                w.push(x);
                 data.demonstration.push(d);
-                injected.push((d == 0 && (t == 1 || t == 2)) || (d == 2 && t == 4));
+                habit.push((d == 0 && (t == 1 || t == 2)) || (d == 2 && t == 4));
+                infeasible.push(d == 0 && t == 2);
             }
+            reports.push(FeasibilityReport {
+                transition_w: w.clone(),
+                residual: vec![[0.0; 6]; *n],
+                idm_actions: vec![[0.0; 6]; *n],
+                valid: vec![true; *n],
+                pose_w: w,
+                scoring: Default::default(),
+            });
         }
-        CellRows { data, injected }
-    }
-
-    fn sorted(mut v: Vec<f64>) -> Vec<f64> {
-        v.sort_by(f64::total_cmp);
-        v
+        CellRows {
+            data,
+            habit,
+            infeasible,
+            reports,
+            sigma_w: (0.15, 0.3),
+        }
     }
 
     #[test]
-    fn the_shuffled_arm_keeps_each_demonstrations_multiset_of_weights_and_moves_them() {
+    fn the_oracles_zero_exactly_their_tags_and_dropped_removes_the_habit_rows() {
         let r = rows();
-        let (shuffled, fit) = r.for_arm(Arm::Shuffled, 3);
-        assert!(fit.weighted);
-        assert_eq!(
-            shuffled.states, r.data.states,
-            "the rows stay, only their weights move"
+        let (oracle, fit) = r.for_arm(Arm::HabitOracle, 0, Checkpoint::LastEpoch);
+        assert!(fit.weighted && fit.checkpoint == Checkpoint::LastEpoch && !fit.drop_zero_weight_rows);
+        for (w, inj) in oracle.weights.iter().zip(&r.habit) {
+            assert_eq!(*w == 0.0, *inj);
+        }
+        let (inf, _) = r.for_arm(Arm::InfeasibilityOracle, 0, Checkpoint::LastEpoch);
+        assert_eq!(inf.weights.iter().filter(|w| **w == 0.0).count(), 1);
+        assert!(
+            inf.weights[2].abs() < 1e-12,
+            "only the infeasible row, not the habit's feasible ones"
         );
-        for d in 0..3 {
-            let of = |data: &PolicyData| {
-                sorted(
-                    data.weights
-                        .iter()
-                        .zip(&data.demonstration)
-                        .filter(|(_, x)| **x == d)
-                        .map(|(w, _)| *w)
-                        .collect(),
-                )
-            };
-            assert_eq!(of(&shuffled), of(&r.data), "demonstration {d}");
-        }
-        assert_ne!(shuffled.weights, r.data.weights, "a shuffle that moves nothing");
-    }
-
-    #[test]
-    fn the_oracle_zeroes_exactly_the_injected_rows_and_dropped_removes_them() {
-        let r = rows();
-        let (oracle, fit) = r.for_arm(Arm::Oracle, 0);
-        assert!(fit.weighted && fit.checkpoint == Checkpoint::LastEpoch);
-        for (w, inj) in oracle.weights.iter().zip(&r.injected) {
-            let one = (w - 1.0).abs() < 1e-12;
-            assert!((*w == 0.0) == *inj && one != *inj);
-        }
-        let (dropped, fit) = r.for_arm(Arm::Dropped, 0);
-        assert!(!fit.weighted);
-        assert_eq!(dropped.len(), r.data.len() - 3);
-        assert!(dropped.weights.iter().all(|w| (w - 1.0).abs() < 1e-12));
-        assert_eq!(dropped.demonstration, vec![0, 0, 1, 1, 1, 2, 2, 2, 2]);
-        let (unweighted, fit) = r.for_arm(Arm::Unweighted, 0);
+        let (dropped, fit) = r.for_arm(Arm::Dropped, 0, Checkpoint::BestValidation);
+        assert!(!fit.weighted && fit.drop_zero_weight_rows && fit.checkpoint == Checkpoint::BestValidation);
+        assert_eq!(
+            dropped.weights, oracle.weights,
+            "the same rows go; the fit drops them after the split"
+        );
+        let (unweighted, fit) = r.for_arm(Arm::UNWEIGHTED, 0, Checkpoint::LastEpoch);
         assert!(!fit.weighted && unweighted.weights.iter().all(|w| (w - 1.0).abs() < 1e-12));
-        let (by_w, fit) = r.for_arm(Arm::WeightedByW, 0);
+        let (by_w, fit) = r.for_arm(Arm::W, 0, Checkpoint::LastEpoch);
         assert!(fit.weighted);
         assert_eq!(by_w.weights, r.data.weights);
+        assert_eq!(by_w.states, unweighted.states, "every arm sees the same rows");
+    }
+
+    #[test]
+    fn the_calibrated_arm_rescales_w_and_the_shuffle_moves_weights_across_demonstrations() {
+        let r = rows();
+        let (cal, _) = r.for_arm(Arm::Rule(WeightingRule::WCalibrated), 0, Checkpoint::LastEpoch);
+        for (c, w) in cal.weights.iter().zip(&r.data.weights) {
+            assert!((c - w.powf(0.25)).abs() < 1e-12, "sigma 0.15 -> 0.3: w^(1/4)");
+        }
+        let (shuffled, _) = r.for_arm(Arm::Shuffled, 3, Checkpoint::LastEpoch);
+        let mut a = shuffled.weights.clone();
+        let mut b = r.data.weights.clone();
+        a.sort_by(f64::total_cmp);
+        b.sort_by(f64::total_cmp);
+        assert_eq!(a, b, "the same weights");
+        let first_demo: f64 = shuffled.weights[..4].iter().sum();
+        assert!(
+            (first_demo - r.data.weights[..4].iter().sum::<f64>()).abs() > 1e-9,
+            "moved across demonstrations"
+        );
     }
 }

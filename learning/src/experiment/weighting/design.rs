@@ -1,8 +1,11 @@
 //! The weighting experiment's design, fixed before any policy is trained: the factors (a habit
 //! and the phase it is injected in), the doses (the share of demonstrations carrying it), the
-//! seeds, the arms, the sizes of the habits, sigma_w, the participants, the policy settings,
-//! the checkpoint every arm keeps and the rule the results are read by. It is written to
-//! `design.toml` in the output folder; a folder whose design differs is refused.
+//! seeds (sized by the power calculation of [`super::power`]) and the dynamics seeds, the arms
+//! (weighting rules, oracles), the losses, the sizes of the habits, sigma_w and the residual
+//! norm, the participants, the policy settings, the checkpoint every arm keeps and the rule the
+//! results are read by. It is written to `design.toml` in the output folder; a folder whose
+//! design differs is refused, and seeds added later are a named extension
+//! ([`super::extension`]).
 //!
 //! The cells of a design are one per seed for dose 0 (shared by every factor: nothing is
 //! injected) and one per seed, factor and non-zero dose. Each cell's cache key hashes every
@@ -12,67 +15,109 @@ use std::path::Path;
 
 use fabco_hw::sim::{HabitKind, HabitSizes, InjectionPhase, ParticipantConfig};
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
+use super::power::PowerCalculation;
 use crate::error::{LearningError, LearningResult};
+use crate::feasibility::ResidualNorm;
 use crate::policy::PolicySettings;
 use crate::resampling::BootstrapSettings;
-use crate::train::Checkpoint;
+use crate::train::{Checkpoint, Loss};
+use crate::weighting::WeightingRule;
 
 /// The design file's name inside an experiment folder.
 pub const DESIGN_FILE: &str = "design.toml";
 /// The version of the design's layout (a folder of another version is refused).
-pub const DESIGN_FORMAT: u32 = 1;
+pub const DESIGN_FORMAT: u32 = 2;
 /// Names accepted by [`WeightingDesign::preset`].
-pub const DESIGN_PRESETS: [&str; 3] = ["default", "full", "smoke"];
+pub const DESIGN_PRESETS: [&str; 4] = ["default", "control", "full", "smoke"];
 
-/// The arms: policies trained on the same demonstrations with different row weights.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// The arms: policies trained on the same demonstrations with different row weights. A rule
+/// arm weights by a [`WeightingRule`] (what a lab can use: none sees a tag); the oracles and
+/// `dropped` see the ground truth and say how much a perfect detector could recover; `shuffled`
+/// is w with its information about rows and demonstrations removed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub enum Arm {
-    /// Every row at weight 1 (FABCO without weighting).
-    Unweighted,
-    /// Each row at its feasibility w (FABCO).
-    WeightedByW,
-    /// The ground-truth tag as the weight: 0 on injected rows, 1 elsewhere (an oracle).
-    Oracle,
-    /// The same w shuffled among the rows of each demonstration: the same weights carrying no
-    /// information about which row is infeasible.
-    Shuffled,
-    /// The injected rows left out, the others at weight 1.
+    /// Each row weighted by a rule (`unweighted` is the rule of weight 1).
+    Rule(WeightingRule),
+    /// 0 on the rows the bench's limits mark infeasible (the infeasibility tag), 1 elsewhere.
+    InfeasibilityOracle,
+    /// 0 on the rows of an injected habit (the habit tag, feasible rows of it included).
+    HabitOracle,
+    /// The habit's rows left out, the others at weight 1, with the split and state
+    /// normalisation of all rows (so that only the rows differ from `habit-oracle`).
     Dropped,
+    /// w permuted among all rows of the cell (seeded): the same weights, no information about
+    /// which row or which demonstration is infeasible.
+    Shuffled,
 }
 
-impl Arm {
-    /// Every arm, in the report's order.
-    pub const ALL: [Self; 5] = [
-        Self::Unweighted,
-        Self::WeightedByW,
-        Self::Oracle,
-        Self::Shuffled,
-        Self::Dropped,
-    ];
+/// The arms' names, for messages.
+pub const ARM_SYNTAX: &str = "a weighting rule, infeasibility-oracle, habit-oracle, dropped or shuffled";
 
-    /// The stable id (design, CSV).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Unweighted => "unweighted",
-            Self::WeightedByW => "weighted_by_w",
-            Self::Oracle => "oracle",
-            Self::Shuffled => "shuffled",
-            Self::Dropped => "dropped",
+impl Arm {
+    /// The unweighted arm, every contrast's reference.
+    pub const UNWEIGHTED: Self = Self::Rule(WeightingRule::Unweighted);
+    /// The paper's arm.
+    pub const W: Self = Self::Rule(WeightingRule::W);
+
+    /// Parse a name ([`Arm::name`]); errors list the names.
+    pub fn parse(text: &str) -> LearningResult<Self> {
+        match text.trim() {
+            "infeasibility-oracle" => Ok(Self::InfeasibilityOracle),
+            "habit-oracle" => Ok(Self::HabitOracle),
+            "dropped" => Ok(Self::Dropped),
+            "shuffled" => Ok(Self::Shuffled),
+            other => WeightingRule::parse(other).map(Self::Rule).map_err(|e| {
+                invalid(
+                    "arms",
+                    format!("`{other}` is not an arm ({e}); an arm is {ARM_SYNTAX}"),
+                )
+            }),
         }
     }
 
-    /// The name in tables and figures.
-    pub fn label(self) -> &'static str {
+    /// The stable id (design, CSV): the rule's name, or the oracle's.
+    pub fn name(&self) -> String {
         match self {
-            Self::Unweighted => "unweighted",
-            Self::WeightedByW => "weighted by w",
-            Self::Oracle => "oracle (tag weights)",
-            Self::Shuffled => "w shuffled",
-            Self::Dropped => "injected rows dropped",
+            Self::Rule(r) => r.name(),
+            Self::InfeasibilityOracle => "infeasibility-oracle".into(),
+            Self::HabitOracle => "habit-oracle".into(),
+            Self::Dropped => "dropped".into(),
+            Self::Shuffled => "shuffled".into(),
         }
+    }
+
+    /// A weighting rule other than `unweighted`: what the primary contrasts test.
+    pub fn is_weighting_rule(&self) -> bool {
+        matches!(self, Self::Rule(r) if r.is_weighted())
+    }
+
+    /// True for the arms that see a ground-truth tag.
+    pub fn sees_the_truth(&self) -> bool {
+        matches!(
+            self,
+            Self::InfeasibilityOracle | Self::HabitOracle | Self::Dropped
+        )
+    }
+}
+
+impl std::fmt::Display for Arm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+impl TryFrom<String> for Arm {
+    type Error = LearningError;
+    fn try_from(s: String) -> LearningResult<Self> {
+        Self::parse(&s)
+    }
+}
+
+impl From<Arm> for String {
+    fn from(a: Arm) -> Self {
+        a.name()
     }
 }
 
@@ -121,10 +166,12 @@ impl Factor {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReadingRule {
-    /// w detects a habit when the AUROC of low w against the tags is at least this.
+    /// w detects a habit when the AUROC of low w against its tag is at least this.
     pub min_auroc: f64,
-    /// The equivalence margin of a refutation: weighted − unweighted stays under it.
+    /// The equivalence margin of a refutation: rule − unweighted stays under it.
     pub equivalence_margin: f64,
+    /// Family-wise level of the Holm correction (per loss, over the rules × infeasible factors).
+    pub alpha: f64,
     /// The rule in words.
     pub text: String,
 }
@@ -134,20 +181,59 @@ impl Default for ReadingRule {
         Self {
             min_auroc: 0.8,
             equivalence_margin: 0.05,
-            text: "Per factor, at the top dose, with 95 % hierarchical-bootstrap intervals over seeds \
-                   and trials. Harm: unweighted success at the top dose minus at dose 0 has an \
-                   interval below 0. Detected: the AUROC of low w against the tags is at least \
-                   min_auroc. Support: harm, detected, and weighted_by_w minus unweighted has an \
-                   interval above 0. Refutation: harm, detected, and that difference has an interval \
-                   below +equivalence_margin (an equivalence test). Not testable on this bench: no \
-                   harm. Otherwise inconclusive (or not detected when the AUROC is below \
-                   min_auroc). The pause is the control: its reading is whether w flags it (AUROC \
-                   at least min_auroc would be a false alarm)."
+            alpha: 0.05,
+            text: "Per loss, rule and factor. The primary contrast is the rule's success minus \
+                   unweighted success averaged over the non-zero doses, one number per seed (the \
+                   trials of a seed paired across arms and doses), with a 95 % hierarchical-bootstrap \
+                   interval over seeds then trials and a paired t-test over seeds whose p-values \
+                   are Holm-corrected over the weighting rules × infeasible factors of that loss \
+                   (the oracles and controls form their own family). Harm: unweighted success \
+                   averaged over the non-zero doses minus at dose 0 has an interval below 0. \
+                   Detected: the AUROC of low w against the infeasibility tag is at least \
+                   min_auroc. Support: harm, detected, a contrast interval above 0 and a \
+                   Holm-corrected p below alpha. Refutation: harm, detected, and the interval below \
+                   +equivalence_margin. Not testable: no harm. Otherwise inconclusive (not detected \
+                   when the AUROC is below min_auroc). The pause is the control factor: its \
+                   reading is whether w flags it. No reading counts unless the positive control \
+                   (`--preset control`) passes: there the w arm's contrast has an interval above 0."
                 .split_whitespace()
                 .collect::<Vec<_>>()
                 .join(" "),
         }
     }
+}
+
+/// The rule the `w-calibrated` arm's sigma_w comes from: on the dynamics seed's held-out robot
+/// motion, the `quantile` of the residual norm maps to w = `w_at_quantile`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationRule {
+    /// The quantile of the held-out robot residuals.
+    pub quantile: f64,
+    /// The w it maps to.
+    pub w_at_quantile: f64,
+}
+
+impl Default for CalibrationRule {
+    /// The 95th percentile to w = 0.5 (the app's calibration).
+    fn default() -> Self {
+        Self {
+            quantile: 0.95,
+            w_at_quantile: 0.5,
+        }
+    }
+}
+
+/// Wrong labels on infeasible rows: the positive control's built-in effect. Each row of the
+/// injected habit that the infeasibility tag marks (not the infeasible rows a demonstrator makes
+/// by themselves, which keep their labels) trains on its IDM label plus `offset_twist` (m/s, rad/s, robot base
+/// frame), a label that harms a policy that follows it and that w, which sees only poses, can
+/// flag by the infeasible motion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LabelCorruption {
+    /// Added to the label of every infeasible row.
+    pub offset_twist: [f64; 6],
 }
 
 /// The whole design.
@@ -158,40 +244,60 @@ pub struct WeightingDesign {
     pub format: u32,
     /// The named design it started from.
     pub preset: String,
-    /// The dynamics preset of the IDM/FDM that score w (one set per experiment).
+    /// The dynamics preset of the IDM/FDM that score w.
     pub dynamics_preset: String,
-    /// Seed of its robot motion and split.
-    pub dynamics_seed: u64,
-    /// sigma_w of the feasibility score.
+    /// Seeds of the IDM/FDM sets (robot motion, split, training): replicate seed number `k`
+    /// (its position in `seeds`) is scored by the set of `dynamics_seeds[k % len]`.
+    pub dynamics_seeds: Vec<u64>,
+    /// sigma_w of the feasibility score (the `w` arm and every rule built on w).
     pub sigma_w: f64,
+    /// The norm of the residual in w.
+    pub residual_norm: ResidualNorm,
+    /// How the `w-calibrated` arm's sigma_w is found.
+    pub calibration: CalibrationRule,
     /// SHA-256 of the bench configuration (JSON) the experiment runs on.
     pub bench_sha256: String,
     /// The doses: shares of the demonstrations carrying the habit, in [0, 1], with 0 (the
     /// baseline) among them.
     pub doses: Vec<f64>,
-    /// The seeds: each gives its own demonstrations, policy initialisation and trial starts.
+    /// The seeds: each gives its own demonstrations, policy initialisation (`policy.train.seed`
+    /// + the seed) and trial starts.
     pub seeds: Vec<u64>,
+    /// Fewer seeds than the power calculation asks for, on purpose (`--underpowered`).
+    pub underpowered: bool,
     /// Demonstrations per participant in every cell (pooled over the participants into one
     /// training set per arm).
     pub demonstrations_per_participant: usize,
-    /// Trials per arm and cell (the same starts for every arm and dose of a seed).
+    /// Trials per arm, loss and cell (the same starts for every arm and dose of a seed).
     pub trials: usize,
     /// The arms.
     pub arms: Vec<Arm>,
+    /// The policy losses: every arm is trained once per loss.
+    pub losses: Vec<Loss>,
     /// The checkpoint every arm keeps.
     pub checkpoint: Checkpoint,
     /// The habits and phases.
     pub factors: Vec<Factor>,
     /// The sizes of the habits (chosen on the detection table only).
     pub sizes: HabitSizes,
-    /// The policies' network and training (the init seed is `train.seed` + the cell's seed).
+    /// Wrong labels on the infeasible rows (the positive control only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label_corruption: Option<LabelCorruption>,
+    /// The power calculation that sized `seeds`.
+    pub power: PowerCalculation,
+    /// The policies' network and training (the loss is `losses`'; the init seed is
+    /// `train.seed` + the cell's seed).
     pub policy: PolicySettings,
     /// The intervals.
     pub bootstrap: BootstrapSettings,
     /// How the results are read.
     pub rule: ReadingRule,
-    /// The base demonstrators, demonstrating in their with-feedback traits (`best`).
+    /// The base demonstrators, demonstrating in their with-feedback traits (`best`); empty
+    /// when the base is `recorded`.
     pub participants: Vec<ParticipantConfig>,
+    /// The lab's own demonstrations as the base instead ([`super::base`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recorded: Option<super::base::RecordedBase>,
 }
 
 /// One cell: a seed, the factor injected (none at dose 0) and the dose.
@@ -201,6 +307,8 @@ pub struct Cell {
     pub index: usize,
     /// The seed.
     pub seed: u64,
+    /// The dynamics seed of the IDM/FDM scoring it.
+    pub dynamics_seed: u64,
     /// The habit injected, `None` for the dose-0 baseline.
     pub factor: Option<Factor>,
     /// The share of demonstrations carrying it.
@@ -229,95 +337,241 @@ fn invalid(field: &str, reason: impl Into<String>) -> LearningError {
     }
 }
 
-/// The phase each habit is injected in by the default design: the approach, where the
-/// demonstrations' failures happen and every habit can be placed (see the note of issue 23).
+/// The pilot of the default design's power calculation (see the README's weighting section):
+/// the 10-seed runs of 2026-12-21 on the shipped and the fresh participants; per seed, weighted
+/// by w minus unweighted averaged over the 25 % and 50 % doses (10 trials each), the SD over the
+/// 10 seeds for each of the 5 habits on both sets: 4.2 to 25.8 points, median 10.9.
+pub const PILOT: &str = "docs/results/weighting-2026-12-21, weighted_by_w − unweighted averaged over doses 25 and 50 %, median over 10 habit × set SDs (4.2-25.8)";
+/// Its SD, points.
+pub const PILOT_SD_POINTS: f64 = 10.9;
+/// The smallest effect the default design must find, points.
+pub const SMALLEST_EFFECT_POINTS: f64 = 10.0;
+
+/// The default design's factors: the habits whose rows leave the arm's limits where they harm
+/// (the wrist and the workspace in the approach), the motion-capture glitch train, the jump and
+/// the flick in the insertion, and the feasible pause in the approach as the control.
 pub fn default_factors() -> Vec<Factor> {
-    HabitKind::ALL
-        .into_iter()
-        .map(|kind| Factor {
-            kind,
-            phase: InjectionPhase::Approach,
-        })
-        .collect()
+    [
+        (HabitKind::WristBeyondLimit, InjectionPhase::Approach),
+        (HabitKind::LeaveWorkspace, InjectionPhase::Approach),
+        (HabitKind::GlitchTrain, InjectionPhase::Insertion),
+        (HabitKind::Jump, InjectionPhase::Insertion),
+        (HabitKind::Acceleration, InjectionPhase::Insertion),
+        (HabitKind::Pause, InjectionPhase::Approach),
+    ]
+    .into_iter()
+    .map(|(kind, phase)| Factor { kind, phase })
+    .collect()
+}
+
+/// The default design's arms on `bench` (the dilation window from its limits).
+pub fn default_arms(bench_window_steps: usize) -> Vec<Arm> {
+    vec![
+        Arm::UNWEIGHTED,
+        Arm::W,
+        Arm::Rule(WeightingRule::WCalibrated),
+        Arm::Rule(WeightingRule::THRESHOLD),
+        Arm::Rule(WeightingRule::Dilated {
+            window_steps: bench_window_steps,
+        }),
+        Arm::Rule(WeightingRule::DEMO_P10),
+        Arm::InfeasibilityOracle,
+        Arm::HabitOracle,
+        Arm::Dropped,
+    ]
+}
+
+/// Where a design is made: the participants, the bench's digest and its dilation window.
+#[derive(Debug, Clone, Copy)]
+pub struct DesignBase<'a> {
+    /// The base demonstrators.
+    pub participants: &'a [ParticipantConfig],
+    /// [`super::bench_digest`] of the bench.
+    pub bench_sha256: &'a str,
+    /// [`crate::weighting::dilation_window_steps`] of the bench.
+    pub window_steps: usize,
 }
 
 impl WeightingDesign {
-    /// The `default` design on `participants`: every habit in the approach, doses 0 / 25 /
-    /// 50 %, 10 seeds, 25 demonstrations per participant, 150 policy epochs, 10 trials, the
-    /// `quick` IDM/FDM (110 cells; see the README for its time on 2 CPU cores).
-    pub fn default_design(participants: &[ParticipantConfig], bench_sha256: &str) -> Self {
-        Self {
+    /// The `default` design (see [`default_factors`], [`default_arms`]): doses 0 / 25 / 50 %,
+    /// both losses, 3 dynamics seeds of the `quick` IDM/FDM, as many seeds as the power
+    /// calculation asks for, 10 demonstrations per participant, 100 policy epochs, 10 trials.
+    pub fn default_design(base: DesignBase<'_>) -> Self {
+        let mut d = Self {
             format: DESIGN_FORMAT,
             preset: "default".into(),
             dynamics_preset: "quick".into(),
-            dynamics_seed: 0,
+            dynamics_seeds: vec![0, 1, 2],
             sigma_w: crate::feasibility::FeasibilitySettings::default().sigma_w,
-            bench_sha256: bench_sha256.to_owned(),
+            residual_norm: ResidualNorm::default(),
+            calibration: CalibrationRule::default(),
+            bench_sha256: base.bench_sha256.to_owned(),
             doses: vec![0.0, 0.25, 0.5],
-            seeds: (0..10).collect(),
-            demonstrations_per_participant: 25,
+            seeds: Vec::new(),
+            underpowered: false,
+            demonstrations_per_participant: 10,
             trials: 10,
-            arms: Arm::ALL.to_vec(),
+            arms: default_arms(base.window_steps),
+            losses: Loss::ALL.to_vec(),
             checkpoint: Checkpoint::LastEpoch,
             factors: default_factors(),
             sizes: HabitSizes::default(),
-            policy: PolicySettings::default().with_epochs(150),
+            label_corruption: None,
+            power: PowerCalculation {
+                pilot: PILOT.into(),
+                sd_points: PILOT_SD_POINTS,
+                smallest_effect_points: SMALLEST_EFFECT_POINTS,
+                alpha: 0.05,
+                family_size: 1,
+                power: 0.8,
+                seeds_required: 0,
+                power_with_design_seeds: 0.0,
+            },
+            policy: PolicySettings::default().with_epochs(100),
             bootstrap: BootstrapSettings::default(),
             rule: ReadingRule::default(),
-            participants: participants.to_vec(),
+            participants: base.participants.to_vec(),
+            recorded: None,
+        };
+        d.size_by_power(None);
+        d
+    }
+
+    /// Take `recorded` as the base instead of the synthetic participants.
+    pub fn on_recorded(&mut self, recorded: super::base::RecordedBase) {
+        self.participants.clear();
+        self.recorded = Some(recorded);
+    }
+
+    /// Demonstrations pooled into one cell.
+    pub fn demonstrations_per_cell(&self) -> usize {
+        let n = self.demonstrations_per_participant;
+        match &self.recorded {
+            Some(r) => r.participants.iter().map(|p| p.demonstrations.min(n)).sum(),
+            None => n * self.participants.len(),
         }
     }
 
     /// The `full` factorial (a cluster): every habit in every phase, doses 0 / 10 / 25 / 50 %,
-    /// 10 seeds, 12 demonstrations per participant, 300 policy epochs, 30 trials.
-    pub fn full(participants: &[ParticipantConfig], bench_sha256: &str) -> Self {
-        Self {
+    /// every arm and the shuffled one, 25 demonstrations per participant, 300 epochs, 30 trials.
+    pub fn full(base: DesignBase<'_>) -> Self {
+        let mut arms = default_arms(base.window_steps);
+        arms.push(Arm::Shuffled);
+        let mut d = Self {
             preset: "full".into(),
             factors: HabitKind::ALL
                 .into_iter()
                 .flat_map(|kind| InjectionPhase::ALL.map(|phase| Factor { kind, phase }))
                 .collect(),
             doses: vec![0.0, 0.1, 0.25, 0.5],
-            demonstrations_per_participant: 12,
+            demonstrations_per_participant: 25,
             trials: 30,
+            arms,
             policy: PolicySettings::default().with_epochs(300),
-            ..Self::default_design(participants, bench_sha256)
-        }
+            ..Self::default_design(base)
+        };
+        d.size_by_power(None);
+        d
+    }
+
+    /// The `control` design, the positive control: the jump in the approach (the habit w ranks
+    /// lowest) with wrong labels on its infeasible rows (+1.0 m/s up: four times the shipped
+    /// arm's TCP speed limit, fixed before any run), doses 0 / 25 / 50 %, unweighted and w
+    /// under L2 (a weighted mean, which feels the weights), sized by the same power
+    /// calculation. Its w arm must beat unweighted with an interval above 0.
+    pub fn control(base: DesignBase<'_>) -> Self {
+        let mut d = Self {
+            preset: "control".into(),
+            factors: vec![Factor {
+                kind: HabitKind::Jump,
+                phase: InjectionPhase::Approach,
+            }],
+            arms: vec![Arm::UNWEIGHTED, Arm::W],
+            losses: vec![Loss::L2],
+            label_corruption: Some(LabelCorruption {
+                offset_twist: [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+            }),
+            ..Self::default_design(base)
+        };
+        d.size_by_power(None);
+        d
     }
 
     /// The `smoke` design (seconds, for tests): jump and pause in the approach, doses 0 / 50 %,
-    /// 2 seeds, 2 demonstrations per participant, tiny models, 3 trials.
-    pub fn smoke(participants: &[ParticipantConfig], bench_sha256: &str) -> Self {
+    /// 2 seeds on 2 dynamics seeds, 2 demonstrations per participant, tiny models, 3 trials,
+    /// unweighted, w, the threshold and the habit oracle, both losses (underpowered on purpose).
+    pub fn smoke(base: DesignBase<'_>) -> Self {
         let approach = |kind| Factor {
             kind,
             phase: InjectionPhase::Approach,
         };
-        Self {
+        let mut d = Self {
             preset: "smoke".into(),
             dynamics_preset: "smoke".into(),
+            dynamics_seeds: vec![0, 1],
             factors: vec![approach(HabitKind::Jump), approach(HabitKind::Pause)],
             doses: vec![0.0, 0.5],
-            seeds: vec![0, 1],
             demonstrations_per_participant: 2,
             trials: 3,
+            arms: vec![
+                Arm::UNWEIGHTED,
+                Arm::W,
+                Arm::Rule(WeightingRule::THRESHOLD),
+                Arm::HabitOracle,
+            ],
             policy: PolicySettings {
                 hidden: vec![32, 32],
                 ..PolicySettings::default().with_epochs(3)
             },
-            ..Self::default_design(participants, bench_sha256)
+            ..Self::default_design(base)
+        };
+        d.size_by_power(Some(2));
+        d
+    }
+
+    /// Recompute the power calculation for the arms and factors, and take the seeds it asks for
+    /// (`seeds: Some(n)`: `n` seeds instead, marked underpowered when below the answer).
+    pub fn size_by_power(&mut self, seeds: Option<usize>) {
+        let family = self.holm_family_size().max(1);
+        self.power.family_size = family;
+        let required = PowerCalculation::new(
+            &self.power.pilot,
+            self.power.sd_points,
+            self.power.smallest_effect_points,
+            self.power.alpha,
+            family,
+            self.power.power,
+            2,
+        )
+        .map_or(2, |p| p.seeds_required);
+        let n = seeds.unwrap_or(required);
+        self.seeds = (0..n as u64).collect();
+        self.underpowered = n < required;
+        self.refresh_power();
+    }
+
+    /// The power calculation's answer and the design seeds' power, for the current fields.
+    pub fn refresh_power(&mut self) {
+        self.power.family_size = self.holm_family_size().max(1);
+        if let Ok(p) = self.power.for_seeds(self.seeds.len()) {
+            self.power = p;
         }
     }
 
-    /// The design named `name` (one of [`DESIGN_PRESETS`]) on `participants`, validated.
-    pub fn preset(
-        name: &str,
-        participants: &[ParticipantConfig],
-        bench_sha256: &str,
-    ) -> LearningResult<Self> {
+    /// Tests in one loss's Holm family: the weighting rules × the infeasible factors.
+    pub fn holm_family_size(&self) -> usize {
+        let rules = self.arms.iter().filter(|a| a.is_weighting_rule()).count();
+        let factors = self.factors.iter().filter(|f| f.kind.is_infeasible()).count();
+        rules * factors
+    }
+
+    /// The design named `name` (one of [`DESIGN_PRESETS`]), validated.
+    pub fn preset(name: &str, base: DesignBase<'_>) -> LearningResult<Self> {
         let design = match name {
-            "default" => Self::default_design(participants, bench_sha256),
-            "full" => Self::full(participants, bench_sha256),
-            "smoke" => Self::smoke(participants, bench_sha256),
+            "default" => Self::default_design(base),
+            "full" => Self::full(base),
+            "control" => Self::control(base),
+            "smoke" => Self::smoke(base),
             other => {
                 return Err(invalid(
                     "preset",
@@ -334,7 +588,11 @@ impl WeightingDesign {
         if self.format != DESIGN_FORMAT {
             return Err(invalid(
                 "format",
-                format!("design format {} (this build reads {DESIGN_FORMAT})", self.format),
+                format!(
+                    "design format {} (this build reads {DESIGN_FORMAT}; the first experiment's \
+                     folders are read by the build that wrote them)",
+                    self.format
+                ),
             ));
         }
         crate::presets::DynamicsPreset::by_name(&self.dynamics_preset)?;
@@ -342,6 +600,13 @@ impl WeightingDesign {
             return Err(invalid(
                 "sigma_w",
                 format!("must be positive, got {}", self.sigma_w),
+            ));
+        }
+        let c = self.calibration;
+        if !(c.quantile > 0.0 && c.quantile < 1.0 && c.w_at_quantile > 0.0 && c.w_at_quantile < 1.0) {
+            return Err(invalid(
+                "calibration",
+                "quantile and w_at_quantile must be in (0, 1)",
             ));
         }
         if let Some(d) = self
@@ -366,15 +631,8 @@ impl WeightingDesign {
         if !is_strictly_increasing(&self.doses) {
             return Err(invalid("doses", "must be increasing, without repeats"));
         }
-        if self.seeds.is_empty() {
-            return Err(invalid("seeds", "needs at least one seed"));
-        }
-        let mut seeds = self.seeds.clone();
-        seeds.sort_unstable();
-        seeds.dedup();
-        if seeds.len() != self.seeds.len() {
-            return Err(invalid("seeds", "a seed is repeated"));
-        }
+        distinct("seeds", &self.seeds)?;
+        distinct("dynamics_seeds", &self.dynamics_seeds)?;
         if self.factors.is_empty() {
             return Err(invalid("factors", "needs at least one kind:phase"));
         }
@@ -384,16 +642,36 @@ impl WeightingDesign {
         if factors.len() != self.factors.len() {
             return Err(invalid("factors", "a kind:phase is repeated"));
         }
-        if self.arms.is_empty() {
-            return Err(invalid("arms", "needs at least one arm"));
+        if !self.arms.contains(&Arm::UNWEIGHTED) {
+            return Err(invalid(
+                "arms",
+                "must include unweighted (every contrast's reference)",
+            ));
         }
-        if self.participants.is_empty() {
+        for (i, a) in self.arms.iter().enumerate() {
+            if let Arm::Rule(r) = a {
+                r.validate()?;
+            }
+            if self.arms[..i].contains(a) {
+                return Err(invalid("arms", format!("`{a}` is repeated")));
+            }
+        }
+        if self.losses.is_empty() {
+            return Err(invalid("losses", "needs at least one of l1, l2"));
+        }
+        let mut losses = self.losses.clone();
+        losses.sort_unstable();
+        losses.dedup();
+        if losses.len() != self.losses.len() {
+            return Err(invalid("losses", "a loss is repeated"));
+        }
+        if self.participants.is_empty() && self.recorded.is_none() {
             return Err(invalid("participants", "needs at least one participant"));
         }
         if self.demonstrations_per_participant == 0 {
             return Err(invalid("demonstrations_per_participant", "must be at least 1"));
         }
-        if self.demonstrations_per_participant * self.participants.len() < 2 {
+        if self.demonstrations_per_cell() < 2 {
             return Err(invalid(
                 "demonstrations_per_participant",
                 "a cell needs at least 2 demonstrations in all (one is held out for validation)",
@@ -405,23 +683,51 @@ impl WeightingDesign {
         if self.policy.train.epochs == 0 {
             return Err(invalid("policy.train.epochs", "must be at least 1"));
         }
+        if let Some(c) = &self.label_corruption
+            && c.offset_twist.iter().any(|v| !v.is_finite())
+        {
+            return Err(invalid("label_corruption", "offset_twist must be finite"));
+        }
         if !(self.rule.min_auroc.is_finite() && (0.5..=1.0).contains(&self.rule.min_auroc)) {
             return Err(invalid("rule.min_auroc", "must be in [0.5, 1]"));
         }
         if !(self.rule.equivalence_margin.is_finite() && self.rule.equivalence_margin > 0.0) {
             return Err(invalid("rule.equivalence_margin", "must be positive"));
         }
+        if !(self.rule.alpha > 0.0 && self.rule.alpha < 1.0) {
+            return Err(invalid("rule.alpha", "must be in (0, 1)"));
+        }
+        let required = self.power.for_seeds(self.seeds.len())?.seeds_required;
+        if self.seeds.len() < required && !self.underpowered {
+            return Err(invalid(
+                "seeds",
+                format!(
+                    "{} seeds, but the power calculation asks for {required} ({}); run with more \
+                     seeds, or pass --underpowered to run it knowing its power is {:.0} %",
+                    self.seeds.len(),
+                    self.power.describe(),
+                    self.power.power_with_design_seeds * 100.0
+                ),
+            ));
+        }
         self.sizes.validate("design", "sizes")?;
         Ok(())
+    }
+
+    /// The dynamics seed of the replicate at position `k` of `seeds`.
+    pub fn dynamics_seed_of(&self, k: usize) -> u64 {
+        self.dynamics_seeds[k % self.dynamics_seeds.len()]
     }
 
     /// Every cell, in order: per seed, the baseline, then each factor at each non-zero dose.
     pub fn cells(&self) -> Vec<Cell> {
         let mut cells = Vec::new();
-        for &seed in &self.seeds {
+        for (k, &seed) in self.seeds.iter().enumerate() {
+            let dynamics_seed = self.dynamics_seed_of(k);
             cells.push(Cell {
                 index: cells.len(),
                 seed,
+                dynamics_seed,
                 factor: None,
                 dose: 0.0,
             });
@@ -430,6 +736,7 @@ impl WeightingDesign {
                     cells.push(Cell {
                         index: cells.len(),
                         seed,
+                        dynamics_seed,
                         factor: Some(factor),
                         dose,
                     });
@@ -440,22 +747,27 @@ impl WeightingDesign {
     }
 
     /// The cache key of `cell`: SHA-256 over the cell and every setting its result depends on
-    /// (not the seeds or factors of other cells, nor the reading rule).
+    /// (not the seeds or factors of other cells, the power calculation, nor the reading rule).
     pub fn cell_key(&self, cell: &Cell) -> String {
         let what = serde_json::json!({
             "format": self.format,
             "dynamics_preset": self.dynamics_preset,
-            "dynamics_seed": self.dynamics_seed,
+            "dynamics_seed": cell.dynamics_seed,
             "sigma_w": self.sigma_w,
+            "residual_norm": self.residual_norm,
+            "calibration": self.calibration,
             "bench": self.bench_sha256,
             "dose": cell.dose,
             "demonstrations_per_participant": self.demonstrations_per_participant,
             "trials": self.trials,
             "arms": self.arms,
+            "losses": self.losses,
             "checkpoint": self.checkpoint,
             "sizes": self.sizes,
+            "label_corruption": self.label_corruption,
             "policy": self.policy,
             "participants": self.participants,
+            "recorded": self.recorded.as_ref().map(|r| &r.sha256),
             "seed": cell.seed,
             "factor": cell.factor,
         });
@@ -472,7 +784,7 @@ impl WeightingDesign {
         let design: Self = toml::from_str(text).map_err(|e| LearningError::Malformed {
             path: origin.display().to_string(),
             record: 0,
-            reason: format!("not a weighting-experiment design: {e}"),
+            reason: format!("not a weighting-experiment design of format {DESIGN_FORMAT}: {e}"),
         })?;
         design.validate()?;
         Ok(design)
@@ -489,18 +801,31 @@ impl WeightingDesign {
     }
 
     /// Refuse `dir` when it holds another design (naming the fields that differ); a folder
-    /// without a design, or with this one, is fine.
+    /// without a design, or with this one, is fine. More seeds than the folder's design, and
+    /// nothing else changed, is an extension: refused here with the way to record one.
     pub fn check_against(&self, dir: &Path) -> LearningResult<bool> {
         match Self::read(dir)? {
-            Some(existing) if existing != *self => Err(invalid(
-                "design",
-                format!(
-                    "{} holds another design (differs in: {}); use a new --out folder, or run \
-                     with the design of that folder",
-                    dir.join(DESIGN_FILE).display(),
-                    self.differences(&existing).join(", ")
-                ),
-            )),
+            Some(existing) if existing != *self => {
+                let differs = self.differences(&existing);
+                let only_seeds = differs
+                    .iter()
+                    .all(|f| f == "seeds" || f == "power" || f == "underpowered")
+                    && self.seeds.starts_with(&existing.seeds);
+                let hint = if only_seeds {
+                    "; adding seeds to a design is an extension: run with --extend NAME (recorded \
+                     in extension-NAME.toml beside the design), never a silent rewrite"
+                } else {
+                    "; use a new --out folder, or run with the design of that folder"
+                };
+                Err(invalid(
+                    "design",
+                    format!(
+                        "{} holds another design (differs in: {}){hint}",
+                        dir.join(DESIGN_FILE).display(),
+                        differs.join(", ")
+                    ),
+                ))
+            }
             Some(_) => Ok(true),
             None => Ok(false),
         }
@@ -517,7 +842,8 @@ impl WeightingDesign {
         let path = dir.join(DESIGN_FILE);
         let text = format!(
             "# The weighting experiment's design, written before any policy was trained.\n\
-             # A run in this folder with another design is refused.\n{}",
+             # A run in this folder with another design is refused; seeds added later are a named\n\
+             # extension (extension-NAME.toml).\n{}",
             self.to_toml()?
         );
         crate::error::write_atomically(&path, text.as_bytes())
@@ -536,21 +862,39 @@ impl WeightingDesign {
     }
 }
 
+fn distinct(field: &str, v: &[u64]) -> LearningResult<()> {
+    if v.is_empty() {
+        return Err(invalid(field, "needs at least one seed"));
+    }
+    let mut s = v.to_vec();
+    s.sort_unstable();
+    s.dedup();
+    if s.len() != v.len() {
+        return Err(invalid(field, "a seed is repeated"));
+    }
+    Ok(())
+}
+
 fn is_strictly_increasing(v: &[f64]) -> bool {
     v.windows(2).all(|w| w[0] < w[1])
 }
 
-/// The lower-case hex SHA-256 of `bytes`.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
-}
+pub use crate::digest::sha256_hex;
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn base(p: &[ParticipantConfig]) -> DesignBase<'_> {
+        DesignBase {
+            participants: p,
+            bench_sha256: "bench",
+            window_steps: 2,
+        }
+    }
+
     fn smoke() -> WeightingDesign {
-        WeightingDesign::preset("smoke", &ParticipantConfig::shipped(), "bench").expect("smoke")
+        WeightingDesign::preset("smoke", base(&ParticipantConfig::shipped())).expect("smoke")
     }
 
     fn reason(e: &LearningError) -> String {
@@ -558,19 +902,43 @@ mod tests {
     }
 
     #[test]
-    fn the_default_design_has_every_habit_in_the_approach_at_three_doses_over_ten_seeds() {
-        let d = WeightingDesign::preset("default", &ParticipantConfig::shipped(), "b").expect("default");
-        assert_eq!(d.factors.len(), 5);
-        assert!(d.seeds.len() >= 10);
-        assert_eq!(d.cells().len(), d.seeds.len() * (1 + 5 * 2));
-        let full = WeightingDesign::preset("full", &ParticipantConfig::shipped(), "b").expect("full");
-        assert_eq!(full.factors.len(), 15);
+    fn the_default_design_is_sized_by_its_power_calculation() {
+        let p = ParticipantConfig::shipped();
+        let d = WeightingDesign::preset("default", base(&p)).expect("default");
+        assert_eq!(d.factors.len(), 6);
+        assert_eq!(d.arms.len(), 9);
+        assert_eq!(d.losses, vec![Loss::L1, Loss::L2]);
+        assert_eq!(d.holm_family_size(), 5 * 5, "5 rules x 5 infeasible factors");
+        assert_eq!(d.seeds.len(), d.power.seeds_required);
+        assert!(d.power.power_with_design_seeds >= 0.8 && !d.underpowered);
+        assert_eq!(d.cells().len(), d.seeds.len() * (1 + 6 * 2));
+        let dyn_seeds: Vec<u64> = d.cells().iter().map(|c| c.dynamics_seed).collect();
+        assert!(dyn_seeds.contains(&0) && dyn_seeds.contains(&1) && dyn_seeds.contains(&2));
+        let full = WeightingDesign::preset("full", base(&p)).expect("full");
+        assert_eq!(full.factors.len(), 18);
+        let control = WeightingDesign::preset("control", base(&p)).expect("control");
+        assert!(control.label_corruption.is_some() && control.losses == vec![Loss::L2]);
         let cells = smoke().cells();
         assert!(cells.iter().enumerate().all(|(i, c)| c.index == i));
         assert_eq!(
             cells.iter().filter(|c| c.factor.is_none()).count(),
             2,
             "one baseline per seed"
+        );
+        assert_ne!(cells[0].dynamics_seed, cells.last().expect("cell").dynamics_seed);
+    }
+
+    #[test]
+    fn the_design_round_trips_through_toml_with_its_arms_by_name() {
+        let d = WeightingDesign::preset("default", base(&ParticipantConfig::shipped())).expect("d");
+        let text = d.to_toml().expect("toml");
+        assert!(
+            text.contains("\"dilated:2\"") && text.contains("\"habit-oracle\""),
+            "{text}"
+        );
+        assert_eq!(
+            WeightingDesign::from_toml(&text, Path::new("d.toml")).expect("parse"),
+            d
         );
     }
 
@@ -589,6 +957,20 @@ mod tests {
         let mut d = smoke();
         d.factors.push(d.factors[0]);
         assert!(reason(&d.validate().unwrap_err()).contains("repeated"));
+        let mut d = smoke();
+        d.sigma_w = 0.0;
+        assert!(reason(&d.validate().unwrap_err()).contains("sigma_w"));
+        let mut d = smoke();
+        d.arms.push(Arm::Rule(WeightingRule::Threshold { at: 1.5 }));
+        assert!(reason(&d.validate().unwrap_err()).contains("must be in [0, 1]"));
+        let mut d = smoke();
+        d.arms.retain(|a| *a != Arm::UNWEIGHTED);
+        assert!(reason(&d.validate().unwrap_err()).contains("must include unweighted"));
+        let mut d = smoke();
+        d.losses.clear();
+        assert!(reason(&d.validate().unwrap_err()).contains("losses"));
+        assert!(reason(&Arm::parse("wobble").unwrap_err()).contains("unknown rule `wobble`"));
+        assert!(reason(&Arm::parse("dilated:-2").unwrap_err()).contains("must not be negative"));
         assert!(
             reason(&Factor::parse("wobble:approach").unwrap_err()).contains("unknown habit kind `wobble`")
         );
@@ -601,7 +983,22 @@ mod tests {
                 phase: InjectionPhase::Transport
             }
         );
-        assert!(WeightingDesign::preset("huge", &[], "b").is_err());
+        assert!(WeightingDesign::preset("huge", base(&[])).is_err());
+    }
+
+    #[test]
+    fn fewer_seeds_than_the_power_calculation_asks_for_need_underpowered() {
+        let mut d = WeightingDesign::preset("default", base(&ParticipantConfig::shipped())).expect("d");
+        d.seeds.truncate(3);
+        d.refresh_power();
+        let e = reason(&d.validate().unwrap_err());
+        assert!(
+            e.contains("the power calculation asks for") && e.contains("--underpowered"),
+            "{e}"
+        );
+        d.underpowered = true;
+        d.validate().expect("underpowered on purpose");
+        assert!(d.power.power_with_design_seeds < 0.8);
     }
 
     #[test]
@@ -619,6 +1016,10 @@ mod tests {
             e.contains("differs in: trials, sizes") || e.contains("differs in: sizes, trials"),
             "{e}"
         );
+        let mut more = d.clone();
+        more.seeds.push(9);
+        let e = reason(&more.fix_in(dir.path()).unwrap_err());
+        assert!(e.contains("--extend NAME"), "{e}");
         std::fs::write(dir.path().join(DESIGN_FILE), "format = [\n").expect("write");
         let e = reason(&WeightingDesign::read(dir.path()).unwrap_err());
         assert!(e.contains("not a weighting-experiment design"), "{e}");
@@ -639,6 +1040,9 @@ mod tests {
         assert_eq!(d.cell_key(&c), other.cell_key(&c), "nor do other cells");
         other.sizes.jump_m = 0.08;
         assert_ne!(d.cell_key(&c), other.cell_key(&c));
+        let mut l2 = d.clone();
+        l2.losses = vec![Loss::L2];
+        assert_ne!(d.cell_key(&c), l2.cell_key(&c));
         assert_ne!(d.cell_key(&d.cells()[1]), d.cell_key(&d.cells()[2]));
     }
 }

@@ -2,26 +2,31 @@
 //!
 //! Base demonstrators (the shipped participants, or participant files) demonstrate in their
 //! with-feedback traits. For each factor (a habit and the phase it is injected in) and dose (the
-//! share of the demonstrations carrying it), the arms — unweighted, weighted by w, weighted by
-//! the ground-truth tag (an oracle), w shuffled within each demonstration, injected rows
-//! dropped — train on the same demonstrations with the same policy initialisation and are
-//! rolled out from the same starts. Every arm keeps its last epoch.
+//! share of the demonstrations carrying it), the arms — the weighting rules of
+//! [`crate::weighting`] (unweighted among them), the infeasibility and habit oracles, the habit's
+//! rows dropped, optionally w shuffled — train under each loss on the same demonstrations with
+//! the same policy initialisation and are rolled out from the same starts.
 //!
 //! The stages, one file each:
 //! - [`design`]: the design, fixed in `design.toml` before any policy is trained; its cells
-//!   and their cache keys;
-//! - [`cell`]: one cell (demonstrations, w, the arms, their trials), cached as JSON;
+//!   and their cache keys; [`power`]: the calculation that sizes its seeds; [`extension`]:
+//!   seeds added later under a name;
+//! - [`cell`]: one cell (demonstrations, w, both tags, the arms, their trials), cached as JSON;
 //! - [`arms`]: the rows and weights of each arm;
-//! - [`analysis`]: intervals, paired contrasts, the AUROC and the reading per factor;
-//! - [`report`]: `report.md`, `trials.csv`, `cells.csv`, `summary.json`.
+//! - [`analysis`]: intervals, the primary contrasts with Holm's correction, the AUROC and the
+//!   reading per rule, factor and loss, the positive control;
+//! - [`report`]: `report.md`, `trials.csv`, `cells.csv`, `rows.csv`, `summary.json`.
 //!
 //! Cells are independent: a killed run resumes where it stopped (finished cells are read back
 //! by key), `--cell K` runs one cell (a Slurm array, GNU parallel) and [`merge`] joins folders.
 
 pub mod analysis;
 pub mod arms;
+pub mod base;
 pub mod cell;
 pub mod design;
+pub mod extension;
+pub mod power;
 pub mod report;
 
 use std::path::{Path, PathBuf};
@@ -30,12 +35,13 @@ use fabco_hw::BenchConfig;
 
 pub use analysis::{ExperimentSummary, FactorSummary, Reading, summarize};
 pub use cell::{CellResult, load_cell, run_cell, save_cell};
-pub use design::{Arm, Cell, DESIGN_FILE, Factor, WeightingDesign};
+pub use design::{Arm, Cell, DESIGN_FILE, DesignBase, Factor, WeightingDesign};
+pub use extension::{Extension, extended};
 
 use crate::backend::SelectedBackend;
 use crate::error::{LearningError, LearningResult};
-use crate::feasibility::{FeasibilityModel, FeasibilitySettings};
-use crate::pipeline::{ModelSetDir, PipelineProgress, cached_dynamics_set};
+use crate::feasibility::FeasibilitySettings;
+use crate::pipeline::{ModelSetDir, PipelineProgress, Scorer, cached_dynamics_set};
 use crate::presets::DynamicsPreset;
 
 /// What happened to one cell of a run.
@@ -86,13 +92,28 @@ pub fn bench_digest(bench: &BenchConfig) -> String {
     design::sha256_hex(serde_json::json!(bench).to_string().as_bytes())
 }
 
+/// The base a design is made on for `bench`.
+pub fn design_base<'a>(
+    bench: &BenchConfig,
+    participants: &'a [fabco_hw::sim::ParticipantConfig],
+    digest: &'a str,
+) -> DesignBase<'a> {
+    DesignBase {
+        participants,
+        bench_sha256: digest,
+        window_steps: crate::weighting::dilation_window_steps(bench),
+    }
+}
+
 /// One run of an experiment folder.
 #[derive(Debug, Clone, Copy)]
 pub struct WeightingRun<'a> {
     /// The simulated bench.
     pub bench: &'a BenchConfig,
-    /// The design.
+    /// The design as fixed in the folder (without extensions).
     pub design: &'a WeightingDesign,
+    /// The extensions recorded beside it ([`Extension::read_all`]); their seeds run too.
+    pub extensions: &'a [Extension],
     /// Where the models train.
     pub backend: &'a SelectedBackend,
     /// The experiment folder.
@@ -116,14 +137,17 @@ pub fn run_weighting(
 ) -> LearningResult<RunOutcome> {
     let WeightingRun {
         bench,
-        design,
+        design: base,
+        extensions,
         backend,
         out,
         only,
         made_by,
         jobs,
     } = *run;
-    design.validate()?;
+    base.validate()?;
+    let full = extended(base, extensions);
+    let design = &full;
     if design.bench_sha256 != bench_digest(bench) {
         return Err(LearningError::InvalidSetting {
             field: "bench_sha256".into(),
@@ -131,7 +155,7 @@ pub fn run_weighting(
         });
     }
     let cells = selected_cells(design, only)?;
-    design.fix_in(out)?;
+    base.fix_in(out)?;
     let mut pending = Vec::new();
     let mut done = Vec::with_capacity(cells.len());
     for c in &cells {
@@ -150,30 +174,23 @@ pub fn run_weighting(
     }
     let reused = done.len();
     if !pending.is_empty() {
-        let preset = DynamicsPreset::by_name(&design.dynamics_preset)?
-            .with_control_period(bench.arm.control_period_secs);
-        let (set, _) = cached_dynamics_set(
-            bench,
-            &preset,
-            design.dynamics_seed,
-            backend,
-            progress,
-            Some(&ModelSetDir::new(out.join("dynamics"))),
-            made_by,
-        )?;
-        let scorer = FeasibilityModel::new(
-            set.idm,
-            set.fdm,
-            FeasibilitySettings {
-                sigma_w: design.sigma_w,
-                ..FeasibilitySettings::default()
-            },
-        )?;
+        let mut seeds: Vec<u64> = pending.iter().map(|c| c.dynamics_seed).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        let scorers = seeds
+            .iter()
+            .map(|&s| dynamics_scorer(bench, design, s, backend, progress, out, made_by))
+            .collect::<LearningResult<Vec<_>>>()?;
+        let recorded = match &design.recorded {
+            Some(b) => Some(base::read_base(out, b)?),
+            None => None,
+        };
         let ctx = cell::CellContext {
             bench,
-            scorer: &scorer,
+            scorers: &scorers,
             design,
             backend,
+            recorded: recorded.as_deref(),
         };
         let mut on_result = |c: &Cell, r: CellResult, secs: f64, finished: usize| -> LearningResult<()> {
             save_cell(out, &r)?;
@@ -195,7 +212,46 @@ pub fn run_weighting(
     } else {
         finished_cells(out, design)
     };
-    finish(out, design, &results, pending.len(), reused)
+    finish(out, base, extensions, &results, pending.len(), reused)
+}
+
+/// The IDM/FDM of dynamics seed `seed` (trained once into `out/dynamics-seed-S`, read back
+/// after), its scorer at the design's sigma_w and norm, and the calibrated sigma_w.
+fn dynamics_scorer(
+    bench: &BenchConfig,
+    design: &WeightingDesign,
+    seed: u64,
+    backend: &SelectedBackend,
+    progress: &mut dyn PipelineProgress,
+    out: &Path,
+    made_by: &str,
+) -> LearningResult<cell::DynamicsScorer> {
+    let preset =
+        DynamicsPreset::by_name(&design.dynamics_preset)?.with_control_period(bench.arm.control_period_secs);
+    let (set, _) = cached_dynamics_set(
+        bench,
+        &preset,
+        seed,
+        backend,
+        progress,
+        Some(&ModelSetDir::new(out.join(format!("dynamics-seed-{seed}")))),
+        made_by,
+    )?;
+    let scorer = Scorer::new(
+        set.idm,
+        set.fdm,
+        FeasibilitySettings {
+            sigma_w: design.sigma_w,
+            norm: design.residual_norm,
+        },
+    )?;
+    let c = design.calibration;
+    let calibrated = scorer.calibrate_sigma_w(&set.validation, c.quantile, c.w_at_quantile)?;
+    Ok(cell::DynamicsScorer {
+        seed,
+        scorer,
+        calibrated_sigma_w: calibrated.sigma_w,
+    })
 }
 
 /// Run `pending` on `jobs` threads, handing each finished cell (with its seconds and the count
@@ -267,19 +323,31 @@ pub fn finished_cells(out: &Path, design: &WeightingDesign) -> Vec<CellResult> {
         .collect()
 }
 
-/// The outcome of a run that ended with `results` (in design order): the report files when
-/// every cell is there.
+/// The outcome of a run that ended with `results` (in design order, extensions' seeds
+/// included): the report files when every cell is there: the design's own seeds in `report.md`
+/// and, with extensions, every seed in `report-extended.md`.
 fn finish(
     out: &Path,
-    design: &WeightingDesign,
+    base: &WeightingDesign,
+    extensions: &[Extension],
     results: &[CellResult],
     ran: usize,
     reused: usize,
 ) -> LearningResult<RunOutcome> {
-    let missing = design.cells().len() - results.len();
+    let design = extended(base, extensions);
+    let missing = design.cells().len().saturating_sub(results.len());
     let summary = if missing == 0 {
-        let s = summarize(design, results)?;
-        let files = report::write_all(out, design, &s, results)?;
+        let own: Vec<CellResult> = results
+            .iter()
+            .filter(|r| base.seeds.contains(&r.cell.seed))
+            .cloned()
+            .collect();
+        let s = summarize(base, &own)?;
+        let mut files = report::write_all(out, base, &s, &own, "")?;
+        if !extensions.is_empty() {
+            let all = summarize(&design, results)?;
+            files.extend(report::write_all(out, &design, &all, results, "-extended")?);
+        }
         Some((s, files))
     } else {
         None
@@ -322,8 +390,22 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> LearningResult<RunOutcome> {
         reason: "no experiment folder given".into(),
     })?;
     design.fix_in(out)?;
+    let mut extensions = Extension::read_all(out)?;
+    for dir in inputs {
+        for e in Extension::read_all(dir)? {
+            if !extensions.iter().any(|x| x.name == e.name) {
+                let text = toml::to_string(&e).map_err(|x| LearningError::InvalidSetting {
+                    field: "extension".into(),
+                    reason: x.to_string(),
+                })?;
+                crate::error::write_atomically(&extension::extension_path(out, &e.name), text.as_bytes())?;
+                extensions.push(e);
+            }
+        }
+    }
+    let all = extended(&design, &extensions);
     let mut copied = 0;
-    for c in design.cells() {
+    for c in all.cells() {
         let key = design.cell_key(&c);
         if load_cell(out, &c, &key).is_some() {
             continue;
@@ -333,5 +415,5 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> LearningResult<RunOutcome> {
             copied += 1;
         }
     }
-    finish(out, &design, &finished_cells(out, &design), 0, copied)
+    finish(out, &design, &extensions, &finished_cells(out, &all), 0, copied)
 }

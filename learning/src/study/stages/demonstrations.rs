@@ -9,13 +9,13 @@ use rand::SeedableRng;
 use super::super::config::StudyConfig;
 use super::super::results::{DemoRecord, RejectedTake, StudyEvent};
 use crate::error::LearningResult;
-use crate::feasibility::FeasibilityModel;
+use crate::pipeline::{Scorer, score_demonstration};
 
 /// Record and score every demonstration of the study.
 pub fn demonstrations(
     bench: &BenchConfig,
     cfg: &StudyConfig,
-    scorer: &FeasibilityModel,
+    scorer: &Scorer,
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<Vec<DemoRecord>> {
     let p = &cfg.preset;
@@ -54,7 +54,7 @@ pub fn demonstrations(
                         Err(e) => return Err(e.into()),
                     }
                 };
-                let report = scorer.score(&demo.interface, Some(&demo.tracked))?;
+                let report = score_demonstration(scorer, (&demo).into())?;
                 if feedback {
                     person.see_feedback(&motion, &demo.time_secs, &report.pose_w, &report.pose_residual());
                 } else {
@@ -77,6 +77,8 @@ pub fn demonstrations(
                     frames,
                     insertion_outcome: scene.check_demonstration(&demo.pipette).map(|o| o.kind()),
                     habit_tags: motion.habit_tags(&demo.time_secs),
+                    infeasibility_tags: fabco_hw::ArmLimits::of_bench(bench)
+                        .tag_poses(&demo.interface, Some(&demo.tracked)),
                     demonstration: demo,
                     feasibility: report,
                     mean_w,

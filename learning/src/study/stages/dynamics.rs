@@ -10,15 +10,15 @@ use super::StudyProgress;
 use crate::backend::SelectedBackend;
 use crate::dynamics::DynamicsEval;
 use crate::error::LearningResult;
-use crate::feasibility::{FeasibilityModel, SigmaCalibration};
+use crate::feasibility::SigmaCalibration;
 use crate::label_quality::{LabelQualityRow, robot_label_quality};
-use crate::pipeline::{ModelSetDir, cached_dynamics_set};
+use crate::pipeline::{ModelSetDir, Scorer, cached_dynamics_set};
 
 /// What stage 1 hands on.
 #[derive(Debug)]
 pub struct ScoringModels {
     /// The IDM and FDM as a feasibility model.
-    pub scorer: FeasibilityModel,
+    pub scorer: Scorer,
     /// Their held-out errors.
     pub dynamics_eval: Vec<DynamicsEval>,
     /// sigma_w from the robot's held-out motion.
@@ -47,7 +47,10 @@ pub fn dynamics_models(
     )?;
     let val = &set.validation;
     let dynamics_eval = vec![set.idm.evaluate(val)?, set.fdm.evaluate(val)?];
-    let scorer = FeasibilityModel::new(set.idm, set.fdm, cfg.feasibility)?;
+    let mut scorer = Scorer::new(set.idm, set.fdm, cfg.feasibility)?;
+    if let Some(dir) = &cache {
+        scorer = scorer.with_model_dir(dir.path());
+    }
     // Scores the robot's held-out motion once: the calibration also reports its mean w.
     let calibration = scorer.calibrate_sigma_w(val, 0.95, 0.5)?;
     let robot_label_quality = robot_label_quality(scorer.idm(), val)?;

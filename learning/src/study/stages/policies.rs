@@ -6,22 +6,24 @@ use fabco_hw::BenchConfig;
 use super::super::config::StudyConfig;
 use super::super::results::{DemoRecord, PolicyRollouts, StudyEvent};
 use super::StudyProgress;
+use super::dynamics::ScoringModels;
 use crate::backend::SelectedBackend;
 use crate::error::LearningResult;
 use crate::evaluate::TrialGate;
-use crate::feasibility::FeasibilityModel;
-use crate::pipeline::{PairedTrials, ParticipantDemonstrations, train_policy_set};
+use crate::pipeline::{PairedTrials, ParticipantDemonstrations, PolicySetSettings, train_policy_set};
 
-/// Train and evaluate every method for every participant.
+/// Train and evaluate every method for every participant; the weighted methods by
+/// `cfg.weighting` (`calibrated_sigma_w`: the `w-calibrated` rule's sigma_w).
 pub fn policies(
     bench: &BenchConfig,
     cfg: &StudyConfig,
-    scorer: &FeasibilityModel,
+    models: &ScoringModels,
     demonstrations: &[DemoRecord],
     backend: &SelectedBackend,
     mut gate: Option<&mut dyn TrialGate>,
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<Vec<PolicyRollouts>> {
+    let (scorer, calibrated_sigma_w) = (&models.scorer, models.calibration.sigma_w);
     let p = &cfg.preset;
     let trials = PairedTrials::new(bench, p.trials, cfg.seed);
     let action_norm = scorer.idm().meta.normalization.action.clone();
@@ -29,6 +31,19 @@ pub fn policies(
     // seed 0 keeps the preset's), the same for every method of a seed (paired).
     let mut settings = p.policy.clone();
     settings.train.seed = p.policy.train.seed.wrapping_add(cfg.seed);
+    cfg.weighting.validate()?;
+    let rescored: Vec<crate::feasibility::FeasibilityReport> = if cfg.weighting.needs_calibration() {
+        demonstrations
+            .iter()
+            .map(|d| {
+                d.feasibility
+                    .at_sigma_w(scorer.settings().sigma_w, calibrated_sigma_w)
+            })
+            .collect::<LearningResult<_>>()?
+    } else {
+        Vec::new()
+    };
+    let report_of = |i: usize| rescored.get(i).unwrap_or(&demonstrations[i].feasibility);
     let participants: Vec<ParticipantDemonstrations<'_>> = cfg
         .participants
         .iter()
@@ -36,8 +51,9 @@ pub fn policies(
             let of = |feedback: bool| {
                 demonstrations
                     .iter()
-                    .filter(|d| d.participant == pc.name && d.feedback == feedback)
-                    .map(|d| (&d.demonstration, &d.feasibility))
+                    .enumerate()
+                    .filter(|(_, d)| d.participant == pc.name && d.feedback == feedback)
+                    .map(|(i, d)| (&d.demonstration, report_of(i)))
                     .collect()
             };
             ParticipantDemonstrations {
@@ -50,8 +66,11 @@ pub fn policies(
     let mut policies = Vec::new();
     train_policy_set(
         &participants,
-        &settings,
-        cfg.labels,
+        &PolicySetSettings {
+            policy: &settings,
+            weighting: &cfg.weighting,
+            labels: cfg.labels,
+        },
         &action_norm,
         backend,
         &mut StudyProgress(on_event),
