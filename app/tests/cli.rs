@@ -555,7 +555,17 @@ fn a_study_over_two_seeds_writes_table_one_with_intervals_and_one_row_per_trial(
 fn a_study_takes_a_weighting_rule_and_refuses_an_unknown_one() {
     let dir = tempfile::tempdir().expect("tmp");
     let out = fabco(
-        &["study", "--preset", "smoke", "--seed", "4", "--out", "thr", "--weighting", "threshold:0.5"],
+        &[
+            "study",
+            "--preset",
+            "smoke",
+            "--seed",
+            "4",
+            "--out",
+            "thr",
+            "--weighting",
+            "threshold:0.5",
+        ],
         dir.path(),
     );
     assert!(out.contains("## Table I"), "{out}");

@@ -31,7 +31,8 @@ pub fn success_vs_dose(design: &WeightingDesign, summary: &ExperimentSummary) ->
     let rows = n.div_ceil(cols);
     let (panel_w, panel_h) = (430u32, 330u32);
     let header = 90u32;
-    let (width, height) = (panel_w * cols as u32, panel_h * rows as u32 + header);
+    // At least wide enough for the title and the legend, however few the panels.
+    let (width, height) = ((panel_w * cols as u32).max(1000), panel_h * rows as u32 + header);
     let top_dose = design.doses.iter().copied().fold(0.0, f64::max).max(1e-6);
     let mut rgb = vec![255u8; (width * height * 3) as usize];
     {

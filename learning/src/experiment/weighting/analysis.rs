@@ -451,7 +451,7 @@ pub fn dose0_identical(results: &[CellResult]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::weighting::design::DesignBase;
+    use crate::experiment::weighting::presets::DesignBase;
     use fabco_hw::sim::{HabitKind, InjectionPhase, ParticipantConfig};
 
     fn iv(low: f64, high: f64) -> Option<Interval> {

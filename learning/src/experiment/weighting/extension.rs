@@ -192,7 +192,7 @@ pub fn extended(design: &WeightingDesign, extensions: &[Extension]) -> Weighting
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::weighting::design::DesignBase;
+    use crate::experiment::weighting::presets::DesignBase;
     use fabco_hw::sim::ParticipantConfig;
 
     #[test]

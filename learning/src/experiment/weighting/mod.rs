@@ -21,12 +21,14 @@
 //! by key), `--cell K` runs one cell (a Slurm array, GNU parallel) and [`merge`] joins folders.
 
 pub mod analysis;
+pub mod arm;
 pub mod arms;
 pub mod base;
 pub mod cell;
 pub mod design;
 pub mod extension;
 pub mod power;
+pub mod presets;
 pub mod report;
 
 use std::path::{Path, PathBuf};
@@ -35,8 +37,9 @@ use fabco_hw::BenchConfig;
 
 pub use analysis::{ExperimentSummary, FactorSummary, Reading, summarize};
 pub use cell::{CellResult, load_cell, run_cell, save_cell};
-pub use design::{Arm, Cell, DESIGN_FILE, DesignBase, Factor, WeightingDesign};
+pub use design::{Arm, Cell, DESIGN_FILE, Factor, WeightingDesign};
 pub use extension::{Extension, extended};
+pub use presets::DesignBase;
 
 use crate::backend::SelectedBackend;
 use crate::error::{LearningError, LearningResult};
