@@ -250,4 +250,47 @@ mod tests {
             Some(InfeasibilityKind::RotationLimit)
         );
     }
+
+    #[test]
+    fn a_wrist_excursion_is_tagged_by_habit_on_all_its_rows_and_by_infeasibility_only_past_the_limit() {
+        use crate::sim::{
+            HabitKind, HabitSizes, Injection, InjectionPhase, Participant, ParticipantConfig, capture_take,
+        };
+        use crate::task::TaskScene;
+        use rand::SeedableRng;
+        let bench = BenchConfig::default_sim();
+        let scene = TaskScene::new(&bench);
+        let pc = ParticipantConfig::shipped().remove(1);
+        let best = pc.best;
+        let mut person = Participant::new(pc, &bench);
+        person.restore(best).expect("best traits");
+        let inj = Injection {
+            kind: HabitKind::WristBeyondLimit,
+            phase: InjectionPhase::Approach,
+            sizes: HabitSizes::default(),
+        };
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        let start = scene.random_demonstration_start(&mut rng);
+        let motion = person.demonstrate_with(&scene, &start, &mut rng, Some(&inj));
+        let (_, demo) = capture_take(&motion, &bench, 11).expect("capture");
+        let demo = demo.expect("tracked");
+        let habit = motion.habit_tags(&demo.time_secs);
+        let tags = limits().tag_poses(&demo.interface, Some(&demo.tracked));
+        let in_habit = |t: &usize| habit[*t].is_some();
+        let rotation: Vec<usize> = (0..demo.len())
+            .filter(|t| tags[*t] == Some(InfeasibilityKind::RotationLimit))
+            .collect();
+        assert!(!rotation.is_empty(), "the excursion passes the rotation limit");
+        assert!(
+            rotation.iter().all(|t| in_habit(t) || in_habit(&(t + 1))),
+            "only the excursion breaks the rotation limit"
+        );
+        let feasible_in_habit = (0..demo.len())
+            .filter(|t| in_habit(t) && tags[*t].is_none())
+            .count();
+        assert!(
+            feasible_in_habit > 0,
+            "the turn up to the limit is the habit's, yet feasible"
+        );
+    }
 }
