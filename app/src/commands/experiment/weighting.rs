@@ -17,8 +17,9 @@ use fabco_learning::experiment::weighting::{
 use crate::cli::WeightingArgs;
 use crate::commands::TerminalProgress;
 
-/// The design `a` asks for, validated.
-pub fn design_from(bench: &BenchConfig, a: &WeightingArgs) -> Result<WeightingDesign> {
+/// The design `a` asks for, validated, and with `--demonstrations-from` the base file's text
+/// (read from the store once; written into the folder only when the run starts).
+pub fn design_from(bench: &BenchConfig, a: &WeightingArgs) -> Result<(WeightingDesign, Option<Vec<u8>>)> {
     let participants = ParticipantConfig::load_or_shipped(&a.participants)?;
     let digest = weighting::bench_digest(bench);
     let mut d = WeightingDesign::preset(&a.preset, weighting::design_base(bench, &participants, &digest))?;
@@ -58,10 +59,12 @@ pub fn design_from(bench: &BenchConfig, a: &WeightingArgs) -> Result<WeightingDe
     if let Some(p) = a.dynamics {
         p.name().clone_into(&mut d.dynamics_preset);
     }
+    let mut base_text = None;
     if let Some(store) = &a.demonstrations_from {
         let demos = recorded_demonstrations(store, bench)?;
-        let (base, _) = weighting::base::prepare_base(&store.display().to_string(), &demos)?;
+        let (base, text) = weighting::base::prepare_base(&store.display().to_string(), &demos)?;
         d.on_recorded(base);
+        base_text = Some(text);
     }
     // The seeds last: the power calculation depends on the arms and factors.
     // An extension adds seeds to the folder's design: the design itself keeps its own.
@@ -79,7 +82,7 @@ pub fn design_from(bench: &BenchConfig, a: &WeightingArgs) -> Result<WeightingDe
         None => d.size_by_power(None),
     }
     d.validate()?;
-    Ok(d)
+    Ok((d, base_text))
 }
 
 /// Every accepted demonstration of the store at `path` (read only), by participant.
@@ -132,7 +135,7 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
     if a.jobs == Some(0) {
         anyhow::bail!("--jobs must be at least 1");
     }
-    let design = design_from(bench, a)?;
+    let (design, base_text) = design_from(bench, a)?;
     design.check_against(&a.out)?;
     let extensions = if a.list_cells && a.extend.is_none() {
         Extension::read_all(&a.out)?
@@ -145,10 +148,8 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
         list_cells(&full, &a.out);
         return Ok(());
     }
-    if let Some(store) = &a.demonstrations_from {
-        let demos = recorded_demonstrations(store, bench)?;
-        let (_, text) = weighting::base::prepare_base(&store.display().to_string(), &demos)?;
-        weighting::base::save_base(&a.out, &text)?;
+    if let Some(text) = &base_text {
+        weighting::base::save_base(&a.out, text)?;
     }
     let selected = backend::select(choice)?;
     let made_by = std::env::args().collect::<Vec<_>>().join(" ");

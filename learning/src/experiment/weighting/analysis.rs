@@ -218,11 +218,12 @@ pub fn summarize(design: &WeightingDesign, results: &[CellResult]) -> LearningRe
     let missing: Vec<usize> = cells
         .iter()
         .filter(|c| {
+            let key = design.cell_key(c);
             !results.iter().any(|r| {
                 r.cell.seed == c.seed
                     && r.cell.factor == c.factor
                     && same_dose(r.cell.dose, c.dose)
-                    && r.key == design.cell_key(c)
+                    && r.key == key
             })
         })
         .map(|c| c.index)

@@ -297,17 +297,9 @@ impl WeightingDesign {
         if !is_strictly_increasing(&self.doses) {
             return Err(invalid("doses", "must be increasing, without repeats"));
         }
-        distinct("seeds", &self.seeds)?;
-        distinct("dynamics_seeds", &self.dynamics_seeds)?;
-        if self.factors.is_empty() {
-            return Err(invalid("factors", "needs at least one kind:phase"));
-        }
-        let mut factors = self.factors.clone();
-        factors.sort_unstable();
-        factors.dedup();
-        if factors.len() != self.factors.len() {
-            return Err(invalid("factors", "a kind:phase is repeated"));
-        }
+        distinct("seeds", &self.seeds, "seed")?;
+        distinct("dynamics_seeds", &self.dynamics_seeds, "seed")?;
+        distinct("factors", &self.factors, "kind:phase")?;
         if !self.arms.contains(&Arm::UNWEIGHTED) {
             return Err(invalid(
                 "arms",
@@ -322,15 +314,7 @@ impl WeightingDesign {
                 return Err(invalid("arms", format!("`{a}` is repeated")));
             }
         }
-        if self.losses.is_empty() {
-            return Err(invalid("losses", "needs at least one of l1, l2"));
-        }
-        let mut losses = self.losses.clone();
-        losses.sort_unstable();
-        losses.dedup();
-        if losses.len() != self.losses.len() {
-            return Err(invalid("losses", "a loss is repeated"));
-        }
+        distinct("losses", &self.losses, "loss (l1, l2)")?;
         if self.participants.is_empty() && self.recorded.is_none() {
             return Err(invalid("participants", "needs at least one participant"));
         }
@@ -528,15 +512,16 @@ impl WeightingDesign {
     }
 }
 
-fn distinct(field: &str, v: &[u64]) -> LearningResult<()> {
+/// `v` holds at least one `what` and none twice.
+fn distinct<T: Ord + Clone>(field: &str, v: &[T], what: &str) -> LearningResult<()> {
     if v.is_empty() {
-        return Err(invalid(field, "needs at least one seed"));
+        return Err(invalid(field, format!("needs at least one {what}")));
     }
     let mut s = v.to_vec();
     s.sort_unstable();
     s.dedup();
     if s.len() != v.len() {
-        return Err(invalid(field, "a seed is repeated"));
+        return Err(invalid(field, format!("a {what} is repeated")));
     }
     Ok(())
 }

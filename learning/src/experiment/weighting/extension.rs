@@ -143,13 +143,17 @@ impl Extension {
             reason: reason.to_owned(),
             recorded_utc: now_utc(),
         };
-        let text = toml::to_string(&e).map_err(|x| invalid(format!("cannot write it: {x}")))?;
-        let path = extension_path(dir, name);
-        crate::error::write_atomically(
-            &path,
-            format!("# Seeds added to design.toml after it was fixed.\n{text}").as_bytes(),
-        )?;
+        e.save(dir)?;
         Ok(e)
+    }
+
+    /// Write it into `dir` as `extension-NAME.toml` (recording it, or copying it in a merge).
+    pub fn save(&self, dir: &Path) -> LearningResult<()> {
+        let text = toml::to_string(self).map_err(|x| invalid(format!("cannot write it: {x}")))?;
+        crate::error::write_atomically(
+            &extension_path(dir, &self.name),
+            format!("# Seeds added to design.toml after it was fixed.\n{text}").as_bytes(),
+        )
     }
 }
 

@@ -397,11 +397,7 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> LearningResult<RunOutcome> {
     for dir in inputs {
         for e in Extension::read_all(dir)? {
             if !extensions.iter().any(|x| x.name == e.name) {
-                let text = toml::to_string(&e).map_err(|x| LearningError::InvalidSetting {
-                    field: "extension".into(),
-                    reason: x.to_string(),
-                })?;
-                crate::error::write_atomically(&extension::extension_path(out, &e.name), text.as_bytes())?;
+                e.save(out)?;
                 extensions.push(e);
             }
         }
