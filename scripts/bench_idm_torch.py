@@ -6,7 +6,7 @@ ReLU hidden layers, sigmoid output, Adam (lr 1e-3), L1 loss, batch 256, random d
 and the feasibility forward pass (the IDM 18-... and the FDM 12-... at the paper's widths over
 50 and 500 rows, no gradients). CPU with 2 threads.
 Usage: python3 scripts/bench_idm_torch.py [--models idm,policy,feasibility] [--steps N]
-       [--threads 2] [--hidden 256,1024,2048,1024,256]
+       [--threads 2] [--hidden 256,1024,2048,1024,256] [--device cpu|cuda]
 """
 import argparse
 import time
@@ -22,13 +22,13 @@ def mlp(widths):
     return torch.nn.Sequential(*layers)
 
 
-def train_steps_per_sec(widths, steps, warmup):
-    net = mlp(widths)
+def train_steps_per_sec(widths, steps, warmup, device="cpu"):
+    net = mlp(widths).to(device)
     opt = torch.optim.Adam(net.parameters(), lr=1e-3)
     loss_fn = torch.nn.L1Loss()
     n = warmup + steps
-    xs = torch.rand(n, 256, widths[0])
-    ys = torch.rand(n, 256, widths[-1])
+    xs = torch.rand(n, 256, widths[0], device=device)
+    ys = torch.rand(n, 256, widths[-1], device=device)
 
     def step(i):
         opt.zero_grad()
@@ -69,6 +69,7 @@ def main():
     ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--hidden", default="256,1024,2048,1024,256")
+    ap.add_argument("--device", default="cpu", help="cpu, or cuda (the GPU check)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -81,9 +82,10 @@ def main():
             continue
         widths = {"idm": [18] + hidden + [6], "policy": [12, 256, 128, 6]}[model]
         steps = args.steps or (20 if model == "idm" else 200)
-        sps, params = train_steps_per_sec(widths, steps, args.warmup)
+        sps, params = train_steps_per_sec(widths, steps, args.warmup, args.device)
         print(f"{model} {'-'.join(map(str, widths))} ({params} parameters), batch 256, Adam, L1")
-        print(f"{model}_train_step/torch {torch.__version__} cpu, {args.threads} threads: {sps:.2f} steps/s over {steps} steps")
+        where = torch.cuda.get_device_name() if args.device == "cuda" else f"cpu, {args.threads} threads"
+        print(f"{model}_train_step/torch {torch.__version__} {where}: {sps:.2f} steps/s over {steps} steps")
 
 
 if __name__ == "__main__":

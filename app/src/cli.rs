@@ -80,6 +80,11 @@ pub enum Command {
     /// `study_dynamics_key.json` beside the models) as one `model_set.json`. Older folders are
     /// read as they are; this only tidies them.
     UpgradeModels(UpgradeModelsArgs),
+    /// Measure this machine for the GPU check (scripts/gpu/check.sh): the adapter wgpu picks,
+    /// the paper IDM's and the policy's training steps per second on wgpu and on the CPU, the
+    /// feedback view's frame time offscreen at 1280x720 full quality, and the reference images
+    /// redrawn and compared with the goldens. Each step's failure is reported, the rest go on.
+    GpuCheck(GpuCheckArgs),
     /// Accept synthetic demonstrations into a store one by one, printing each acknowledged
     /// id (the durability test kills it).
     #[command(hide = true)]
@@ -88,6 +93,28 @@ pub enum Command {
     /// between them (the durability test kills it mid-questionnaire).
     #[command(hide = true)]
     TlxSoak(TlxSoakArgs),
+}
+
+/// `fabco gpu-check`.
+#[derive(Args, Debug)]
+pub struct GpuCheckArgs {
+    /// The goldens to compare the redrawn reference images with (tests/snapshots, or the
+    /// packed copy).
+    #[arg(long)]
+    pub goldens: Option<PathBuf>,
+    /// Write the table's rows here as tab-separated `step, backend, result, detail` (appended).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    /// Timed training steps after the warm-up (default 50 on wgpu, 10 on the CPU).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Frames of the feedback view to time.
+    #[arg(long, default_value_t = 120)]
+    pub frames: usize,
+    /// Tiny sizes (a 64-64 IDM, 3 steps on the CPU only, 1280x720 for 5 frames): to try the
+    /// check itself on a software rasteriser.
+    #[arg(long)]
+    pub smoke: bool,
 }
 
 /// `fabco upgrade-models`.
@@ -583,6 +610,11 @@ pub struct WeightingArgs {
     /// (or by `fabco experiment merge`).
     #[arg(long)]
     pub cell: Option<usize>,
+    /// Write the design into --out and train (or read back) the IDM/FDM of every dynamics
+    /// seed, then stop: the first job of a cluster run, so that the cells after it share one
+    /// model set instead of each training it again.
+    #[arg(long, conflicts_with_all = ["list_cells", "cell"])]
+    pub prepare: bool,
     /// Cells run at once, one thread each (default: the number of CPU cores). The results do
     /// not depend on it.
     #[arg(long)]
@@ -638,7 +670,9 @@ pub struct StudyArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Run this many seeds (`seed`, `seed + 1`, ...), each into `<out>/seed<k>`, and write
-    /// Table I over seeds with hierarchical bootstrap intervals into `<out>`.
+    /// Table I over seeds with hierarchical bootstrap intervals into `<out>`; seeds already
+    /// done there with the same settings are read back. Each seed is a cell (--list-cells,
+    /// --cell K, --merge) for a cluster.
     #[arg(long, default_value_t = 1)]
     pub seeds: usize,
     /// Train the robot motion and IDM/FDM once with this seed and share them across the
@@ -689,6 +723,22 @@ pub struct StudyArgs {
     /// --store writes there without this flag.
     #[arg(long)]
     pub write_store: bool,
+    /// List the study's cells (one per seed: index, seed, done or not) and stop.
+    #[arg(long, conflicts_with_all = ["cell", "merge", "prepare"])]
+    pub list_cells: bool,
+    /// Run only cell K of the --seeds (seed `seed + K`) into `<out>/seed<seed+K>`; a cell
+    /// already done with the same settings is not run again. `--merge` writes the summary
+    /// once every cell is done.
+    #[arg(long, conflicts_with_all = ["merge", "prepare"])]
+    pub cell: Option<usize>,
+    /// Write Table I over the --seeds from the cells in --out (run with --cell); names the
+    /// cells that are missing and writes nothing when any is.
+    #[arg(long, conflicts_with = "prepare")]
+    pub merge: bool,
+    /// Train (or read back) the shared IDM/FDM of --dynamics-seed in `<out>/dynamics` and
+    /// stop: the first job of a cluster run, before the cells.
+    #[arg(long, requires = "dynamics_seed")]
+    pub prepare: bool,
 }
 
 /// `fabco store-soak` (hidden; the durability test).

@@ -53,6 +53,7 @@ fn main() -> Result<ExitCode> {
         Some(Command::Demo) => ok(commands::demo::run(&bench)),
         Some(Command::StoreSoak(a)) => ok(commands::store_soak::run(&bench, &a, backend, &store)),
         Some(Command::TlxSoak(a)) => ok(commands::tlx_soak::run(&a, &store)),
+        Some(Command::GpuCheck(a)) => ok(commands::gpu_check::run(&bench, &a)),
         Some(Command::Report(a)) => ok(commands::report::run(&bench, &a, &store)),
         Some(Command::Twin(a)) => ok(commands::twin::run(&bench, &a)),
         Some(Command::CheckBench(a)) => ok(commands::check_bench::run(&bench, &a)),

@@ -1,6 +1,6 @@
 //! The CLI end to end with the smoke preset: collect, train, evaluate.
 
-mod support;
+use crate::support;
 
 fn fabco(args: &[&str], dir: &std::path::Path) -> String {
     support::fabco_ok(dir, args)
@@ -541,6 +541,89 @@ fn a_study_over_two_seeds_writes_table_one_with_intervals_and_one_row_per_trial(
         report.contains("Robot motion and IDM/FDM of seed 0, shared"),
         "{report}"
     );
+    // Each seed is a cell: listed as done, read back rather than run again, merged on its own;
+    // a missing cell stops the merge by name, and `--cell` runs just it.
+    let cells = |extra: &[&str]| {
+        let mut a = vec![
+            "study",
+            "--preset",
+            "smoke",
+            "--seeds",
+            "2",
+            "--dynamics-seed",
+            "0",
+            "--trials",
+            "2",
+            "--out",
+            "shared",
+        ];
+        a.extend_from_slice(extra);
+        support::fabco_command(dir.path()).args(&a).output().expect("run")
+    };
+    let text = |o: &std::process::Output| {
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        )
+    };
+    let listed = text(&cells(&["--list-cells"]));
+    assert_eq!(
+        listed.lines().filter(|l| l.contains(" done ")).count(),
+        2,
+        "{listed}"
+    );
+    let trials = std::fs::read(top.join("multi_seed_trials.csv")).expect("trials");
+    let again = text(&cells(&[]));
+    assert!(again.contains("seed 1 (2 of 2): read back"), "{again}");
+    std::fs::remove_file(top.join("multi_seed_trials.csv")).expect("rm");
+    assert!(cells(&["--merge"]).status.success());
+    assert_eq!(
+        std::fs::read(top.join("multi_seed_trials.csv")).expect("merged"),
+        trials
+    );
+    let out_of_range = text(&cells(&["--cell", "2"]));
+    assert!(
+        out_of_range.contains("--cell 2: a study of --seeds 2 has cells 0 to 1"),
+        "{out_of_range}"
+    );
+    std::fs::remove_file(top.join("seed1/results.json")).expect("rm");
+    std::fs::remove_file(top.join("multi_seed.md")).expect("rm");
+    let partial = cells(&["--merge"]);
+    assert!(!partial.status.success());
+    assert!(
+        text(&partial)
+            .contains("1 of 2 cells are not done, so no summary is written: cell 1 (seed 1): not run"),
+        "{}",
+        text(&partial)
+    );
+    assert!(
+        !top.join("multi_seed.md").exists(),
+        "no summary over a missing cell"
+    );
+    let one = text(&cells(&["--cell", "1"]));
+    assert!(one.contains("cell 1 (seed 1) done"), "{one}");
+    assert!(text(&cells(&["--cell", "1"])).contains("already done"));
+    assert!(cells(&["--merge"]).status.success());
+    assert_eq!(
+        std::fs::read(top.join("multi_seed_trials.csv")).expect("merged"),
+        trials,
+        "a cell run on its own gives the same trials"
+    );
+    let no_shared = support::fabco_command(dir.path())
+        .args([
+            "study",
+            "--preset",
+            "smoke",
+            "--seeds",
+            "2",
+            "--prepare",
+            "--out",
+            "x",
+        ])
+        .output()
+        .expect("run");
+    assert!(!no_shared.status.success() && text(&no_shared).contains("--dynamics-seed"));
     // Zero seeds is refused before anything runs.
     let bad = support::fabco_command(dir.path())
         .args(["study", "--preset", "smoke", "--seeds", "0", "--out", "none"])

@@ -1,7 +1,7 @@
 //! `fabco twin` and a bench that names the twins: `fabco collect` through the real UR driver
 //! gives the simulator's data, and `fabco check-bench` reaches every twin through its driver.
 
-mod support;
+use crate::support;
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};

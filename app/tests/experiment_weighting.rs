@@ -3,7 +3,7 @@
 //! as an uninterrupted one, `--cell` runs merged, seeds added as a named extension (and a silent
 //! change refused), the positive control, and bad input refused before any work.
 
-mod support;
+use crate::support;
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -214,8 +214,26 @@ fn cells_run_apart_merge_into_the_whole_experiment() {
         !changed.status.success() && text.contains("differs in: trials"),
         "{text}"
     );
+    // A merge of folders that lack a cell names it and writes no report.
+    let partial = fabco_command(dir.path())
+        .args(["experiment", "merge", "--out", "p", "b"])
+        .output()
+        .expect("run");
+    let text = String::from_utf8_lossy(&partial.stderr);
+    assert!(
+        !partial.status.success()
+            && text.contains("1 of 3 cells are missing, so no report was written: cell 0 ("),
+        "{text}"
+    );
+    assert!(
+        !dir.path().join("p/report.md").exists(),
+        "no report over a missing cell"
+    );
     let merged = fabco_ok(dir.path(), &["experiment", "merge", "--out", "m", "a", "b"]);
-    assert!(merged.contains("0 still missing"), "{merged}");
+    assert!(
+        merged.contains("cells copied into m") && merged.contains("report.md"),
+        "{merged}"
+    );
     let whole = smoke_ok(dir.path(), "w", "1", &[]);
     assert!(whole.contains("3 cells run"), "{whole}");
     assert_eq!(

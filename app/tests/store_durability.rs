@@ -3,7 +3,7 @@
 //! at a random moment. The store must reopen, pass `PRAGMA integrity_check` and hold every
 //! acknowledged demonstration with its frames and steps.
 
-mod support;
+use crate::support;
 
 use std::io::{BufRead, BufReader};
 use std::process::Stdio;

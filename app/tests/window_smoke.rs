@@ -2,7 +2,7 @@
 //! one synthetic demonstration, accepts it and quits; it must exit 0 and the store must hold
 //! the demonstration. `scripts/test` installs xvfb; without `xvfb-run` this test fails.
 
-mod support;
+use crate::support;
 
 use std::process::Command;
 

@@ -12,54 +12,16 @@
 //! `fabco_learning::malloc`), `FABCO_BENCH_POOL=N` (with `rayon`: run inside a rayon pool of N).
 //! Compare with `scripts/bench_idm_torch.py` (the same steps and pass in PyTorch).
 
+use fabco_learning::MlpConfig;
 use fabco_learning::backend::{self, BackendChoice, BackendKind};
-use fabco_learning::keep_training;
 use fabco_learning::policy::PAPER_POLICY_HIDDEN;
 use fabco_learning::presets::PAPER_DYNAMICS_HIDDEN;
-use fabco_learning::train::{TrainSettings, fit};
-use fabco_learning::{MlpConfig, Samples};
-use rand::{Rng, SeedableRng};
-
-fn random_samples(rows: usize, input_dim: usize, target_dim: usize, seed: u64) -> Samples {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let mut s = Samples::new(input_dim, target_dim);
-    s.inputs = (0..rows * input_dim).map(|_| rng.random::<f32>()).collect();
-    s.targets = (0..rows * target_dim).map(|_| rng.random::<f32>()).collect();
-    s
-}
+use fabco_learning::speed::{random_samples, train_steps_per_sec};
 
 fn steps_per_sec(config: &MlpConfig, choice: BackendChoice, steps: usize, warmup: usize) -> (f64, String) {
     let selected = backend::select(choice).expect("backend");
-    let batch = 256;
-    let val = random_samples(batch, config.input_dim, config.output_dim, 9);
-    let settings = TrainSettings {
-        epochs: 1,
-        batch_size: batch,
-        ..TrainSettings::default()
-    };
-    let warm = random_samples(batch * warmup, config.input_dim, config.output_dim, 1);
-    fit(
-        config,
-        &warm,
-        None,
-        &val,
-        &settings,
-        &selected.device,
-        &mut keep_training,
-    )
-    .expect("warm-up");
-    let data = random_samples(batch * steps, config.input_dim, config.output_dim, 2);
-    let (_, history) = fit(
-        config,
-        &data,
-        None,
-        &val,
-        &settings,
-        &selected.device,
-        &mut keep_training,
-    )
-    .expect("train");
-    (history.steps as f64 / history.wall_secs, selected.description)
+    let sps = train_steps_per_sec(config, &selected, steps, warmup).expect("train");
+    (sps, selected.description)
 }
 
 /// Milliseconds of one forward pass of the IDM and one of the FDM (paper widths) over `rows`

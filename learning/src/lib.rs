@@ -24,6 +24,7 @@ pub mod policy;
 pub mod presets;
 pub mod resampling;
 mod serde_nan;
+pub mod speed;
 pub mod stats;
 pub mod study;
 pub mod threads;

@@ -6,11 +6,13 @@
 
 pub mod camera;
 pub mod colormap;
+pub mod compare;
 pub mod context;
 pub mod export;
 pub mod font;
 pub mod geometry;
 pub mod offscreen;
+pub mod reference;
 pub mod renderer;
 pub mod scene;
 

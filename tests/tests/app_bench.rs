@@ -6,7 +6,7 @@
 
 use std::sync::OnceLock;
 
-mod app_common;
+use crate::app_common;
 
 use app_common::{FixedDir, snapshot};
 use egui_kittest::Harness;

@@ -2,7 +2,7 @@
 //! arrows (and Home / End) to rate, Enter to pick a side of each pair and to submit. A submit
 //! with an item unanswered is refused with a message naming it; the answers are in the store.
 
-mod app_common;
+use crate::app_common;
 
 use app_common::{FixedDir, snapshot};
 use egui::Key;

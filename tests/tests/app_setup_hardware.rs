@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-mod app_common;
+use crate::app_common;
 
 use app_common::FixedDir;
 use egui_kittest::kittest::Queryable;

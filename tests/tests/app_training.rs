@@ -4,7 +4,7 @@
 //! stops it within an epoch and the models from before stay selected; a finished job is
 //! selected, recorded in the store and trains exactly what the library trains for that seed.
 
-mod app_common;
+use crate::app_common;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

@@ -1,84 +1,16 @@
 //! Headless snapshots of the feedback view, rendered on lavapipe (a GPU elsewhere).
 
-use fabco_render::scene::{
-    Axes, Cylinder, Grid, Legend, Marker, MarkerShape, Path, Segment, WireBox, srgb_rgba,
-};
+use fabco_render::reference::{self, REFERENCE_HEIGHT_PX as H, REFERENCE_WIDTH_PX as W, bench_scene};
 use fabco_render::{ColorMap, OrbitCamera, RenderContext, Scene, render_image};
 use fabco_tests::snapshot::assert_snapshot;
-use glam::{Quat, Vec3};
-
-const W: u32 = 320;
-const H: u32 = 240;
+use glam::Vec3;
 
 fn ctx() -> RenderContext {
     RenderContext::headless().expect("a wgpu adapter (scripts/test installs lavapipe)")
 }
 
-/// A fixed synthetic path: a rising spiral, with the scalar ramping from 0 to 1 along it.
-fn ramp_path() -> (Vec<Vec3>, Vec<f32>) {
-    let n = 60;
-    let pts = (0..n)
-        .map(|i| {
-            let t = i as f32 / (n - 1) as f32;
-            let a = t * 5.0;
-            Vec3::new(0.15 * a.cos() * (1.0 - 0.5 * t), 0.1 * a.sin(), -0.2 + 0.35 * t)
-        })
-        .collect();
-    let vals = (0..n).map(|i| i as f32 / (n - 1) as f32).collect();
-    (pts, vals)
-}
-
-fn bench_scene() -> Scene {
-    let (pts, vals) = ramp_path();
-    let mut s = Scene::new();
-    s.boxes.push(WireBox {
-        min: Vec3::new(-0.25, -0.15, -0.225),
-        max: Vec3::new(0.25, 0.15, 0.225),
-    });
-    s.grid = Some(Grid {
-        centre: Vec3::new(0.0, 0.0, -0.225),
-        half_extent_m: 0.3,
-        spacing_m: 0.05,
-    });
-    s.cylinders.push(Cylinder {
-        base: Vec3::new(0.12, 0.05, -0.225),
-        radius_m: 0.01,
-        height_m: 0.05,
-    });
-    let last = *pts.last().expect("points");
-    s.segments.push(Segment {
-        from: last,
-        to: last - Vec3::Z * 0.195,
-        width_px: 3.0,
-        color: srgb_rgba([90, 90, 100], 1.0),
-    });
-    s.markers.push(Marker {
-        at: pts[0],
-        shape: MarkerShape::Start,
-        size_m: 0.02,
-    });
-    s.markers.push(Marker {
-        at: last,
-        shape: MarkerShape::End,
-        size_m: 0.02,
-    });
-    for p in pts.iter().step_by(15) {
-        s.axes.push(Axes {
-            at: *p,
-            rotation: Quat::IDENTITY,
-            length_m: 0.03,
-        });
-    }
-    s.paths.push(Path::primary(pts, vals));
-    s.legend = Some(Legend {
-        title: "FEASIBILITY W".into(),
-        map: ColorMap::VIRIDIS,
-    });
-    s
-}
-
 fn camera_for(s: &Scene) -> OrbitCamera {
-    OrbitCamera::framing(&s.bounds().expect("bounds"), W as f32 / H as f32)
+    reference::reference_camera(s)
 }
 
 #[test]
@@ -101,22 +33,20 @@ fn ramp_path_at_two_camera_times() {
 #[test]
 fn path_with_overlay_paths() {
     let ctx = ctx();
-    let mut scene = bench_scene();
-    let (pts, _) = ramp_path();
-    let shifted = |dx: f32, dz: f32| {
-        pts.iter()
-            .map(|p| *p + Vec3::new(dx, 0.03, dz))
-            .collect::<Vec<_>>()
-    };
-    scene
-        .paths
-        .push(Path::muted(shifted(0.04, -0.02), [230, 120, 40]));
-    scene
-        .paths
-        .push(Path::muted(shifted(-0.05, 0.01), [120, 120, 120]));
+    let scene = reference::overlay_scene();
     let cam = camera_for(&scene);
     let img = render_image(&ctx, &scene, &cam, 1.0, W, H, 1).expect("render");
     assert_snapshot("overlay_paths", &img);
+}
+
+#[test]
+fn the_reference_images_of_the_gpu_check_are_the_goldens() {
+    let ctx = ctx();
+    let images = reference::reference_images(&ctx).expect("render");
+    assert_eq!(images.len(), 4);
+    for (name, img) in &images {
+        assert_snapshot(name, img);
+    }
 }
 
 #[test]

@@ -7,6 +7,7 @@ pub mod demo;
 pub mod eval_dynamics;
 pub mod experiment;
 pub mod export;
+pub mod gpu_check;
 pub mod import;
 pub mod render;
 pub mod report;

@@ -8,7 +8,10 @@ use fabco_hw::sim::ParticipantConfig;
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::feasibility::FeasibilitySettings;
 use fabco_learning::resampling::BootstrapSettings;
-use fabco_learning::study::{StudyEvent, summarize_seeds};
+use fabco_learning::study::cells::{
+    CellState, cell_dir, cell_key, collect_cells, load_cell, save_cell, study_cells,
+};
+use fabco_learning::study::{StudyEvent, prepare_dynamics, summarize_seeds};
 use fabco_learning::{StudyConfig, StudyPreset, StudyResults, run_study};
 
 use super::{command_line, progress};
@@ -18,7 +21,9 @@ use crate::dynamics_models;
 use crate::store::{JobKind, JobState, Store};
 
 /// Run it; `store` is where the study is written (`--write-store`, or `--store` given). With `--seeds N` the study runs for seeds
-/// `seed .. seed + N`, each into `<out>/seed<k>`, and the summary over seeds goes into `<out>`.
+/// `seed .. seed + N`, each a cell into `<out>/seed<k>` (read back when it is already done
+/// there), and the summary over seeds goes into `<out>`; `--list-cells`, `--cell K`,
+/// `--merge` and `--prepare` take the cells one at a time (a cluster's array job).
 pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Option<&Path>) -> Result<()> {
     if a.seeds == 0 {
         bail!("--seeds must be at least 1");
@@ -28,24 +33,91 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
         .out
         .clone()
         .unwrap_or_else(|| Path::new("runs").join(format!("study-{preset_name}")));
-    if a.seeds == 1 {
-        run_seed(bench, a, choice, store, a.seed, &out, &out)?;
+    let one_at_a_time = a.list_cells || a.cell.is_some() || a.merge || a.prepare;
+    if a.seeds == 1 && !one_at_a_time {
+        let cfg = study_config(bench, a, a.seed, &out, &out)?;
+        run_seed(bench, a, &cfg, choice, store, &out)?;
         return Ok(());
     }
-    let mut all = Vec::with_capacity(a.seeds);
-    for k in 0..a.seeds {
-        let seed = a.seed + k as u64;
-        println!("== seed {seed} ({} of {})", k + 1, a.seeds);
-        all.push(run_seed(
-            bench,
-            a,
-            choice,
-            store,
-            seed,
-            &out.join(format!("seed{seed}")),
-            &out,
-        )?);
+    let mut keyed = Vec::with_capacity(a.seeds);
+    for c in study_cells(a.seed, a.seeds) {
+        let cfg = study_config(bench, a, c.seed, &cell_dir(&out, c.seed), &out)?;
+        keyed.push((c, cell_key(bench, &cfg), cfg));
     }
+    if a.list_cells {
+        println!("cell  seed  status  key");
+        for (c, key, _) in &keyed {
+            let status = match load_cell(&cell_dir(&out, c.seed), key) {
+                CellState::Done(_) => "done",
+                CellState::Missing => "to do",
+                CellState::Stale(_) => "stale",
+            };
+            println!("{:>4}  {:>4}  {status:<6}  {}", c.index, c.seed, &key[..16]);
+        }
+        return Ok(());
+    }
+    if a.prepare {
+        let (_, _, cfg) = &keyed[0];
+        let backend = backend::select(choice)?;
+        prepare_dynamics(bench, cfg, &backend, &mut |e| {
+            if let StudyEvent::Stage(s) = e {
+                eprintln!("== {s}");
+            }
+        })?;
+        println!(
+            "the shared IDM/FDM of dynamics seed {} are in {}",
+            a.dynamics_seed.unwrap_or(a.seed),
+            out.join("dynamics").display()
+        );
+        return Ok(());
+    }
+    if let Some(k) = a.cell {
+        let Some((c, key, cfg)) = keyed.get(k) else {
+            bail!(
+                "--cell {k}: a study of --seeds {} has cells 0 to {}",
+                a.seeds,
+                a.seeds - 1
+            );
+        };
+        let dir = cell_dir(&out, c.seed);
+        if let CellState::Done(_) = load_cell(&dir, key) {
+            println!("cell {k} (seed {}) is already done in {}", c.seed, dir.display());
+            return Ok(());
+        }
+        let results = run_seed(bench, a, cfg, choice, store, &dir)?;
+        let path = save_cell(&dir, key, &results)?;
+        println!(
+            "cell {k} (seed {}) done: {}; `fabco study --merge` with the same options writes the summary once every cell is",
+            c.seed,
+            path.display()
+        );
+        return Ok(());
+    }
+    let all = if a.merge {
+        let cells: Vec<_> = keyed.iter().map(|(c, key, _)| (*c, key.clone())).collect();
+        collect_cells(&out, &cells)?
+    } else {
+        let mut all = Vec::with_capacity(a.seeds);
+        for (c, key, cfg) in &keyed {
+            let dir = cell_dir(&out, c.seed);
+            if let CellState::Done(r) = load_cell(&dir, key) {
+                println!(
+                    "== seed {} ({} of {}): read back from {}",
+                    c.seed,
+                    c.index + 1,
+                    a.seeds,
+                    dir.display()
+                );
+                all.push(*r);
+                continue;
+            }
+            println!("== seed {} ({} of {})", c.seed, c.index + 1, a.seeds);
+            let results = run_seed(bench, a, cfg, choice, store, &dir)?;
+            save_cell(&dir, key, &results)?;
+            all.push(results);
+        }
+        all
+    };
     let summary = summarize_seeds(&all, &BootstrapSettings::default());
     println!("{}", summary.markdown());
     for p in summary
@@ -57,17 +129,15 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
     Ok(())
 }
 
-/// One seed of the study into `out`; with `--dynamics-seed` its IDM/FDM are the shared ones in
-/// `<top>/dynamics`.
-fn run_seed(
+/// The configuration of seed `seed` of the study, written into `out`; with `--dynamics-seed`
+/// its IDM/FDM are the shared ones in `<top>/dynamics`.
+fn study_config(
     bench: &BenchConfig,
     a: &StudyArgs,
-    choice: BackendChoice,
-    store: Option<&Path>,
     seed: u64,
     out: &Path,
     top: &Path,
-) -> Result<StudyResults> {
+) -> Result<StudyConfig> {
     let mut preset = StudyPreset::by_name(a.preset.name())?;
     preset.dynamics = preset.dynamics.with_control_period(bench.arm.control_period_secs);
     if let Some(input) = a.idm_input {
@@ -79,11 +149,32 @@ fn run_seed(
     if let Some(n) = a.trials {
         preset.trials = n;
     }
-    let participants = ParticipantConfig::load_or_shipped(&a.participants)?;
-    let feasibility = FeasibilitySettings {
-        sigma_w: a.sigma_w,
-        norm: a.norm,
-    };
+    let dynamics_dir = if a.dynamics_seed.is_some() { top } else { out }.join("dynamics");
+    Ok(StudyConfig {
+        preset,
+        seed,
+        dynamics_seed: a.dynamics_seed,
+        participants: ParticipantConfig::load_or_shipped(&a.participants)?,
+        feasibility: FeasibilitySettings {
+            sigma_w: a.sigma_w,
+            norm: a.norm,
+        },
+        dynamics_cache: Some(dynamics_dir),
+        labels: a.labels,
+        weighting: a.weighting,
+        made_by: command_line(),
+    })
+}
+
+/// One seed of the study into `out`.
+fn run_seed(
+    bench: &BenchConfig,
+    a: &StudyArgs,
+    cfg: &StudyConfig,
+    choice: BackendChoice,
+    store: Option<&Path>,
+    out: &Path,
+) -> Result<StudyResults> {
     // Open the store first: a store that cannot take the study stops it before it runs.
     let mut store = match store {
         Some(path) => {
@@ -92,28 +183,18 @@ fn run_seed(
         None => None,
     };
     let backend = backend::select(choice)?;
-    let dynamics_dir = if a.dynamics_seed.is_some() { top } else { out }.join("dynamics");
+    let dynamics_dir = cfg.dynamics_cache.clone().unwrap_or_else(|| out.join("dynamics"));
     // A shared model set is made again once, before the first seed.
-    let first_use = a.dynamics_seed.is_none() || seed == a.seed;
+    let first_use = a.dynamics_seed.is_none() || cfg.seed == a.seed;
     if a.retrain_dynamics && first_use && dynamics_dir.exists() {
         std::fs::remove_dir_all(&dynamics_dir)
             .with_context(|| format!("removing {}", dynamics_dir.display()))?;
     }
-    let profiles: Vec<(String, String)> = participants
+    let profiles: Vec<(String, String)> = cfg
+        .participants
         .iter()
         .filter_map(|p| toml::to_string(p).ok().map(|t| (p.name.clone(), t)))
         .collect();
-    let cfg = StudyConfig {
-        preset,
-        seed,
-        dynamics_seed: a.dynamics_seed,
-        participants,
-        feasibility,
-        dynamics_cache: Some(dynamics_dir.clone()),
-        labels: a.labels,
-        weighting: a.weighting,
-        made_by: command_line(),
-    };
     // On a real arm every trial waits for the operator; the simulator needs no one.
     let mut terminal;
     let mut unattended = fabco_learning::Unattended;
@@ -128,7 +209,7 @@ fn run_seed(
         };
     let bar = progress(1, "study");
     let mut current = String::new();
-    let results = run_study(bench, &cfg, &backend, gate, &mut |e| match e {
+    let results = run_study(bench, cfg, &backend, gate, &mut |e| match e {
         StudyEvent::Stage(s) => {
             if bar.is_hidden() {
                 eprintln!("== {s}");

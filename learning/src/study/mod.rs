@@ -4,8 +4,10 @@
 //!
 //! One file per part: `config.rs` (presets and the run's configuration), `stages/` (one function per stage: dynamics models, demonstrations,
 //! policies, statistics), `results.rs` (what a run produces), `report.rs` (Markdown),
-//! `export.rs` (the CSV files) and `seeds.rs` (Table I over seeds, bootstrap intervals).
+//! `export.rs` (the CSV files), `seeds.rs` (Table I over seeds, bootstrap intervals) and
+//! `cells.rs` (a study of several seeds as cells run apart and merged).
 
+pub mod cells;
 mod config;
 mod export;
 mod report;
@@ -24,6 +26,17 @@ use fabco_hw::BenchConfig;
 
 use crate::backend::SelectedBackend;
 use crate::error::{LearningError, LearningResult};
+
+/// Train (or read back from the cache) the robot motion and IDM/FDM of `cfg` and stop: the
+/// first job of a study spread as cells that share one model set (`dynamics_seed`).
+pub fn prepare_dynamics(
+    bench: &BenchConfig,
+    cfg: &StudyConfig,
+    backend: &SelectedBackend,
+    on_event: &mut dyn FnMut(StudyEvent),
+) -> LearningResult<()> {
+    stages::dynamics::dynamics_models(bench, cfg, backend, on_event).map(|_| ())
+}
 
 /// Run the whole study on the simulated bench.
 pub fn run_study(

@@ -176,6 +176,17 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
         full.power.describe(),
         run.jobs
     );
+    if a.prepare {
+        let mut bars = TerminalProgress::default();
+        let seeds = weighting::prepare_weighting(&run, &mut bars)?;
+        bars.finish();
+        println!(
+            "design fixed in {} and the IDM/FDM of dynamics seed(s) {seeds:?} ready: run the {} cells (--cell K), then `fabco experiment merge`",
+            a.out.display(),
+            full.cells().len()
+        );
+        return Ok(());
+    }
     let started = Instant::now();
     let mut ran_secs = Vec::new();
     let mut bars = TerminalProgress::default();
@@ -205,7 +216,7 @@ pub fn run(bench: &BenchConfig, a: &WeightingArgs, choice: BackendChoice) -> Res
         None => println!(
             "{} cells of the design are not done yet: run them (--cell K, see --list-cells), then \
              `fabco experiment merge --out DIR FOLDERS...`",
-            outcome.missing
+            outcome.missing.len()
         ),
     }
     Ok(())

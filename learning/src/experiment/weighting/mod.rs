@@ -69,8 +69,9 @@ pub struct RunOutcome {
     pub reused: usize,
     /// Every cell of the design is done: the summary and the files written.
     pub summary: Option<(ExperimentSummary, Vec<PathBuf>)>,
-    /// Cells of the design not done yet (after a `--cell` run).
-    pub missing: usize,
+    /// The indices of the design's cells not done yet (after a `--cell` run, or a merge of
+    /// folders that lack some).
+    pub missing: Vec<usize>,
 }
 
 /// The cells of `design` that `only` names: all, or the one with that index. An index out of
@@ -128,6 +129,31 @@ pub struct WeightingRun<'a> {
     /// Cells run at once, each on its own thread (a policy trains on one thread, so two
     /// cells use two cores). A cell's result does not depend on it.
     pub jobs: usize,
+}
+
+/// Fix the design in `run.out` and train (or read back) the IDM/FDM of every dynamics seed its
+/// cells use, then stop: the first job of a cluster run, after which the cells only read the
+/// models. Returns the dynamics seeds prepared.
+pub fn prepare_weighting(
+    run: &WeightingRun<'_>,
+    progress: &mut dyn PipelineProgress,
+) -> LearningResult<Vec<u64>> {
+    run.design.validate()?;
+    let full = extended(run.design, run.extensions);
+    if full.bench_sha256 != bench_digest(run.bench) {
+        return Err(LearningError::InvalidSetting {
+            field: "bench_sha256".into(),
+            reason: "the design was made for another bench configuration".into(),
+        });
+    }
+    run.design.fix_in(run.out)?;
+    let mut seeds: Vec<u64> = full.cells().iter().map(|c| c.dynamics_seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    for &s in &seeds {
+        dynamics_scorer(run.bench, &full, s, run.backend, progress, run.out, run.made_by)?;
+    }
+    Ok(seeds)
 }
 
 /// Run the cells `run.only` selects of the design into `run.out`, reusing finished ones; when
@@ -338,8 +364,13 @@ fn finish(
     reused: usize,
 ) -> LearningResult<RunOutcome> {
     let design = extended(base, extensions);
-    let missing = design.cells().len().saturating_sub(results.len());
-    let summary = if missing == 0 {
+    let missing: Vec<usize> = design
+        .cells()
+        .iter()
+        .map(|c| c.index)
+        .filter(|i| !results.iter().any(|r| r.cell.index == *i))
+        .collect();
+    let summary = if missing.is_empty() {
         let own: Vec<CellResult> = results
             .iter()
             .filter(|r| base.seeds.contains(&r.cell.seed))
