@@ -145,6 +145,13 @@ impl BenchSession {
 
     /// "demonstration 12 of 50, with feedback".
     pub fn progress_line(&self) -> String {
+        if self.progress.is_done() {
+            return format!(
+                "all {} demonstrations done, {}",
+                self.progress.target,
+                self.condition().label()
+            );
+        }
         format!(
             "demonstration {} of {}, {}",
             self.progress.next_index().min(self.progress.target),

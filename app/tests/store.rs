@@ -494,3 +494,25 @@ fn infeasibility_tags_are_kept_with_each_step_judged_or_not() {
         .unwrap_or_default();
     assert!(e.contains("infeasibility tags"), "{e}");
 }
+
+#[test]
+fn a_store_opened_read_only_reads_everything_writes_nothing_and_says_so() {
+    let (dir, s, p, _) = store_with_session();
+    drop(s);
+    let path = dir.path().join("s.sqlite3");
+    let before = std::fs::read(&path).expect("read");
+    let mut ro = Store::open_read_only(&path).expect("read-only open");
+    assert_eq!(ro.participants().expect("participants")[0].id, p.id);
+    let err = ro.create_participant(&participant("P2")).expect_err("a write");
+    assert!(matches!(err, StoreError::ReadOnly { .. }), "{err:?}");
+    assert!(err.to_string().contains("is read-only"), "{err}");
+    drop(ro);
+    assert_eq!(
+        std::fs::read(&path).expect("read"),
+        before,
+        "the store is unchanged"
+    );
+    let missing = Store::open_read_only(&dir.path().join("none.sqlite3")).expect_err("missing");
+    assert!(missing.to_string().contains("no such store"), "{missing}");
+    assert!(!dir.path().join("none.sqlite3").exists(), "nothing is created");
+}

@@ -11,7 +11,6 @@ use fabco_learning::{DynamicsKind, DynamicsModel, Policy};
 
 use crate::cli::{ExportArgs, ExportLerobotArgs, ExportModelArgs, ExportWhat};
 use crate::lerobot::export::{EnvironmentState, ExportFilter, export_dataset};
-use crate::store::Store;
 
 /// Run it.
 pub fn run(a: &ExportArgs, bench: &fabco_hw::BenchConfig, store_path: &Path) -> Result<()> {
@@ -35,7 +34,7 @@ fn lerobot(a: &ExportLerobotArgs, bench: &fabco_hw::BenchConfig, store_path: &Pa
             store_path.display()
         );
     }
-    let store = Store::open(store_path)?;
+    let store = crate::store::open_for_reading(store_path)?;
     let s = export_dataset(&store, &filter, &EnvironmentState::of_bench(bench), &a.out)?;
     println!(
         "wrote {} (LeRobot v3.0): {} episodes, {} frames{}",

@@ -9,13 +9,12 @@ use fabco_hw::BenchConfig;
 
 use crate::cli::ReportArgs;
 use crate::results;
-use crate::store::Store;
 use crate::tlx::analysis::{SdKind, workload_markdown, workload_table_with};
 use crate::tlx::export::write_workload_files;
 
 /// Run it.
 pub fn run(bench: &BenchConfig, a: &ReportArgs, store_path: &Path) -> Result<()> {
-    let store = Store::open(store_path)?;
+    let store = crate::store::open_for_reading(store_path)?;
     let table = results::table_one(&store)?;
     if let Some(t) = &table {
         println!("{}", results::table_one_markdown(t));

@@ -99,6 +99,29 @@ pub enum StoreError {
         /// SQLite's words.
         reason: String,
     },
+    /// The store (or its folder) cannot be written: read-only media, a read-only mount, or
+    /// no write permission. Commands that only read open it with [`Store::open_read_only`].
+    #[error(
+        "{path} is read-only ({reason}): this command writes to the store; copy it somewhere writable, or use a command that only reads (report, export)"
+    )]
+    ReadOnly {
+        /// The file.
+        path: String,
+        /// What the file system said.
+        reason: String,
+    },
+    /// A store opened read-only that a newer FABCO must upgrade first.
+    #[error(
+        "{path} has schema version {found}, older than this FABCO's {known}; it is read-only here, so it cannot be upgraded: open it writable once (any command) to upgrade it"
+    )]
+    NeedsUpgrade {
+        /// The file.
+        path: String,
+        /// Its schema version.
+        found: i64,
+        /// This build's.
+        known: i64,
+    },
     /// A value the store refuses.
     #[error("invalid {what}: {reason}")]
     Invalid {
@@ -165,6 +188,7 @@ impl Store {
     pub fn open(path: &Path) -> StoreResult<Self> {
         let display = path.display().to_string();
         check_header(path)?;
+        check_writable(path)?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| StoreError::Io {
                 path: dir.display().to_string(),
@@ -183,6 +207,63 @@ impl Store {
         store.configure()?;
         schema::migrate(&store.conn, &display)?;
         Ok(store)
+    }
+
+    /// Open an existing store for reading only, also on read-only media (an archived study, a
+    /// folder mounted read-only): nothing is created, migrated or written. Writing through it
+    /// fails. A store whose write-ahead log could not be read where it lies is opened as it was
+    /// last checkpointed only when it has no log left to read.
+    pub fn open_read_only(path: &Path) -> StoreResult<Self> {
+        let display = path.display().to_string();
+        if !path.is_file() {
+            return Err(StoreError::Io {
+                path: display,
+                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such store"),
+            });
+        }
+        check_header(path)?;
+        let flags =
+            OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX | OpenFlags::SQLITE_OPEN_URI;
+        let uri = |extra: &str| format!("file:{}?mode=ro{extra}", uri_path(path));
+        let try_open = |extra: &str| -> Result<Connection, rusqlite::Error> {
+            let c = Connection::open_with_flags(uri(extra), flags)?;
+            c.query_row("PRAGMA user_version", [], |r| r.get::<_, i64>(0))?;
+            Ok(c)
+        };
+        let conn = match try_open("") {
+            Ok(c) => c,
+            // On read-only media SQLite cannot make the shared-memory file a WAL store needs;
+            // without a log to replay, the file itself is the whole store.
+            Err(first) => {
+                let wal = PathBuf::from(format!("{}-wal", path.display()));
+                let log_left = std::fs::metadata(&wal).is_ok_and(|m| m.len() > 0);
+                if log_left {
+                    return Err(classify(&display, first));
+                }
+                try_open("&immutable=1").map_err(|e| classify(&display, e))?
+            }
+        };
+        let version: i64 = conn
+            .query_row("PRAGMA user_version", [], |r| r.get(0))
+            .map_err(|e| classify(&display, e))?;
+        if version > SCHEMA_VERSION {
+            return Err(StoreError::NewerSchema {
+                path: display,
+                found: version,
+                known: SCHEMA_VERSION,
+            });
+        }
+        if version < SCHEMA_VERSION {
+            return Err(StoreError::NeedsUpgrade {
+                path: display,
+                found: version,
+                known: SCHEMA_VERSION,
+            });
+        }
+        Ok(Self {
+            conn,
+            path: path.to_path_buf(),
+        })
     }
 
     /// Run `f` as one transaction: everything it writes is committed together, or nothing is
@@ -302,6 +383,78 @@ impl Store {
 }
 
 /// Refuse a file that exists, is not empty and does not start with SQLite's header.
+/// `path` as a SQLite URI path (`%`, `?` and `#` escaped).
+fn uri_path(path: &Path) -> String {
+    let mut out = String::new();
+    for c in path.display().to_string().chars() {
+        match c {
+            '%' => out.push_str("%25"),
+            '?' => out.push_str("%3f"),
+            '#' => out.push_str("%23"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// Open `path` for a command that only reads: read-only when it exists (also on read-only
+/// media; a store of an older schema is opened writable once, to upgrade it, as before), created
+/// empty when it does not.
+pub fn open_for_reading(path: &Path) -> StoreResult<Store> {
+    if !path.exists() {
+        return Store::open(path);
+    }
+    match Store::open_read_only(path) {
+        Err(StoreError::NeedsUpgrade { .. }) => Store::open(path),
+        other => other,
+    }
+}
+
+/// An existing store that cannot be opened for writing is [`StoreError::ReadOnly`], named so
+/// before SQLite's own "unable to open database file".
+fn check_writable(path: &Path) -> StoreResult<()> {
+    if !path.exists() {
+        return Ok(());
+    }
+    match std::fs::OpenOptions::new().write(true).open(path) {
+        Ok(_) => {}
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::ReadOnlyFilesystem | std::io::ErrorKind::PermissionDenied
+            ) =>
+        {
+            return Err(StoreError::ReadOnly {
+                path: path.display().to_string(),
+                reason: e.to_string(),
+            });
+        }
+        Err(_) => {}
+    }
+    // SQLite writes its journal beside the file: a folder it cannot write is read-only too.
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        let probe = dir.join(format!(".fabco-write-probe-{}", std::process::id()));
+        match std::fs::File::create(&probe) {
+            Ok(_) => {
+                let _ = std::fs::remove_file(&probe);
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::ReadOnlyFilesystem | std::io::ErrorKind::PermissionDenied
+                ) =>
+            {
+                return Err(StoreError::ReadOnly {
+                    path: path.display().to_string(),
+                    reason: format!("its folder {}: {e}", dir.display()),
+                });
+            }
+            Err(_) => {}
+        }
+    }
+    Ok(())
+}
+
 fn check_header(path: &Path) -> StoreResult<()> {
     use std::io::Read;
     let Ok(mut f) = std::fs::File::open(path) else {
@@ -338,6 +491,12 @@ fn classify(path: &str, e: rusqlite::Error) -> StoreError {
         match f.code {
             ErrorCode::NotADatabase | ErrorCode::DatabaseCorrupt => {
                 return StoreError::NotAStore {
+                    path: path.into(),
+                    reason,
+                };
+            }
+            ErrorCode::ReadOnly => {
+                return StoreError::ReadOnly {
                     path: path.into(),
                     reason,
                 };

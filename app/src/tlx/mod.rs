@@ -169,6 +169,14 @@ impl TlxScale {
         }
     }
 
+    /// What a person reads: the range, the step and which scale it is.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Standard => "0–100 in steps of 5 (the standard NASA-TLX)",
+            Self::Paper => "0–9.5 in steps of 0.5 (the paper's)",
+        }
+    }
+
     /// Parse [`TlxScale::name`].
     pub fn from_name(name: &str) -> Option<Self> {
         [Self::Standard, Self::Paper]

@@ -93,7 +93,7 @@ pub fn recorded_demonstrations(
     if !path.is_file() {
         anyhow::bail!("--demonstrations-from {}: no such store", path.display());
     }
-    let store = crate::store::Store::open(path)
+    let store = crate::store::Store::open_read_only(path)
         .with_context(|| format!("opening {} for --demonstrations-from", path.display()))?;
     let mut out = Vec::new();
     for p in store.participants()? {

@@ -116,7 +116,7 @@ impl QuestionnaireScreen {
         ui.label(format!(
             "Version {} · scale {} · pairs {} · {}",
             q.version,
-            q.settings.scale.name(),
+            q.settings.scale.label(),
             if q.settings.pairs_offered {
                 "given"
             } else {
@@ -188,7 +188,7 @@ impl QuestionnaireScreen {
                         s.raw,
                         s.weighted
                             .map_or(String::new(), |w| format!(", weighted TLX {w:.2}")),
-                        s.scale.name()
+                        s.scale.label()
                     ));
                 }
                 Err(e) => {

@@ -396,7 +396,7 @@ fn workload_plot_ui(ui: &mut egui::Ui, rows: &[WorkloadRow], scale: TlxScale) {
     }
     let names: Vec<String> = rows.iter().map(|r| r.measure.clone()).collect();
     crate::gui::loss_plot::app_plot("workload-plot", 300.0)
-        .y_axis_label(format!("rating ({})", scale.name()))
+        .y_axis_label(format!("rating, {}", scale.label()))
         .include_y(0.0)
         .include_y(scale.max_value())
         .x_axis_formatter(move |mark, _| {

@@ -96,15 +96,19 @@ impl SetupScreen {
             );
             let ctx = ui.ctx().clone();
             if ui
-                .button("Collect robot data and train the models (about a minute)")
+                .button(format!(
+                    "Collect robot data and train the models ({})",
+                    starter_models::time_estimate()
+                ))
                 .clicked()
                 && let Err(e) = state.start_starter_training(move || ctx.request_repaint())
             {
                 state.notify(true, format!("{e:#}"));
             }
             ui.label(format!(
-                "This runs `{}` on the bench's arm (Bench, above). For better models run `fabco collect --preset quick && fabco train-dynamics --preset quick` in a terminal (about 10 minutes), then Refresh.",
-                starter_models::equivalent_command()
+                "This runs `{}` on the bench's arm (Bench, above). For better models run `fabco collect --preset quick && fabco train-dynamics --preset quick` in a terminal ({}), then Refresh.",
+                starter_models::equivalent_command(),
+                starter_models::QUICK_TIME_MEASURED
             ));
         } else {
             let current = state
