@@ -85,6 +85,10 @@ pub enum Command {
     /// feedback view's frame time offscreen at 1280x720 full quality, and the reference images
     /// redrawn and compared with the goldens. Each step's failure is reported, the rest go on.
     GpuCheck(GpuCheckArgs),
+    /// Print the manual's CLI reference (Markdown) from these definitions (`fabco
+    /// cli-reference > docs/book/src/cli-reference.md`).
+    #[command(hide = true)]
+    CliReference,
     /// Accept synthetic demonstrations into a store one by one, printing each acknowledged
     /// id (the durability test kills it).
     #[command(hide = true)]
@@ -532,7 +536,7 @@ pub enum ExperimentWhat {
 pub struct WeightingArgs {
     /// The design: default (nine arms, both losses, the wrist and the workspace in the
     /// approach, the glitch train, jump and flick in the insertion, the pause as the control,
-    /// doses 0/25/50 %, the seeds the power calculation asks for; see the README for its time),
+    /// doses 0/25/50 %, the seeds the power calculation asks for; see the manual (docs/book) for its time),
     /// control (the positive control: wrong labels on infeasible rows, L2, w against
     /// unweighted), full (every habit in every phase, doses 0/10/25/50 %; a cluster), smoke
     /// (seconds, for tests).

@@ -6,6 +6,7 @@
 pub mod bench_check;
 pub mod bench_session;
 pub mod cli;
+pub mod cli_reference;
 pub mod commands;
 pub mod demonstrate;
 pub mod domain;

@@ -54,6 +54,11 @@ fn main() -> Result<ExitCode> {
         Some(Command::StoreSoak(a)) => ok(commands::store_soak::run(&bench, &a, backend, &store)),
         Some(Command::TlxSoak(a)) => ok(commands::tlx_soak::run(&a, &store)),
         Some(Command::GpuCheck(a)) => ok(commands::gpu_check::run(&bench, &a)),
+        Some(Command::CliReference) => {
+            use clap::CommandFactory as _;
+            print!("{}", fabco::cli_reference::markdown(&Cli::command()));
+            Ok(ExitCode::SUCCESS)
+        }
         Some(Command::Report(a)) => ok(commands::report::run(&bench, &a, &store)),
         Some(Command::Twin(a)) => ok(commands::twin::run(&bench, &a)),
         Some(Command::CheckBench(a)) => ok(commands::check_bench::run(&bench, &a)),

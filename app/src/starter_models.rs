@@ -10,7 +10,7 @@ pub fn equivalent_command() -> String {
     format!("fabco collect --preset {STARTER_PRESET} && fabco train-dynamics --preset {STARTER_PRESET}")
 }
 
-/// How long the starter pair took where it was measured (README's "Speeds": collect 0.4 s and
+/// How long the starter pair took where it was measured (the manual's "Speeds and build": collect 0.4 s and
 /// train 3.9 s in a release build).
 pub const STARTER_TIME_MEASURED: &str = "about 4 s on a 2-core AMD EPYC Zen 3, release build";
 

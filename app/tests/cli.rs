@@ -666,3 +666,37 @@ fn a_study_takes_a_weighting_rule_and_refuses_an_unknown_one() {
     }
     assert!(!dir.path().join("bad").exists());
 }
+
+#[test]
+fn the_manuals_cli_reference_is_the_one_these_definitions_write() {
+    use clap::CommandFactory as _;
+    let page = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join(fabco::cli_reference::PAGE);
+    let on_disk = std::fs::read_to_string(&page).expect("the CLI reference page");
+    let now = fabco::cli_reference::markdown(&fabco::cli::Cli::command());
+    assert!(
+        on_disk == now,
+        "{} is stale: regenerate it with `fabco cli-reference > {}`",
+        page.display(),
+        fabco::cli_reference::PAGE
+    );
+    // An option added without regenerating the page is caught.
+    let added = fabco::cli::Cli::command().mut_subcommand("study", |c| {
+        c.arg(
+            clap::Arg::new("undocumented")
+                .long("an-undocumented-option")
+                .help("new"),
+        )
+    });
+    let with_it = fabco::cli_reference::markdown(&added);
+    assert!(with_it.contains("--an-undocumented-option") && with_it != on_disk);
+    for must in [
+        "`fabco study`",
+        "`fabco experiment weighting`",
+        "--list-cells",
+        "--prepare",
+    ] {
+        assert!(on_disk.contains(must), "the page lacks {must}");
+    }
+}

@@ -4,7 +4,7 @@
 //! when the configuration has no weight decay, AMSGrad or gradient clipping (burn's `Adam`
 //! otherwise).
 //!
-//! Measured by `cargo bench -p fabco-learning --bench idm_train_step` (README): about +12 % train
+//! Measured by `cargo bench -p fabco-learning --bench idm_train_step` (the manual's speeds chapter): about +12 % train
 //! steps/s on the paper's IDM on 2 cores, no change on the policy network.
 
 use burn::optim::{

@@ -41,7 +41,7 @@ fn network(hidden: &[usize], epochs: usize, seed: u64, fdm_target: FdmTarget) ->
             ..TrainSettings::default()
         },
         fdm_target,
-        // Measured in the label-quality report and Table I (see the README): the paper's
+        // Measured in the label-quality report and Table I (see the manual, docs/book): the paper's
         // literal inputs leave a constant bias of ~9 mm/s in the IDM's labels that misses the
         // vial.
         idm_input: IdmInput::FdResidual,

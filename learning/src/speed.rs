@@ -36,25 +36,25 @@ pub fn train_steps_per_sec(
         batch_size: BATCH_ROWS,
         ..TrainSettings::default()
     };
-    let warm = random_samples(BATCH_ROWS * warmup.max(1), config.input_dim, config.output_dim, 1);
-    fit(
-        config,
-        &warm,
-        None,
-        &val,
-        &settings,
-        &backend.device,
-        &mut keep_training,
-    )?;
-    let data = random_samples(BATCH_ROWS * steps.max(1), config.input_dim, config.output_dim, 2);
-    let (_, history) = fit(
-        config,
-        &data,
-        None,
-        &val,
-        &settings,
-        &backend.device,
-        &mut keep_training,
-    )?;
+    // One epoch over `steps` batches of fresh rows: the warm-up, then the timed one.
+    let epoch = |steps: usize, seed: u64| {
+        let rows = random_samples(
+            BATCH_ROWS * steps.max(1),
+            config.input_dim,
+            config.output_dim,
+            seed,
+        );
+        fit(
+            config,
+            &rows,
+            None,
+            &val,
+            &settings,
+            &backend.device,
+            &mut keep_training,
+        )
+    };
+    epoch(warmup, 1)?;
+    let (_, history) = epoch(steps, 2)?;
     Ok(history.steps as f64 / history.wall_secs)
 }

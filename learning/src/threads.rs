@@ -9,7 +9,7 @@
 //! thread and this is a no-op.
 //!
 //! Measured with `cargo bench -p fabco-learning --bench idm_train_step` (rayon is a default feature)
-//! (`FABCO_BENCH_POOL=1` runs a model in the one-thread pool; see the README's speed table).
+//! (`FABCO_BENCH_POOL=1` runs a model in the one-thread pool; see the manual's speed table).
 
 /// Models with at least this many parameters train on all threads (with `rayon`).
 pub const PARALLEL_FROM_PARAMS: usize = 1_000_000;

@@ -62,7 +62,7 @@ const EPOCH_GRID_SPACING_FACTOR: f64 = 8.0;
 /// levels, so every tenth epoch carries two or three lines on top of each other; on a software
 /// rasteriser each long line costs six triangles over every block it crosses, and the one
 /// level raised the Training screen from 20.6-21.4 to 24.4-26.1 fps beside a training
-/// (lavapipe, six runs, README).
+/// (lavapipe, six runs, the manual's speeds chapter).
 fn epoch_axis_marks(input: &GridInput) -> Vec<GridMark> {
     let (low, high) = input.bounds;
     if !(low.is_finite() && high.is_finite() && input.base_step_size.is_finite()) || high <= low {

@@ -127,6 +127,9 @@ pub struct ScriptRunner {
     /// Frame times while holding the feedback view or the Training screen (printed with
     /// `--frame-stats`).
     pub hold_stats: FrameStats,
+    /// The hold's start was announced on stdout (`script: holding ...`, what a screenshot
+    /// script waits for).
+    announced_hold: bool,
 }
 
 fn timeout(step: ScriptStep) -> Duration {
@@ -153,6 +156,16 @@ impl ScriptRunner {
             participant_id: None,
             saved_id: None,
             hold_stats: FrameStats::start(hold),
+            announced_hold: false,
+        }
+    }
+
+    /// Say once on stdout that the hold of `what` began (a screenshot script waits for it).
+    fn announce_hold(&mut self, what: &str) {
+        if !self.announced_hold {
+            self.announced_hold = true;
+            println!("script: holding {what}");
+            let _ = std::io::Write::flush(&mut std::io::stdout());
         }
     }
 
@@ -257,6 +270,7 @@ impl ScriptRunner {
                 .as_ref()
                 .is_some_and(|s| matches!(s.phase, Phase::Review(_)))),
             S::HoldFeedback => {
+                self.announce_hold("the feedback view");
                 self.hold_stats.frame();
                 ctx.request_repaint();
                 Ok(self.step_began.elapsed().as_secs_f64() >= self.script.hold_feedback_secs)
@@ -295,6 +309,7 @@ impl ScriptRunner {
                 Ok(true)
             }
             S::HoldTraining => {
+                self.announce_hold("the Training screen");
                 self.hold_stats.frame();
                 if state.frame_stats {
                     // Measuring frame times: draw as fast as the machine allows (the worst

@@ -418,12 +418,7 @@ fn check_writable(path: &Path) -> StoreResult<()> {
     }
     match std::fs::OpenOptions::new().write(true).open(path) {
         Ok(_) => {}
-        Err(e)
-            if matches!(
-                e.kind(),
-                std::io::ErrorKind::ReadOnlyFilesystem | std::io::ErrorKind::PermissionDenied
-            ) =>
-        {
+        Err(e) if refuses_writes(&e) => {
             return Err(StoreError::ReadOnly {
                 path: path.display().to_string(),
                 reason: e.to_string(),
@@ -438,12 +433,7 @@ fn check_writable(path: &Path) -> StoreResult<()> {
             Ok(_) => {
                 let _ = std::fs::remove_file(&probe);
             }
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::ReadOnlyFilesystem | std::io::ErrorKind::PermissionDenied
-                ) =>
-            {
+            Err(e) if refuses_writes(&e) => {
                 return Err(StoreError::ReadOnly {
                     path: path.display().to_string(),
                     reason: format!("its folder {}: {e}", dir.display()),
@@ -453,6 +443,14 @@ fn check_writable(path: &Path) -> StoreResult<()> {
         }
     }
     Ok(())
+}
+
+/// The file system's "you may not write here" (read-only media or mount, no permission).
+fn refuses_writes(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::ReadOnlyFilesystem | std::io::ErrorKind::PermissionDenied
+    )
 }
 
 fn check_header(path: &Path) -> StoreResult<()> {

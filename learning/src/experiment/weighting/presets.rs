@@ -23,7 +23,7 @@ fn invalid(field: &str, reason: impl Into<String>) -> LearningError {
     }
 }
 
-/// The pilot of the default design's power calculation (see the README's weighting section):
+/// The pilot of the default design's power calculation (see the manual's results chapter):
 /// the 10-seed runs of 2026-12-21 on the shipped and the fresh participants; per seed, weighted
 /// by w minus unweighted averaged over the 25 % and 50 % doses (10 trials each), the SD over the
 /// 10 seeds for each of the 5 habits on both sets: 4.2 to 25.8 points, median 10.9.
