@@ -71,7 +71,8 @@ fn write_command(out: &mut String, cmd: &Command, parent: &str, level: usize) {
             .or_else(|| a.get_help())
             .map(|h| h.to_string().replace('\n', " "))
             .unwrap_or_default();
-        let help = help.trim();
+        let help = escape_outside_code(help.trim());
+        let help = help.as_str();
         let stop = if help.is_empty() || help.ends_with(['.', ')', ':']) {
             ""
         } else {
@@ -106,4 +107,23 @@ fn write_command(out: &mut String, cmd: &Command, parent: &str, level: usize) {
     {
         write_command(out, sub, &path, level + 1);
     }
+}
+
+/// `text` with `<` and `>` outside backtick spans written as HTML entities, so that a help's
+/// `<out>/dynamics` is text in the book and not a tag.
+fn escape_outside_code(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut in_code = false;
+    for c in text.chars() {
+        match c {
+            '`' => {
+                in_code = !in_code;
+                out.push(c);
+            }
+            '<' if !in_code => out.push_str("&lt;"),
+            '>' if !in_code => out.push_str("&gt;"),
+            c => out.push(c),
+        }
+    }
+    out
 }
