@@ -8,8 +8,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow};
-use fabco_hw::sim::{Participant, ParticipantConfig, SimTracker};
-use fabco_hw::{BenchConfig, PoseTracker, TaskScene};
+use fabco_hw::sim::{Participant, ParticipantConfig, capture_take};
+use fabco_hw::{BenchConfig, TaskScene};
 use fabco_learning::MlpConfig;
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::policy::{PAPER_POLICY_HIDDEN, STATE_DIM};
@@ -21,8 +21,6 @@ use glam::DVec3;
 use rand::SeedableRng;
 
 use crate::cli::GpuCheckArgs;
-use crate::demonstrate::LiveRecording;
-use crate::domain::StopReason;
 use crate::feedback_scene::demonstration_scene;
 
 /// One row of the table.
@@ -174,17 +172,9 @@ fn frame_times(bench: &BenchConfig, frames: usize) -> Result<(String, String)> {
     );
     let start = scene.random_demonstration_start(&mut rng);
     let motion = person.demonstrate(&scene, &start, &mut rng);
-    let mut tracker = SimTracker::new(&motion, &bench.mocap, rand::rngs::StdRng::seed_from_u64(4))?;
-    let mut rec = LiveRecording::new(bench, "sim", bench.mocap.rate_hz);
-    let mut all = Vec::new();
-    while let Some(f) = tracker.next_frame()? {
-        all.push(f);
-    }
-    rec.push_frames(&all, None)?;
-    let take = rec.finish(StopReason::SourceEnded, bench);
-    let demo = take
-        .demonstration
-        .map_err(|e| anyhow!("the synthetic take was refused: {e}"))?;
+    // The simulated motion capture's take, through the bench's own capture checks.
+    let (_, demo) = capture_take(&motion, bench, 4)?;
+    let demo = demo.map_err(|e| anyhow!("the synthetic take was refused: {e}"))?;
     let n = demo.len().max(2);
     let w: Vec<f64> = (0..demo.len()).map(|i| i as f64 / (n - 1) as f64).collect();
     let tip = demo.pipette.last().map(|q| DVec3::new(q[0], q[1], q[2]));

@@ -34,14 +34,15 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
         .clone()
         .unwrap_or_else(|| Path::new("runs").join(format!("study-{preset_name}")));
     let one_at_a_time = a.list_cells || a.cell.is_some() || a.merge || a.prepare;
+    let participants = ParticipantConfig::load_or_shipped(&a.participants)?;
     if a.seeds == 1 && !one_at_a_time {
-        let cfg = study_config(bench, a, a.seed, &out, &out)?;
+        let cfg = study_config(bench, a, &participants, a.seed, &out, &out)?;
         run_seed(bench, a, &cfg, choice, store, &out)?;
         return Ok(());
     }
     let mut keyed = Vec::with_capacity(a.seeds);
     for c in study_cells(a.seed, a.seeds) {
-        let cfg = study_config(bench, a, c.seed, &cell_dir(&out, c.seed), &out)?;
+        let cfg = study_config(bench, a, &participants, c.seed, &cell_dir(&out, c.seed), &out)?;
         keyed.push((c, cell_key(bench, &cfg), cfg));
     }
     if a.list_cells {
@@ -129,11 +130,12 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
     Ok(())
 }
 
-/// The configuration of seed `seed` of the study, written into `out`; with `--dynamics-seed`
-/// its IDM/FDM are the shared ones in `<top>/dynamics`.
+/// The configuration of seed `seed` of the study (of `participants`, read once), written into
+/// `out`; with `--dynamics-seed` its IDM/FDM are the shared ones in `<top>/dynamics`.
 fn study_config(
     bench: &BenchConfig,
     a: &StudyArgs,
+    participants: &[ParticipantConfig],
     seed: u64,
     out: &Path,
     top: &Path,
@@ -154,7 +156,7 @@ fn study_config(
         preset,
         seed,
         dynamics_seed: a.dynamics_seed,
-        participants: ParticipantConfig::load_or_shipped(&a.participants)?,
+        participants: participants.to_vec(),
         feasibility: FeasibilitySettings {
             sigma_w: a.sigma_w,
             norm: a.norm,

@@ -186,9 +186,19 @@ pub fn default_store_path() -> PathBuf {
 impl Store {
     /// Open (or create) the store at `path`, migrating an older schema.
     pub fn open(path: &Path) -> StoreResult<Self> {
-        let display = path.display().to_string();
         check_header(path)?;
-        check_writable(path)?;
+        match Self::open_writable(path) {
+            // SQLite says "unable to open database file" on read-only media: say why.
+            Err(e) if !matches!(e, StoreError::ReadOnly { .. }) => {
+                Err(check_writable(path).err().unwrap_or(e))
+            }
+            other => other,
+        }
+    }
+
+    /// [`Store::open`] past the header check.
+    fn open_writable(path: &Path) -> StoreResult<Self> {
+        let display = path.display().to_string();
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| StoreError::Io {
                 path: dir.display().to_string(),
@@ -225,12 +235,14 @@ impl Store {
         let flags =
             OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX | OpenFlags::SQLITE_OPEN_URI;
         let uri = |extra: &str| format!("file:{}?mode=ro{extra}", uri_path(path));
-        let try_open = |extra: &str| -> Result<Connection, rusqlite::Error> {
+        // Reading the schema version is the first touch of the file: it fails here if the
+        // store cannot be read this way.
+        let try_open = |extra: &str| -> Result<(Connection, i64), rusqlite::Error> {
             let c = Connection::open_with_flags(uri(extra), flags)?;
-            c.query_row("PRAGMA user_version", [], |r| r.get::<_, i64>(0))?;
-            Ok(c)
+            let version = c.query_row("PRAGMA user_version", [], |r| r.get::<_, i64>(0))?;
+            Ok((c, version))
         };
-        let conn = match try_open("") {
+        let (conn, version) = match try_open("") {
             Ok(c) => c,
             // On read-only media SQLite cannot make the shared-memory file a WAL store needs;
             // without a log to replay, the file itself is the whole store.
@@ -243,9 +255,6 @@ impl Store {
                 try_open("&immutable=1").map_err(|e| classify(&display, e))?
             }
         };
-        let version: i64 = conn
-            .query_row("PRAGMA user_version", [], |r| r.get(0))
-            .map_err(|e| classify(&display, e))?;
         if version > SCHEMA_VERSION {
             return Err(StoreError::NewerSchema {
                 path: display,

@@ -138,6 +138,17 @@ pub fn prepare_weighting(
     run: &WeightingRun<'_>,
     progress: &mut dyn PipelineProgress,
 ) -> LearningResult<Vec<u64>> {
+    let full = checked_design(run)?;
+    run.design.fix_in(run.out)?;
+    let seeds = dynamics_seeds(&full.cells());
+    for &s in &seeds {
+        dynamics_scorer(run.bench, &full, s, run.backend, progress, run.out, run.made_by)?;
+    }
+    Ok(seeds)
+}
+
+/// The run's design with its extensions, checked, and made for `run.bench`.
+fn checked_design(run: &WeightingRun<'_>) -> LearningResult<WeightingDesign> {
     run.design.validate()?;
     let full = extended(run.design, run.extensions);
     if full.bench_sha256 != bench_digest(run.bench) {
@@ -146,14 +157,15 @@ pub fn prepare_weighting(
             reason: "the design was made for another bench configuration".into(),
         });
     }
-    run.design.fix_in(run.out)?;
-    let mut seeds: Vec<u64> = full.cells().iter().map(|c| c.dynamics_seed).collect();
+    Ok(full)
+}
+
+/// The dynamics seeds `cells` are scored with, each once, in order.
+fn dynamics_seeds(cells: &[Cell]) -> Vec<u64> {
+    let mut seeds: Vec<u64> = cells.iter().map(|c| c.dynamics_seed).collect();
     seeds.sort_unstable();
     seeds.dedup();
-    for &s in &seeds {
-        dynamics_scorer(run.bench, &full, s, run.backend, progress, run.out, run.made_by)?;
-    }
-    Ok(seeds)
+    seeds
 }
 
 /// Run the cells `run.only` selects of the design into `run.out`, reusing finished ones; when
@@ -174,15 +186,8 @@ pub fn run_weighting(
         made_by,
         jobs,
     } = *run;
-    base.validate()?;
-    let full = extended(base, extensions);
+    let full = checked_design(run)?;
     let design = &full;
-    if design.bench_sha256 != bench_digest(bench) {
-        return Err(LearningError::InvalidSetting {
-            field: "bench_sha256".into(),
-            reason: "the design was made for another bench configuration".into(),
-        });
-    }
     let cells = selected_cells(design, only)?;
     base.fix_in(out)?;
     let mut pending = Vec::new();
@@ -203,10 +208,7 @@ pub fn run_weighting(
     }
     let reused = done.len();
     if !pending.is_empty() {
-        let mut seeds: Vec<u64> = pending.iter().map(|c| c.dynamics_seed).collect();
-        seeds.sort_unstable();
-        seeds.dedup();
-        let scorers = seeds
+        let scorers = dynamics_seeds(&pending)
             .iter()
             .map(|&s| dynamics_scorer(bench, design, s, backend, progress, out, made_by))
             .collect::<LearningResult<Vec<_>>>()?;
