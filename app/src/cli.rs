@@ -416,6 +416,11 @@ pub struct CollectArgs {
     /// Seed of the random motion.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// On a UR5e bench (`[robot] kind = "ur5e"`), start the random motion without the
+    /// operator's go at the terminal: for the digital twin only, never with a robot and people
+    /// near it.
+    #[arg(long)]
+    pub unattended: bool,
 }
 
 /// `fabco train-dynamics`.
@@ -535,10 +540,11 @@ pub enum ExperimentWhat {
 #[derive(Args, Debug)]
 pub struct WeightingArgs {
     /// The design: default (nine arms, both losses, the wrist and the workspace in the
-    /// approach, the glitch train, jump and flick in the insertion, the pause as the control,
-    /// doses 0/25/50 %, the seeds the power calculation asks for; see the manual (docs/book) for its time),
-    /// control (the positive control: wrong labels on infeasible rows, L2, w against
-    /// unweighted), full (every habit in every phase, doses 0/10/25/50 %; a cluster), smoke
+    /// approach, doses 0/25/50 %, the `starter` IDM/FDM of 3 dynamics seeds, the seeds the power
+    /// calculation asks for; see the manual (docs/book) for its time), control (the positive
+    /// control: wrong labels on infeasible rows, L2, w against unweighted), pilot (the pilots'
+    /// six factors: the default's two, the glitch train, jump and flick in the insertion, the
+    /// pause as the control; run with --seeds 4 --underpowered), full (every habit in every phase, doses 0/10/25/50 %; a cluster), smoke
     /// (seconds, for tests).
     #[arg(long, default_value = "default")]
     pub preset: String,

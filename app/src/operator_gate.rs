@@ -56,6 +56,25 @@ impl TrialGate for TerminalGate {
     }
 
     fn stop_requested(&mut self) -> bool {
+        self.line_typed()
+    }
+
+    fn confirm_robot_motion(&mut self, what: &str) -> bool {
+        while self.lines.try_recv().is_ok() {}
+        eprintln!(
+            "{what}. Clear the workspace and keep the emergency stop in reach, then Enter to start, \
+             q and Enter to cancel; Enter during the motion stops it after the trajectory in progress."
+        );
+        match self.lines.recv() {
+            Ok(line) => !line.trim().eq_ignore_ascii_case("q"),
+            Err(_) => false,
+        }
+    }
+}
+
+impl TerminalGate {
+    /// True when the operator typed a line since the last call (or standard input closed).
+    pub fn line_typed(&self) -> bool {
         match self.lines.try_recv() {
             Ok(_) => {
                 eprintln!("{}: stopped by the operator", self.arm);

@@ -66,9 +66,27 @@ fn collect_through_the_twin_equals_the_simulator() {
     let text = std::fs::read_to_string(&bench).expect("bench");
     assert!(text.contains("kind = \"ur5e\""), "{text}");
     let collect = ["collect", "--trajectories", "3", "--seed", "4", "--out"];
+    // On a UR5e bench random motion waits for the operator's go: with nobody at the terminal
+    // (standard input closed) it does not start, and nothing is written.
+    let mut refused = vec!["--bench", "twins.toml"];
+    refused.extend(collect);
+    refused.push("refused.csv");
+    let out = support::fabco_command(dir.path())
+        .args(&refused)
+        .stdin(Stdio::null())
+        .output()
+        .expect("run fabco");
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{text}");
+    assert!(
+        text.contains("random motion on the UR5e at 127.0.0.1 was not started: the operator cancelled it")
+            && text.contains("Clear the workspace"),
+        "{text}"
+    );
+    assert!(!dir.path().join("refused.csv").exists());
     let mut through_ur = vec!["--bench", "twins.toml"];
     through_ur.extend(collect);
-    through_ur.push("ur.csv");
+    through_ur.extend(["ur.csv", "--unattended"]);
     let out = support::fabco_ok(dir.path(), &through_ur);
     assert!(out.contains("UR5e at 127.0.0.1"), "{out}");
     let mut on_sim = collect.to_vec();

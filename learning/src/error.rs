@@ -56,6 +56,13 @@ pub enum LearningError {
         reason: String,
     },
     /// The caller stopped a training (or a collection) before it finished.
+    #[error("random motion on the {arm} was not started: {reason}")]
+    NoOperatorGo {
+        /// The arm, in words.
+        arm: String,
+        /// Why (the operator ended it, or the caller cannot ask one).
+        reason: String,
+    },
     #[error("cancelled after epoch {after_epoch} of {epochs}")]
     Cancelled {
         /// The last epoch that finished (0: before the first).

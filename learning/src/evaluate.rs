@@ -211,6 +211,11 @@ pub trait TrialGate {
     /// Polled every control step: `true` stops the running trial (the arm is stopped and the
     /// trial counts as a safety stop) and ends the evaluation.
     fn stop_requested(&mut self) -> bool;
+    /// Whether random motion (`what`, in words) may start on the arm. The default refuses: a
+    /// gate that cannot ask a person never starts it.
+    fn confirm_robot_motion(&mut self, _what: &str) -> bool {
+        false
+    }
 }
 
 /// A gate that runs every trial: for the twin and tests, never for a robot with people near it.
@@ -219,6 +224,10 @@ pub struct Unattended;
 
 impl TrialGate for Unattended {
     fn confirm(&mut self, _trial: usize, _total: usize, _start: &TaskStart) -> bool {
+        true
+    }
+
+    fn confirm_robot_motion(&mut self, _what: &str) -> bool {
         true
     }
 

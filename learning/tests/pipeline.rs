@@ -125,6 +125,61 @@ fn a_progress_that_breaks_cancels_the_build() {
 }
 
 #[test]
+fn random_motion_on_a_real_arm_waits_for_the_operators_go_and_stops_between_trajectories() {
+    // A UR5e bench at an address nothing answers on: a refused go must not even connect.
+    let mut bench = BenchConfig::default_sim();
+    bench.robot.kind = fabco_hw::RobotKind::Ur5e;
+    bench.robot.ur5e.host = "192.0.2.7".into();
+    let err =
+        fabco_learning::pipeline::collect_robot_motion(&bench, 3, 0, 1.0, &mut Silent).expect_err("no go");
+    let text = err.to_string();
+    assert!(
+        matches!(err, LearningError::NoOperatorGo { .. })
+            && text.starts_with("random motion on the UR5e at 192.0.2.7 was not started")
+            && text.contains("fabco --bench B.toml collect"),
+        "{text}"
+    );
+    let words = fabco_learning::pipeline::robot_motion_words(&bench, 300);
+    assert!(
+        words.contains("300 random-motion trajectories (about 25 min of motion")
+            && words.contains("500 x 300 x 450 mm")
+            && words.contains("0.25 m/s"),
+        "{words}"
+    );
+
+    /// Lets the motion start and stops it after the second trajectory.
+    #[derive(Default)]
+    struct StopAfterTwo(usize, bool);
+    impl PipelineProgress for StopAfterTwo {
+        fn collected(&mut self, done: usize, _total: usize, _fraction_done: f32) {
+            self.0 = done;
+        }
+        fn cancelled(&self) -> bool {
+            self.0 >= 2
+        }
+        fn robot_motion_go(&mut self, _what: &str) -> Result<(), String> {
+            self.1 = true;
+            Ok(())
+        }
+    }
+    let sim = BenchConfig::default_sim();
+    let mut stop = StopAfterTwo::default();
+    let err =
+        fabco_learning::pipeline::collect_robot_motion(&sim, 5, 0, 1.0, &mut stop).expect_err("stopped");
+    assert!(
+        matches!(
+            err,
+            LearningError::Cancelled {
+                after_epoch: 2,
+                epochs: 5
+            }
+        ),
+        "{err}"
+    );
+    assert!(!stop.1, "the simulated arm needs no go");
+}
+
+#[test]
 fn paired_trials_are_the_same_for_one_seed_and_differ_between_seeds() {
     let bench = BenchConfig::default_sim();
     let a = PairedTrials::new(&bench, 5, 3);

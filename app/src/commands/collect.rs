@@ -2,10 +2,10 @@
 
 use anyhow::{Context, Result};
 use fabco_hw::BenchConfig;
-use fabco_learning::DynamicsPreset;
 use fabco_learning::pipeline::collect_robot_motion;
+use fabco_learning::{DynamicsPreset, LearningError};
 
-use super::{TerminalProgress, run_dir};
+use super::{Operator, TerminalProgress, run_dir};
 use crate::cli::CollectArgs;
 
 /// Run it.
@@ -19,8 +19,23 @@ pub fn run(bench: &BenchConfig, a: &CollectArgs) -> Result<()> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let mut bar = TerminalProgress::default();
-    let data = collect_robot_motion(bench, n, a.seed, 1.0, &mut bar)?;
+    let mut bar = if !bench.robot.capabilities().needs_operator_go {
+        TerminalProgress::default()
+    } else if a.unattended {
+        TerminalProgress::with_operator(Operator::Unattended)
+    } else {
+        let gate = crate::operator_gate::TerminalGate::new(&bench.robot.describe())
+            .context("reading the operator's go from standard input")?;
+        TerminalProgress::with_operator(Operator::Terminal(gate))
+    };
+    let data = match collect_robot_motion(bench, n, a.seed, 1.0, &mut bar) {
+        Err(LearningError::Cancelled { after_epoch, .. }) => {
+            anyhow::bail!(
+                "stopped by the operator after {after_epoch} of {n} trajectories; nothing was written"
+            )
+        }
+        other => other?,
+    };
     bar.finish();
     data.save_csv(&out)?;
     let samples: usize = data.trajectories.iter().map(|t| t.poses.len()).sum();

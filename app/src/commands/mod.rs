@@ -56,13 +56,33 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
 }
 
 /// The pipeline's progress on the terminal: a bar for the collection and one per network,
-/// each epoch's losses as the bar's message.
+/// each epoch's losses as the bar's message. With an operator ([`Self::with_operator`]) it asks
+/// for the go before random motion on a real arm and stops it after a typed line.
 #[derive(Debug, Default)]
 pub struct TerminalProgress {
     bar: Option<(String, ProgressBar)>,
+    operator: Option<Operator>,
+    stopped: std::cell::Cell<bool>,
+}
+
+/// Who answers the go for random motion on a real arm.
+#[derive(Debug)]
+pub enum Operator {
+    /// The person at the terminal.
+    Terminal(crate::operator_gate::TerminalGate),
+    /// Nobody: for the digital twin only (`--unattended`).
+    Unattended,
 }
 
 impl TerminalProgress {
+    /// Progress whose random motion on a real arm is answered by `operator`.
+    pub fn with_operator(operator: Operator) -> Self {
+        Self {
+            operator: Some(operator),
+            ..Self::default()
+        }
+    }
+
     /// The bar of `what`, started (and the previous one finished) when it changes.
     fn bar_for(&mut self, what: &str, len: usize) -> &ProgressBar {
         if self.bar.as_ref().is_some_and(|(w, _)| w != what) {
@@ -109,6 +129,28 @@ impl fabco_learning::pipeline::PipelineProgress for TerminalProgress {
             if r.is_best { " *" } else { "" }
         ));
         fabco_learning::EpochControl::Continue(())
+    }
+
+    fn cancelled(&self) -> bool {
+        if let Some(Operator::Terminal(gate)) = &self.operator
+            && !self.stopped.get()
+            && gate.line_typed()
+        {
+            self.stopped.set(true);
+        }
+        self.stopped.get()
+    }
+
+    fn robot_motion_go(&mut self, what: &str) -> Result<(), String> {
+        use fabco_learning::TrialGate;
+        match &mut self.operator {
+            Some(Operator::Unattended) => Ok(()),
+            Some(Operator::Terminal(gate)) => gate
+                .confirm_robot_motion(what)
+                .then_some(())
+                .ok_or_else(|| "the operator cancelled it".to_owned()),
+            None => Err("this command does not move a real arm (use `fabco --bench B.toml collect`)".into()),
+        }
     }
 }
 

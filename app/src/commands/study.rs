@@ -12,7 +12,7 @@ use fabco_learning::study::cells::{
     CellState, cell_dir, cell_key, collect_cells, load_cell, save_cell, study_cells,
 };
 use fabco_learning::study::{StudyEvent, prepare_dynamics, summarize_seeds};
-use fabco_learning::{StudyConfig, StudyPreset, StudyResults, run_study};
+use fabco_learning::{StudyConfig, StudyPreset, StudyResults, TrialGate, run_study};
 
 use super::{command_line, progress};
 use crate::cli::StudyArgs;
@@ -60,7 +60,9 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
     if a.prepare {
         let (_, _, cfg) = &keyed[0];
         let backend = backend::select(choice)?;
-        prepare_dynamics(bench, cfg, &backend, &mut |e| {
+        let mut gate = operator_gate(bench, a.unattended)?;
+        let gate = gate.as_deref_mut().map(|g| g as &mut dyn TrialGate);
+        prepare_dynamics(bench, cfg, &backend, gate, &mut |e| {
             if let StudyEvent::Stage(s) = e {
                 eprintln!("== {s}");
             }
@@ -197,20 +199,10 @@ fn run_seed(
         .iter()
         .filter_map(|p| toml::to_string(p).ok().map(|t| (p.name.clone(), t)))
         .collect();
-    // On a real arm every trial waits for the operator; the simulator needs no one.
-    let mut terminal;
-    let mut unattended = fabco_learning::Unattended;
-    let gate: Option<&mut dyn fabco_learning::TrialGate> =
-        match (bench.robot.capabilities().needs_operator_go, a.unattended) {
-            (false, _) => None,
-            (true, true) => Some(&mut unattended),
-            (true, false) => {
-                terminal = crate::operator_gate::TerminalGate::new(&bench.robot.describe())?;
-                Some(&mut terminal)
-            }
-        };
+    let mut gate = operator_gate(bench, a.unattended)?;
     let bar = progress(1, "study");
     let mut current = String::new();
+    let gate = gate.as_deref_mut().map(|g| g as &mut dyn TrialGate);
     let results = run_study(bench, cfg, &backend, gate, &mut |e| match e {
         StudyEvent::Stage(s) => {
             if bar.is_hidden() {
@@ -296,4 +288,16 @@ fn record_evaluation(store: &mut Store, results: &StudyResults, prefix: &str, ou
     }
     store.end_training_job(job, JobState::Finished, None, Some(&out.display().to_string()))?;
     Ok(job)
+}
+
+/// On a real arm the robot's motion (random motion, every trial) waits for the operator at the
+/// terminal, or for nobody with `--unattended` (the twin only); the simulator needs no one.
+fn operator_gate(bench: &BenchConfig, unattended: bool) -> Result<Option<Box<dyn TrialGate>>> {
+    Ok(match (bench.robot.capabilities().needs_operator_go, unattended) {
+        (false, _) => None,
+        (true, true) => Some(Box::new(fabco_learning::Unattended)),
+        (true, false) => Some(Box::new(crate::operator_gate::TerminalGate::new(
+            &bench.robot.describe(),
+        )?)),
+    })
 }

@@ -8,7 +8,7 @@ use fabco_hw::{BenchConfig, RandomMotion, RobotArm, RobotTrajectory, open_bench}
 use super::model_set::{ModelSetDir, ModelSetManifest, ROBOT_MOTION_FILE, SplitRecord};
 use super::progress::PipelineProgress;
 use crate::backend::SelectedBackend;
-use crate::collect::collect_random_motion;
+use crate::collect::collect_random_motion_while;
 use crate::data::RobotDataset;
 use crate::dynamics::{DynamicsKind, DynamicsModel};
 use crate::error::{LearningError, LearningResult};
@@ -127,8 +127,28 @@ fn split_record(
     }
 }
 
+/// What random motion on `bench` does, in words for the operator's go.
+pub fn robot_motion_words(bench: &BenchConfig, trajectories: usize) -> String {
+    let motion = &bench.random_motion;
+    let secs = trajectories as f64 * motion.samples_per_trajectory as f64 * bench.arm.control_period_secs;
+    let size = bench.workspace.size_m.map(|m| m * 1000.0);
+    format!(
+        "{}: {trajectories} random-motion trajectories (about {:.0} min of motion, each after a move to its first waypoint) \
+         inside the {:.0} x {:.0} x {:.0} mm workspace box at up to {:.2} m/s and {:.1} rad/s",
+        bench.robot.describe(),
+        secs / 60.0,
+        size[0],
+        size[1],
+        size[2],
+        bench.arm.tcp_speed_limit_mps,
+        bench.arm.tcp_angular_speed_limit_radps,
+    )
+}
+
 /// Collect `trajectories` random-motion trajectories on the bench's arm (always behind its
-/// safety layer). Progress goes from 0 to `share` of the caller's whole.
+/// safety layer; on an arm that needs an operator's go, only after
+/// [`PipelineProgress::robot_motion_go`], and stopping after the trajectory in progress once
+/// [`PipelineProgress::cancelled`]). Progress goes from 0 to `share` of the caller's whole.
 pub fn collect_robot_motion(
     bench: &BenchConfig,
     trajectories: usize,
@@ -136,6 +156,15 @@ pub fn collect_robot_motion(
     share: f32,
     progress: &mut dyn PipelineProgress,
 ) -> LearningResult<RobotDataset> {
+    if bench.robot.capabilities().needs_operator_go {
+        let what = robot_motion_words(bench, trajectories);
+        progress
+            .robot_motion_go(&what)
+            .map_err(|reason| LearningError::NoOperatorGo {
+                arm: bench.robot.describe(),
+                reason,
+            })?;
+    }
     let mut arm = open_bench(bench)?;
     progress.stage(
         &format!(
@@ -144,7 +173,7 @@ pub fn collect_robot_motion(
         ),
         0.0,
     );
-    let data = collect_random_motion(
+    let data = collect_random_motion_while(
         &mut arm,
         &RandomMotion::new(bench),
         trajectories,
@@ -155,11 +184,13 @@ pub fn collect_robot_motion(
                 trajectories,
                 share * done as f32 / trajectories.max(1) as f32,
             );
+            !progress.cancelled()
         },
     )?;
     if progress.cancelled() {
+        // `after_epoch` counts the trajectories collected before the stop.
         return Err(LearningError::Cancelled {
-            after_epoch: 0,
+            after_epoch: data.trajectories.len(),
             epochs: trajectories,
         });
     }

@@ -17,7 +17,7 @@ pub mod scoring;
 
 pub use dynamics_set::{
     DynamicsBuild, DynamicsSet, build_dynamics_set, build_dynamics_set_into, cached_dynamics_set,
-    collect_robot_motion, train_dynamics_pair,
+    collect_robot_motion, robot_motion_words, train_dynamics_pair,
 };
 pub use model_set::{ModelSetDir, ModelSetManifest, SplitRecord};
 pub use paired_trials::PairedTrials;

@@ -18,9 +18,21 @@ pub trait PipelineProgress {
         EpochControl::Continue(())
     }
 
-    /// True once the caller wants the call to stop at the next point between steps.
+    /// True once the caller wants the call to stop at the next point between steps (for the
+    /// robot's random motion: after the trajectory in progress).
     fn cancelled(&self) -> bool {
         false
+    }
+
+    /// Whether random motion (`what`, in words) may start on a bench whose arm needs an
+    /// operator's go (a real UR5e); `Err` says why not. The default refuses: a caller that cannot
+    /// ask a person never moves a real arm.
+    fn robot_motion_go(&mut self, _what: &str) -> Result<(), String> {
+        Err(
+            "this caller cannot ask the operator: collect at the bench with `fabco --bench B.toml collect` \
+             (it asks before the arm moves), then train on that file with `fabco train-dynamics --data`"
+                .into(),
+        )
     }
 }
 

@@ -33,9 +33,10 @@ pub fn prepare_dynamics(
     bench: &BenchConfig,
     cfg: &StudyConfig,
     backend: &SelectedBackend,
+    gate: Option<&mut dyn crate::evaluate::TrialGate>,
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<()> {
-    stages::dynamics::dynamics_models(bench, cfg, backend, on_event).map(|_| ())
+    stages::dynamics::dynamics_models(bench, cfg, backend, gate, on_event).map(|_| ())
 }
 
 /// Run the whole study on the simulated bench.
@@ -43,7 +44,7 @@ pub fn run_study(
     bench: &BenchConfig,
     cfg: &StudyConfig,
     backend: &SelectedBackend,
-    gate: Option<&mut dyn crate::evaluate::TrialGate>,
+    mut gate: Option<&mut dyn crate::evaluate::TrialGate>,
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<StudyResults> {
     let start_time = std::time::Instant::now();
@@ -60,7 +61,14 @@ pub fn run_study(
             reason: "needs at least 3 demonstrations per condition and 1 trial".into(),
         });
     }
-    let models = stages::dynamics::dynamics_models(bench, cfg, backend, on_event)?;
+    let models = stages::dynamics::dynamics_models(
+        bench,
+        cfg,
+        backend,
+        gate.as_deref_mut()
+            .map(|g| g as &mut dyn crate::evaluate::TrialGate),
+        on_event,
+    )?;
     let demonstrations = stages::demonstrations::demonstrations(bench, cfg, &models.scorer, on_event)?;
     let policies = stages::policies::policies(bench, cfg, &models, &demonstrations, backend, gate, on_event)?;
     let table1 = stages::statistics::table1(&policies);

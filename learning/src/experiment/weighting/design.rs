@@ -30,7 +30,7 @@ pub const DESIGN_FILE: &str = "design.toml";
 /// The version of the design's layout (a folder of another version is refused).
 pub const DESIGN_FORMAT: u32 = 2;
 /// Names accepted by [`WeightingDesign::preset`].
-pub const DESIGN_PRESETS: [&str; 4] = ["default", "control", "full", "smoke"];
+pub const DESIGN_PRESETS: [&str; 5] = ["default", "control", "pilot", "full", "smoke"];
 
 /// A habit and the phase it is injected in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -558,19 +558,27 @@ mod tests {
     fn the_default_design_is_sized_by_its_power_calculation() {
         let p = ParticipantConfig::shipped();
         let d = WeightingDesign::preset("default", base(&p)).expect("default");
-        assert_eq!(d.factors.len(), 6);
+        assert_eq!(d.factors.len(), 2);
         assert_eq!(d.arms.len(), 9);
         assert_eq!(d.losses, vec![Loss::L1, Loss::L2]);
-        assert_eq!(d.holm_family_size(), 5 * 5, "5 rules x 5 infeasible factors");
+        assert_eq!(d.dynamics_preset, "starter");
+        assert_eq!(d.holm_family_size(), 5 * 2, "5 rules x 2 infeasible factors");
         assert_eq!(d.seeds.len(), d.power.seeds_required);
         assert!(d.power.power_with_design_seeds >= 0.8 && !d.underpowered);
-        assert_eq!(d.cells().len(), d.seeds.len() * (1 + 6 * 2));
+        assert_eq!(d.cells().len(), d.seeds.len() * (1 + 2 * 2));
+        let pilot = WeightingDesign::preset("pilot", base(&p)).expect("pilot");
+        assert_eq!(pilot.factors.len(), 6);
+        assert_eq!(pilot.holm_family_size(), 5 * 5, "5 rules x 5 infeasible factors");
+        assert!((pilot.power.sd_points - 10.9).abs() < 1e-12);
+        assert_eq!(pilot.power.seeds_required, 24, "the pilots' design as it was run");
         let dyn_seeds: Vec<u64> = d.cells().iter().map(|c| c.dynamics_seed).collect();
         assert!(dyn_seeds.contains(&0) && dyn_seeds.contains(&1) && dyn_seeds.contains(&2));
         let full = WeightingDesign::preset("full", base(&p)).expect("full");
         assert_eq!(full.factors.len(), 18);
+        assert_eq!(full.dynamics_preset, "quick");
         let control = WeightingDesign::preset("control", base(&p)).expect("control");
         assert!(control.label_corruption.is_some() && control.losses == vec![Loss::L2]);
+        assert_eq!(control.seeds.len(), 12, "the control as it was run");
         let cells = smoke().cells();
         assert!(cells.iter().enumerate().all(|(i, c)| c.index == i));
         assert_eq!(

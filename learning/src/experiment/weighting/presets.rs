@@ -23,31 +23,61 @@ fn invalid(field: &str, reason: impl Into<String>) -> LearningError {
     }
 }
 
-/// The pilot of the default design's power calculation (see the manual's results chapter):
-/// the 10-seed runs of 2026-12-21 on the shipped and the fresh participants; per seed, weighted
-/// by w minus unweighted averaged over the 25 % and 50 % doses (10 trials each), the SD over the
-/// 10 seeds for each of the 5 habits on both sets: 4.2 to 25.8 points, median 10.9.
-pub const PILOT: &str = "docs/results/weighting-2026-12-21, weighted_by_w − unweighted averaged over doses 25 and 50 %, median over 10 habit × set SDs (4.2-25.8)";
+/// The pilot of the default design's power calculation (see the manual's results chapter): the
+/// two 4-seed pilots of 2026-12-22 of this experiment's nine arms and two losses (the shipped and
+/// the fresh participants, six factors); per seed, each weighting rule minus unweighted averaged
+/// over the 25 % and 50 % doses (10 trials each), the SD over the 4 seeds for each of the 5 rules
+/// × 2 losses × 2 sets on the default design's two factors: 40 SDs, 2.5 to 33.9 points, median
+/// 11.1.
+pub const PILOT: &str = "docs/results/weighting-2026-12-22 shipped and fresh pilots (4 seeds each), rule − unweighted averaged over doses 25 and 50 %, median over the 40 rule × loss × set SDs of the wrist and the workspace in the approach (2.5-33.9)";
 /// Its SD, points.
-pub const PILOT_SD_POINTS: f64 = 10.9;
-/// The smallest effect the default design must find, points.
-pub const SMALLEST_EFFECT_POINTS: f64 = 10.0;
+pub const PILOT_SD_POINTS: f64 = 11.1;
+/// The smallest effect the default design must find, points: a rule worth a lab's while recovers
+/// at least a quarter of the 47-66 points the two habits cost unweighted policies in the pilots.
+/// (Sized for what 60 minutes on 2 CPU cores of the slower machine buys; the manual's results
+/// chapter gives the same seeds' power at 10 points.)
+pub const SMALLEST_EFFECT_POINTS: f64 = 15.0;
 
-/// The default design's factors: the habits whose rows leave the arm's limits where they harm
-/// (the wrist and the workspace in the approach), the motion-capture glitch train, the jump and
-/// the flick in the insertion, and the feasible pause in the approach as the control.
+/// The pilot of the `control` and `pilot` designs' power calculation, as they were run (the
+/// 10-seed runs of 2026-12-21: weighted by w minus unweighted, median over 10 habit × set SDs,
+/// 4.2 to 25.8 points), for a 10-point effect.
+pub const FIRST_PILOT: &str = "docs/results/weighting-2026-12-21, weighted_by_w − unweighted averaged over doses 25 and 50 %, median over 10 habit × set SDs (4.2-25.8)";
+/// Its SD, points.
+pub const FIRST_PILOT_SD_POINTS: f64 = 10.9;
+/// The smallest effect the `control` and `pilot` designs must find, points.
+pub const FIRST_SMALLEST_EFFECT_POINTS: f64 = 10.0;
+
+/// The default design's factors: the two habits whose rows leave the arm's limits and that
+/// harmed unweighted policies under both losses on both pilot sets (the wrist and the workspace
+/// in the approach). The glitch train, the jump and the flick in the insertion did not harm in
+/// the pilots (no rule can recover what is not lost), and the pause's reading is only whether w
+/// flags it; all of them stay in the `full` factorial and behind `--factor`.
 pub fn default_factors() -> Vec<Factor> {
     [
         (HabitKind::WristBeyondLimit, InjectionPhase::Approach),
         (HabitKind::LeaveWorkspace, InjectionPhase::Approach),
-        (HabitKind::GlitchTrain, InjectionPhase::Insertion),
-        (HabitKind::Jump, InjectionPhase::Insertion),
-        (HabitKind::Acceleration, InjectionPhase::Insertion),
-        (HabitKind::Pause, InjectionPhase::Approach),
     ]
     .into_iter()
     .map(|(kind, phase)| Factor { kind, phase })
     .collect()
+}
+
+/// The pilots' factors (the default design of 2026-12-22's pilots): the default's two, the
+/// motion-capture glitch train, the jump and the flick in the insertion, and the feasible pause
+/// in the approach as the control.
+pub fn pilot_factors() -> Vec<Factor> {
+    let mut f = default_factors();
+    f.extend(
+        [
+            (HabitKind::GlitchTrain, InjectionPhase::Insertion),
+            (HabitKind::Jump, InjectionPhase::Insertion),
+            (HabitKind::Acceleration, InjectionPhase::Insertion),
+            (HabitKind::Pause, InjectionPhase::Approach),
+        ]
+        .into_iter()
+        .map(|(kind, phase)| Factor { kind, phase }),
+    );
+    f
 }
 
 /// The default design's arms on `bench` (the dilation window from its limits).
@@ -80,13 +110,14 @@ pub struct DesignBase<'a> {
 
 impl WeightingDesign {
     /// The `default` design (see [`default_factors`], [`default_arms`]): doses 0 / 25 / 50 %,
-    /// both losses, 3 dynamics seeds of the `quick` IDM/FDM, as many seeds as the power
-    /// calculation asks for, 10 demonstrations per participant, 100 policy epochs, 10 trials.
+    /// both losses, 3 dynamics seeds of the `starter` IDM/FDM (seconds each; in the pilots their
+    /// w ranked the infeasible rows at AUROC 0.99), as many seeds as the power calculation asks
+    /// for, 10 demonstrations per participant, 100 policy epochs, 10 trials.
     pub fn default_design(base: DesignBase<'_>) -> Self {
         let mut d = Self {
             format: DESIGN_FORMAT,
             preset: "default".into(),
-            dynamics_preset: "quick".into(),
+            dynamics_preset: "starter".into(),
             dynamics_seeds: vec![0, 1, 2],
             sigma_w: crate::feasibility::FeasibilitySettings::default().sigma_w,
             residual_norm: ResidualNorm::default(),
@@ -145,6 +176,7 @@ impl WeightingDesign {
         arms.push(Arm::Shuffled);
         let mut d = Self {
             preset: "full".into(),
+            dynamics_preset: "quick".into(),
             factors: HabitKind::ALL
                 .into_iter()
                 .flat_map(|kind| InjectionPhase::ALL.map(|phase| Factor { kind, phase }))
@@ -179,8 +211,30 @@ impl WeightingDesign {
             }),
             ..Self::default_design(base)
         };
+        d.use_first_pilot();
         d.size_by_power(None);
         d
+    }
+
+    /// The `pilot` design, as the two 4-seed pilots of 2026-12-22 ran it: the default's arms,
+    /// losses and doses on six factors ([`pilot_factors`]), sized by the first experiment's
+    /// pilot (run it with `--seeds 4 --underpowered`).
+    pub fn pilot(base: DesignBase<'_>) -> Self {
+        let mut d = Self {
+            preset: "pilot".into(),
+            factors: pilot_factors(),
+            ..Self::default_design(base)
+        };
+        d.use_first_pilot();
+        d.size_by_power(None);
+        d
+    }
+
+    /// The power calculation's pilot and smallest effect of the first experiment (2026-12-21).
+    fn use_first_pilot(&mut self) {
+        FIRST_PILOT.clone_into(&mut self.power.pilot);
+        self.power.sd_points = FIRST_PILOT_SD_POINTS;
+        self.power.smallest_effect_points = FIRST_SMALLEST_EFFECT_POINTS;
     }
 
     /// The `smoke` design (seconds, for tests): jump and pause in the approach, doses 0 / 50 %,
@@ -257,6 +311,7 @@ impl WeightingDesign {
             "default" => Self::default_design(base),
             "full" => Self::full(base),
             "control" => Self::control(base),
+            "pilot" => Self::pilot(base),
             "smoke" => Self::smoke(base),
             other => {
                 return Err(invalid(

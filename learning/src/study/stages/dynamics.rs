@@ -32,6 +32,7 @@ pub fn dynamics_models(
     bench: &BenchConfig,
     cfg: &StudyConfig,
     backend: &SelectedBackend,
+    gate: Option<&mut dyn crate::evaluate::TrialGate>,
     on_event: &mut dyn FnMut(StudyEvent),
 ) -> LearningResult<ScoringModels> {
     let p = &cfg.preset;
@@ -41,7 +42,7 @@ pub fn dynamics_models(
         &p.dynamics,
         cfg.dynamics_seed.unwrap_or(cfg.seed),
         backend,
-        &mut StudyProgress(on_event),
+        &mut StudyProgress(on_event, gate),
         cache.as_ref(),
         &cfg.made_by,
     )?;

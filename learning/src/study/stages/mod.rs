@@ -10,10 +10,24 @@ use super::results::StudyEvent;
 use crate::pipeline::PipelineProgress;
 use crate::train::{EpochControl, EpochReport};
 
-/// The pipeline's progress as study events.
-pub(super) struct StudyProgress<'a>(pub &'a mut dyn FnMut(StudyEvent));
+/// The pipeline's progress as study events; on a real arm, the operator's gate answers the go
+/// for random motion.
+pub(super) struct StudyProgress<'a, 'g>(
+    pub &'a mut dyn FnMut(StudyEvent),
+    pub Option<&'a mut (dyn crate::evaluate::TrialGate + 'g)>,
+);
 
-impl PipelineProgress for StudyProgress<'_> {
+impl PipelineProgress for StudyProgress<'_, '_> {
+    fn robot_motion_go(&mut self, what: &str) -> Result<(), String> {
+        match self.1.as_deref_mut() {
+            Some(gate) => gate
+                .confirm_robot_motion(what)
+                .then_some(())
+                .ok_or_else(|| "the operator ended it".to_owned()),
+            None => Err("the study was started without an operator's gate".into()),
+        }
+    }
+
     fn stage(&mut self, text: &str, _fraction_done: f32) {
         (self.0)(StudyEvent::Stage(text.to_owned()));
     }

@@ -73,7 +73,7 @@ pub fn policies(
         },
         &action_norm,
         backend,
-        &mut StudyProgress(on_event),
+        &mut StudyProgress(on_event, None),
         &mut |t| {
             let rollouts = trials.evaluate(&t.policy, bench, gate.as_deref_mut(), &mut |_| {})?;
             policies.push(PolicyRollouts {
