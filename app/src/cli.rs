@@ -34,7 +34,8 @@ pub struct Cli {
 pub enum Command {
     /// Open the bench app (what runs without a subcommand).
     App(AppArgs),
-    /// Collect random-motion data on the simulated bench (the paper's pi_track over 5 waypoints).
+    /// Collect random-motion data on the bench's arm (the paper's pi_track over 5 waypoints; on a
+    /// UR5e after the operator's go at the terminal).
     Collect(CollectArgs),
     /// Train the inverse and forward dynamics models on collected data.
     TrainDynamics(TrainArgs),

@@ -1,6 +1,7 @@
-//! The dynamics job: collect random robot motion through the bench's `RobotArm` path (the
-//! simulated bench today, always behind the safety layer), train the IDM and then the FDM with
-//! live epochs, and put the pair into `<models_dir>/job<id>-<preset>-seed<seed>`.
+//! The dynamics job: collect random robot motion through the bench's `RobotArm` path (always
+//! behind the safety layer; on an arm that needs the operator's go the pipeline refuses, as this
+//! job cannot ask one yet), train the IDM and then the FDM with live epochs, and put the pair
+//! into `<models_dir>/job<id>-<preset>-seed<seed>`.
 
 use std::path::{Path, PathBuf};
 
@@ -73,8 +74,10 @@ impl DynamicsJobSettings {
             )
         };
         format!(
-            "the app's Training screen, job {job_id}: {} random-motion trajectories on the simulated bench, seed {}, {sizes}",
-            p.trajectories, self.seed
+            "the app's Training screen, job {job_id}: {} random-motion trajectories on the {}, seed {}, {sizes}",
+            p.trajectories,
+            bench.robot.describe(),
+            self.seed
         )
     }
 }

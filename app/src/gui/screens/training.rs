@@ -256,8 +256,16 @@ impl TrainingScreen {
                 }
             });
         });
+        let source = if state.bench.robot.capabilities().needs_operator_go {
+            format!(
+                "Robot data from the {} needs the operator's go at the bench: collect it with `fabco --bench B.toml collect` (it asks before the arm moves) and train on that file with `fabco train-dynamics --data`; this form refuses to move a real arm.",
+                state.bench.robot.describe()
+            )
+        } else {
+            "Robot data from the simulated bench, through the same RobotArm path and safety layer as the real arm.".to_owned()
+        };
         ui.label(format!(
-            "Robot data from the simulated bench, through the same RobotArm path and safety layer as the real arm. Trains on {} (its own device on the training thread).",
+            "{source} Trains on {} (its own device on the training thread).",
             state.backend.description
         ));
         let settings = form.settings(state);
