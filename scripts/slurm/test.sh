@@ -67,7 +67,7 @@ expect_error() { # pattern, command...
   if out="$("$@" 2>&1)"; then fail "accepted: $*"; fi
   grep -qzE "$pattern" <<<"$out" || fail "unclear error for $* : $out"
 }
-expect_error "unknown design .nonsense. \(use default, control, full, smoke\)" \
+expect_error "unknown design .nonsense. \(use default, control, pilot, full, smoke\)" \
   scripts/slurm/submit.sh experiment --out "$W/bad" --fabco "$FABCO" -- --preset nonsense
 expect_error "unknown kind" scripts/slurm/submit.sh nonsense --out "$W/bad" --fabco "$FABCO"
 expect_error "needs at least one seed" \
