@@ -35,12 +35,36 @@ impl TerminalGate {
     }
 }
 
+/// The gate of a bench's arm for a command: none on the simulator, nobody with `unattended`
+/// (the digital twin only), else the operator at the terminal.
+pub fn for_bench(
+    bench: &fabco_hw::BenchConfig,
+    unattended: bool,
+) -> std::io::Result<Option<Box<dyn TrialGate>>> {
+    Ok(match (bench.robot.capabilities().needs_operator_go, unattended) {
+        (false, _) => None,
+        (true, true) => Some(Box::new(fabco_learning::Unattended)),
+        (true, false) => Some(Box::new(TerminalGate::new(&bench.robot.describe())?)),
+    })
+}
+
+impl TerminalGate {
+    /// Print `prompt` and wait for a line: true unless it is `q` (or standard input closed).
+    /// Lines typed before the prompt do not count.
+    fn ask(&mut self, prompt: &str) -> bool {
+        while self.lines.try_recv().is_ok() {}
+        eprintln!("{prompt}");
+        match self.lines.recv() {
+            Ok(line) => !line.trim().eq_ignore_ascii_case("q"),
+            Err(_) => false,
+        }
+    }
+}
+
 impl TrialGate for TerminalGate {
     fn confirm(&mut self, trial: usize, total: usize, start: &TaskStart) -> bool {
-        // Lines typed before the prompt do not count.
-        while self.lines.try_recv().is_ok() {}
         let p = start.pose.position_m * 1000.0;
-        eprintln!(
+        let prompt = format!(
             "{}: trial {} of {total} from ({:.0}, {:.0}, {:.0}) mm. Clear the workspace, then Enter to start, \
              q and Enter to end the evaluation; Enter during the trial stops the arm.",
             self.arm,
@@ -49,32 +73,10 @@ impl TrialGate for TerminalGate {
             p.y,
             p.z
         );
-        match self.lines.recv() {
-            Ok(line) => !line.trim().eq_ignore_ascii_case("q"),
-            Err(_) => false,
-        }
+        self.ask(&prompt)
     }
 
     fn stop_requested(&mut self) -> bool {
-        self.line_typed()
-    }
-
-    fn confirm_robot_motion(&mut self, what: &str) -> bool {
-        while self.lines.try_recv().is_ok() {}
-        eprintln!(
-            "{what}. Clear the workspace and keep the emergency stop in reach, then Enter to start, \
-             q and Enter to cancel; Enter during the motion stops it after the trajectory in progress."
-        );
-        match self.lines.recv() {
-            Ok(line) => !line.trim().eq_ignore_ascii_case("q"),
-            Err(_) => false,
-        }
-    }
-}
-
-impl TerminalGate {
-    /// True when the operator typed a line since the last call (or standard input closed).
-    pub fn line_typed(&self) -> bool {
         match self.lines.try_recv() {
             Ok(_) => {
                 eprintln!("{}: stopped by the operator", self.arm);
@@ -83,5 +85,12 @@ impl TerminalGate {
             Err(TryRecvError::Empty) => false,
             Err(TryRecvError::Disconnected) => true,
         }
+    }
+
+    fn confirm_robot_motion(&mut self, what: &str) -> bool {
+        self.ask(&format!(
+            "{what}. Clear the workspace and keep the emergency stop in reach, then Enter to start, \
+             q and Enter to cancel; Enter during the motion stops it after the trajectory in progress."
+        ))
     }
 }

@@ -5,7 +5,7 @@ use fabco_hw::BenchConfig;
 use fabco_learning::pipeline::collect_robot_motion;
 use fabco_learning::{DynamicsPreset, LearningError};
 
-use super::{Operator, TerminalProgress, run_dir};
+use super::{TerminalProgress, run_dir};
 use crate::cli::CollectArgs;
 
 /// Run it.
@@ -19,15 +19,9 @@ pub fn run(bench: &BenchConfig, a: &CollectArgs) -> Result<()> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let mut bar = if !bench.robot.capabilities().needs_operator_go {
-        TerminalProgress::default()
-    } else if a.unattended {
-        TerminalProgress::with_operator(Operator::Unattended)
-    } else {
-        let gate = crate::operator_gate::TerminalGate::new(&bench.robot.describe())
-            .context("reading the operator's go from standard input")?;
-        TerminalProgress::with_operator(Operator::Terminal(gate))
-    };
+    let mut bar = crate::operator_gate::for_bench(bench, a.unattended)
+        .context("reading the operator's go from standard input")?
+        .map_or_else(TerminalProgress::default, TerminalProgress::with_operator);
     let data = match collect_robot_motion(bench, n, a.seed, 1.0, &mut bar) {
         Err(LearningError::Cancelled { after_epoch, .. }) => {
             anyhow::bail!(

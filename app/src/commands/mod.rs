@@ -56,29 +56,30 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
 }
 
 /// The pipeline's progress on the terminal: a bar for the collection and one per network,
-/// each epoch's losses as the bar's message. With an operator ([`Self::with_operator`]) it asks
-/// for the go before random motion on a real arm and stops it after a typed line.
-#[derive(Debug, Default)]
+/// each epoch's losses as the bar's message. With an operator's gate ([`Self::with_operator`])
+/// it asks it for the go before random motion on a real arm and stops when it says so.
+#[derive(Default)]
 pub struct TerminalProgress {
     bar: Option<(String, ProgressBar)>,
-    operator: Option<Operator>,
+    operator: Option<std::cell::RefCell<Box<dyn fabco_learning::TrialGate>>>,
     stopped: std::cell::Cell<bool>,
 }
 
-/// Who answers the go for random motion on a real arm.
-#[derive(Debug)]
-pub enum Operator {
-    /// The person at the terminal.
-    Terminal(crate::operator_gate::TerminalGate),
-    /// Nobody: for the digital twin only (`--unattended`).
-    Unattended,
+impl std::fmt::Debug for TerminalProgress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TerminalProgress")
+            .field("bar", &self.bar)
+            .field("operator", &self.operator.is_some())
+            .field("stopped", &self.stopped)
+            .finish()
+    }
 }
 
 impl TerminalProgress {
     /// Progress whose random motion on a real arm is answered by `operator`.
-    pub fn with_operator(operator: Operator) -> Self {
+    pub fn with_operator(operator: Box<dyn fabco_learning::TrialGate>) -> Self {
         Self {
-            operator: Some(operator),
+            operator: Some(std::cell::RefCell::new(operator)),
             ..Self::default()
         }
     }
@@ -132,9 +133,9 @@ impl fabco_learning::pipeline::PipelineProgress for TerminalProgress {
     }
 
     fn cancelled(&self) -> bool {
-        if let Some(Operator::Terminal(gate)) = &self.operator
-            && !self.stopped.get()
-            && gate.line_typed()
+        if !self.stopped.get()
+            && let Some(gate) = &self.operator
+            && gate.borrow_mut().stop_requested()
         {
             self.stopped.set(true);
         }
@@ -142,10 +143,9 @@ impl fabco_learning::pipeline::PipelineProgress for TerminalProgress {
     }
 
     fn robot_motion_go(&mut self, what: &str) -> Result<(), String> {
-        use fabco_learning::TrialGate;
         match &mut self.operator {
-            Some(Operator::Unattended) => Ok(()),
-            Some(Operator::Terminal(gate)) => gate
+            Some(gate) => gate
+                .get_mut()
                 .confirm_robot_motion(what)
                 .then_some(())
                 .ok_or_else(|| "the operator cancelled it".to_owned()),

@@ -60,7 +60,7 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
     if a.prepare {
         let (_, _, cfg) = &keyed[0];
         let backend = backend::select(choice)?;
-        let mut gate = operator_gate(bench, a.unattended)?;
+        let mut gate = crate::operator_gate::for_bench(bench, a.unattended)?;
         let gate = gate.as_deref_mut().map(|g| g as &mut dyn TrialGate);
         prepare_dynamics(bench, cfg, &backend, gate, &mut |e| {
             if let StudyEvent::Stage(s) = e {
@@ -199,7 +199,7 @@ fn run_seed(
         .iter()
         .filter_map(|p| toml::to_string(p).ok().map(|t| (p.name.clone(), t)))
         .collect();
-    let mut gate = operator_gate(bench, a.unattended)?;
+    let mut gate = crate::operator_gate::for_bench(bench, a.unattended)?;
     let bar = progress(1, "study");
     let mut current = String::new();
     let gate = gate.as_deref_mut().map(|g| g as &mut dyn TrialGate);
@@ -288,16 +288,4 @@ fn record_evaluation(store: &mut Store, results: &StudyResults, prefix: &str, ou
     }
     store.end_training_job(job, JobState::Finished, None, Some(&out.display().to_string()))?;
     Ok(job)
-}
-
-/// On a real arm the robot's motion (random motion, every trial) waits for the operator at the
-/// terminal, or for nobody with `--unattended` (the twin only); the simulator needs no one.
-fn operator_gate(bench: &BenchConfig, unattended: bool) -> Result<Option<Box<dyn TrialGate>>> {
-    Ok(match (bench.robot.capabilities().needs_operator_go, unattended) {
-        (false, _) => None,
-        (true, true) => Some(Box::new(fabco_learning::Unattended)),
-        (true, false) => Some(Box::new(crate::operator_gate::TerminalGate::new(
-            &bench.robot.describe(),
-        )?)),
-    })
 }
