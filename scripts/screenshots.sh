@@ -25,10 +25,11 @@ XVFB=$!
 trap 'kill $XVFB 2>/dev/null || true; rm -rf "$W"' EXIT
 sleep 1
 
-# shot NAME SCRIPT HOLD_SECS: run the script, grab the window once it holds its screen.
+# shot NAME SCRIPT HOLD_SECS [STORE]: run the script (on STORE, default a fresh one), grab the
+# window once it holds its screen.
 shot() {
-  local name="$1" script="$2" hold="$3" log="$W/$1.log"
-  DISPLAY="$DISPLAY_NUM" "$FABCO" --store "$W/$name.sqlite3" app --script "$script" \
+  local name="$1" script="$2" hold="$3" store="${4:-$W/$1.sqlite3}" log="$W/$1.log"
+  DISPLAY="$DISPLAY_NUM" "$FABCO" --store "$store" app --script "$script" \
     --hold-feedback-secs "$hold" > "$log" 2>&1 &
   local pid=$!
   for _ in $(seq 600); do
@@ -44,3 +45,10 @@ shot() {
 mkdir -p "$OUT"
 shot app-feedback accept-one 6
 shot app-training train-starter 10
+# The other screens on a smoke study's store (4 synthetic participants, their sessions and
+# accepted demonstrations, an evaluation with Table I), each held by `show-<screen>`.
+"$FABCO" study --preset smoke --seed 3 --out "$W/study" --write-store --store "$W/study.sqlite3" > "$W/study.log" 2>&1 \
+  || { cat "$W/study.log"; echo "screenshots.sh: the smoke study failed" >&2; exit 1; }
+for screen in setup sessions evaluate questionnaire results; do
+  shot "app-$screen" "show-$screen" 3 "$W/study.sqlite3"
+done

@@ -8,6 +8,12 @@
 //!
 //! The networks are trained for one epoch on a few trajectories: the timing depends on their
 //! size only. `FABCO_BENCH_REPS` (default 200) sets the repetitions.
+// A benchmark times the stages themselves (one-epoch networks of chosen sizes), so it calls the
+// functions the app reaches only through `fabco_learning::pipeline` (app/clippy.toml).
+#![expect(
+    clippy::disallowed_methods,
+    reason = "the benchmark times the stages' own functions"
+)]
 
 use std::time::Instant;
 

@@ -1,6 +1,7 @@
 //! One check per part of the bench (arm, motion capture, gripper, finger encoder): connect
-//! through the real driver, read a little, say what it saw. `fabco check-bench` and the
-//! Setup screen's bench selector both use them.
+//! through the real driver, read a little, say what it saw; and the UR5e's dashboard commands
+//! (power, brakes, stop, re-arming). `fabco check-bench` and the Setup screen's bench selector
+//! both use them: the window has no driver code of its own.
 
 use std::time::{Duration, Instant};
 
@@ -8,9 +9,12 @@ use anyhow::Result;
 use fabco_hw::encoder::FingerEncoder;
 use fabco_hw::gripper::{Gripper, RhP12Rn};
 use fabco_hw::natnet::NatNetClient;
+use fabco_hw::ur::{Dashboard, SafetyMode};
 use fabco_hw::{BenchConfig, PoseTracker, RobotArm, open_bench};
 
-/// The arm the bench names: its name, TCP and (UR5e) modes.
+/// The arm the bench names, opened as a job opens it (behind the safety layer; on a UR5e its
+/// control program sent): its name and TCP, and on a UR5e the controller's version, robot
+/// and safety modes.
 pub fn arm(bench: &BenchConfig) -> Result<String> {
     let mut arm = open_bench(bench)?;
     let pose = arm.tcp_pose()?;
@@ -22,13 +26,51 @@ pub fn arm(bench: &BenchConfig) -> Result<String> {
         p.y,
         p.z
     );
-    if let Some(s) = arm.inner_mut().ur().and_then(|ur| ur.robot_state()) {
+    if let Some(ur) = arm.inner_mut().ur() {
+        let v = ur
+            .controller_version()
+            .map_or_else(|| "?".into(), |v| format!("{}.{}.{}", v.major, v.minor, v.bugfix));
+        let s = ur
+            .robot_state()
+            .ok_or_else(|| anyhow::anyhow!("no data from the controller"))?;
         line.push_str(&format!(
-            ", robot mode {}, safety mode {}",
+            ", controller {v}, robot mode {}, safety mode {}, control program running",
             s.robot_mode, s.safety_mode
         ));
     }
     Ok(line)
+}
+
+fn dashboard(bench: &BenchConfig) -> Result<Dashboard> {
+    let u = &bench.robot.ur5e;
+    Ok(Dashboard::connect(
+        u.address(u.dashboard_port),
+        Duration::from_secs_f64(u.timeout_secs),
+    )?)
+}
+
+/// One of the UR5e dashboard's operator commands (`Dashboard::power_on`, `brake_release`,
+/// `stop`).
+pub type DashboardCommand = fn(&mut Dashboard) -> fabco_hw::ur::UrResult<()>;
+
+/// Run a dashboard command; says `done` when it went through.
+pub fn dashboard_command(bench: &BenchConfig, command: DashboardCommand, done: &str) -> Result<String> {
+    let mut d = dashboard(bench)?;
+    command(&mut d)?;
+    Ok(done.to_owned())
+}
+
+/// Clear what stops the UR5e (a protective stop, the safety pop-up), then check the arm again.
+pub fn rearm(bench: &BenchConfig) -> Result<String> {
+    let mut d = dashboard(bench)?;
+    let mode = d.safety_status()?;
+    if mode == SafetyMode::ProtectiveStop {
+        d.unlock_protective_stop()?;
+    } else if !mode.allows_motion() {
+        anyhow::bail!("safety mode {mode}: release the stop at the robot first");
+    }
+    d.close_safety_popup()?;
+    arm(bench)
 }
 
 /// The motion capture: version, rate, bodies, frames and dropouts over `secs`.

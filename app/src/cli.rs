@@ -308,63 +308,19 @@ pub struct TlxSoakArgs {
     pub position: u8,
 }
 
-/// Experiment sizes of the dynamics models.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum DynamicsPresetArg {
-    /// The paper's numbers (a GPU).
-    Paper,
-    /// Minutes on two CPU cores.
-    Quick,
-    /// What the app trains on a first start (about a minute).
-    Starter,
-    /// Seconds (what tests run).
-    Smoke,
-}
-
-impl DynamicsPresetArg {
-    /// The preset's name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Paper => "paper",
-            Self::Quick => "quick",
-            Self::Starter => "starter",
-            Self::Smoke => "smoke",
-        }
-    }
-}
-
-/// Sizes of a whole study.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum StudyPresetArg {
-    /// The paper's sizes (a GPU).
-    Paper,
-    /// About 3 minutes on two CPU cores once its IDM/FDM are cached (about 10 more the first time).
-    Quick,
-    /// Seconds.
-    Smoke,
-}
-
-impl StudyPresetArg {
-    /// The preset's name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Paper => "paper",
-            Self::Quick => "quick",
-            Self::Smoke => "smoke",
-        }
-    }
-}
-
 /// `fabco app`.
 #[derive(Args, Debug, Default)]
 pub struct AppArgs {
     /// Run a scripted session and exit: 0 when every step succeeded. accept-one and
     /// accept-one-without-feedback record and accept one synthetic demonstration;
     /// train-<preset> (train-smoke, train-quick, ...) trains dynamics models from the Training
-    /// screen and holds it while the job trains.
+    /// screen and holds it while the job trains; show-<screen> (show-setup, show-bench,
+    /// show-sessions, show-training, show-evaluate, show-questionnaire, show-results) holds that
+    /// screen on the store as it is.
     #[arg(long)]
     pub script: Option<String>,
-    /// How long the scripted session holds the feedback view (or the Training screen), seconds.
+    /// How long the scripted session holds the feedback view (or the Training screen, or the
+    /// screen of show-<screen>), seconds.
     #[arg(long, default_value_t = 2.0)]
     pub hold_feedback_secs: f64,
     /// Print frame-time statistics (while the scripted session holds the feedback view or the
@@ -398,9 +354,9 @@ impl AppArgs {
 /// `--preset` of the dynamics commands.
 #[derive(Args, Debug)]
 pub struct PresetArg {
-    /// Sizes: paper (a GPU), quick (minutes on 2 CPU cores), starter (about a minute), smoke (seconds).
+    /// Sizes: paper (a GPU), quick (minutes on 2 CPU cores), starter (seconds), smoke (seconds).
     #[arg(long, value_enum, default_value = "quick")]
-    pub preset: DynamicsPresetArg,
+    pub preset: fabco_learning::DynamicsPresetName,
 }
 
 /// `fabco collect`.
@@ -613,7 +569,7 @@ pub struct WeightingArgs {
     pub sizes: Vec<String>,
     /// The dynamics preset of the IDM/FDM that score w instead of the design preset's.
     #[arg(long, value_enum)]
-    pub dynamics: Option<DynamicsPresetArg>,
+    pub dynamics: Option<fabco_learning::DynamicsPresetName>,
     /// List the design's cells (index, seed, factor, dose, done or not) and stop.
     #[arg(long)]
     pub list_cells: bool,
@@ -675,7 +631,7 @@ pub struct DetectArgs {
 pub struct StudyArgs {
     /// paper (the paper's sizes, for a GPU), quick (~3 min on 2 CPU cores with cached IDM/FDM, ~10 more to train them), smoke (seconds).
     #[arg(long, value_enum, default_value = "quick")]
-    pub preset: StudyPresetArg,
+    pub preset: fabco_learning::StudyPresetName,
     /// Master seed (of the robot motion, the demonstrations, the policy initialisation, the
     /// trial starts).
     #[arg(long, default_value_t = 0)]

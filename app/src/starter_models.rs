@@ -1,9 +1,11 @@
 //! The first start without any dynamics models: the Setup screen offers one button that runs
-//! a dynamics training job (see `training::dynamics`) with the small `starter` preset, about a
-//! minute on two cores; the Training screen offers every preset and custom sizes.
+//! a dynamics training job (see `jobs::dynamics`) with the small `starter` preset (seconds on
+//! two cores); the Training screen offers every preset and custom sizes.
+
+use fabco_learning::DynamicsPresetName;
 
 /// The preset trained on a first start.
-pub const STARTER_PRESET: &str = "starter";
+pub const STARTER_PRESET: DynamicsPresetName = DynamicsPresetName::Starter;
 
 /// The command line that makes the same models from a shell.
 pub fn equivalent_command() -> String {

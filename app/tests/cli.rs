@@ -141,6 +141,10 @@ fn renders_a_pose_csv_and_a_turntable() {
 }
 
 #[test]
+#[expect(
+    clippy::too_many_lines,
+    reason = "one end-to-end scenario, read top to bottom as a user runs it"
+)]
 fn smoke_study_writes_all_four_outputs() {
     let dir = tempfile::tempdir().expect("tmp");
     let out = fabco(
@@ -163,7 +167,8 @@ fn smoke_study_writes_all_four_outputs() {
         "## Table I",
         "| P1 |",
         "| P4 |",
-        "## Feasibility of demonstrations with vs without feedback",
+        "## Which models scored w",
+        "## Feasibility with vs without feedback",
         "## Feasibility transition",
         "## Demonstrations (insertion monitor",
         "## Action labels against the true commands",
@@ -185,10 +190,11 @@ fn smoke_study_writes_all_four_outputs() {
         assert!((0.0..=1.0).contains(&rate) && lo <= rate && rate <= hi, "{line}");
     }
     let feas = read("feasibility.csv");
-    assert_eq!(feas.lines().count(), 1 + 4, "{feas}");
+    // One row per demonstration: 4 participants x 2 conditions x 6.
+    assert_eq!(feas.lines().count(), 1 + 48, "{feas}");
     for line in feas.lines().skip(1) {
-        let p: f64 = line.rsplit(',').next().expect("p").parse().expect("p value");
-        assert!((0.0..=1.0).contains(&p) || p.is_nan(), "{line}");
+        let w: f64 = line.rsplit(',').next().expect("w").parse().expect("mean w");
+        assert!((0.0..=1.0).contains(&w), "{line}");
     }
     let transition = read("transition.csv");
     assert_eq!(transition.lines().count(), 1 + 6, "{transition}");
@@ -223,6 +229,10 @@ fn smoke_study_writes_all_four_outputs() {
         .collect();
     assert!((row[0] - 0.15).abs() < 1e-12 && row[2] > 0.0, "{sigma}");
     assert!(read("report.md").contains("## Table I"));
+    // The report's tables and figure, as `fabco report` writes them from a store.
+    for name in ["table1.md", "feasibility.md", "transition.md", "transition.png"] {
+        assert!(dir.path().join("study").join(name).is_file(), "{name}");
+    }
     // Every demonstration step and every rollout step is kept.
     assert!(read("demonstrations.csv").lines().count() > 4 * 2 * 6 * 20);
     assert!(read("rollouts.csv").lines().count() > 16 * 4);
@@ -255,16 +265,14 @@ fn smoke_study_writes_all_four_outputs() {
             .iter()
             .all(|d| d.frames > 100 && d.steps > 10 && d.mean_w.is_some())
     );
-    // The feasibility in the store is the study's (the first demonstration of P1 with feedback).
-    let csv_w: f64 = read("feasibility.csv")
+    // The feasibility in the store is the study's (P1's demonstrations with feedback).
+    let p1_with: Vec<f64> = read("feasibility.csv")
         .lines()
-        .nth(1)
-        .expect("P1")
-        .split(',')
-        .nth(1)
-        .expect("mean")
-        .parse()
-        .expect("w");
+        .filter(|l| l.starts_with("P1,with_feedback,"))
+        .map(|l| l.rsplit(',').next().expect("w").parse().expect("w"))
+        .collect();
+    assert_eq!(p1_with.len(), 6);
+    let csv_w = p1_with.iter().sum::<f64>() / 6.0;
     let sessions = store.sessions().expect("sessions");
     let p1_fb = sessions
         .iter()
@@ -288,21 +296,31 @@ fn smoke_study_writes_all_four_outputs() {
     );
     assert!(report.contains("## Table I"), "{report}");
     let written = |name: &str| std::fs::read_to_string(dir.path().join("report").join(name)).expect(name);
-    let from_store = written("table1.csv");
-    assert_eq!(from_store.lines().count(), 1 + 16, "{from_store}");
-    for line in table1.lines().skip(1) {
-        // participant, method (slug), successes, trials, ...
-        let f: Vec<&str> = line.split(',').collect();
-        let participant = format!("smoke-seed1-{}", f[0]);
-        let same = from_store.lines().skip(1).any(|l| {
-            let g: Vec<&str> = l.split(',').collect();
-            g[1] == participant && g[2] == f[1] && g[3] == f[2] && g[4] == f[3]
-        });
-        assert!(
-            same,
-            "the study's `{line}` is not in the store's Table I:\n{from_store}"
+    // One report generator (learning's), two adapters: the store's tables are the study's,
+    // line for line (the participants carry the import's prefix).
+    let prefixed = |csv: &str| -> String {
+        csv.lines()
+            .enumerate()
+            .map(|(i, l)| {
+                if i == 0 {
+                    l.to_owned()
+                } else {
+                    format!("smoke-seed1-{l}")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    for name in ["table1.csv", "feasibility.csv"] {
+        assert_eq!(
+            written(name).trim_end(),
+            prefixed(&read(name)).trim_end(),
+            "the store's {name} differs from the study's"
         );
     }
+    assert_eq!(written("transition.csv"), read("transition.csv"));
+    let from_store = written("table1.csv");
+    assert_eq!(from_store.lines().count(), 1 + 16, "{from_store}");
     for name in [
         "table1.md",
         "feasibility.md",

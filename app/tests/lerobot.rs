@@ -12,19 +12,10 @@ use fabco::lerobot::import::{ImportOptions, import_dataset};
 use fabco::lerobot::read::read_dataset;
 use fabco::lerobot::{EPISODES_FILE, TASKS_FILE};
 use fabco::store::{NewAttempt, NewParticipant, ScoredBy, Store};
-use fabco_hw::sim::{Participant, ParticipantConfig, capture_take};
-use fabco_hw::{BenchConfig, TaskScene};
-use rand::SeedableRng;
+use fabco_hw::BenchConfig;
 
 fn take(seed: u64) -> (Vec<fabco_hw::TrackerFrame>, fabco_hw::Demonstration) {
-    let bench = BenchConfig::default_sim();
-    let scene = TaskScene::new(&bench);
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let person = Participant::new(ParticipantConfig::shipped().remove((seed % 4) as usize), &bench);
-    let start = scene.random_demonstration_start(&mut rng);
-    let motion = person.demonstrate(&scene, &start, &mut rng);
-    let (frames, demo) = capture_take(&motion, &bench, seed).expect("capture");
-    (frames, demo.expect("tracked"))
+    crate::support::tracked_take(seed, (seed % 4) as usize)
 }
 
 /// A report with values that differ per step and per seed (no models needed).

@@ -4,9 +4,7 @@ use fabco::domain::{AttemptStatus, Condition, StopReason};
 use fabco::store::{
     NewAttempt, NewParticipant, ParticipantRow, SCHEMA_VERSION, SessionRow, Store, StoreError,
 };
-use fabco_hw::sim::{Participant, ParticipantConfig, capture_take};
-use fabco_hw::{BenchConfig, TaskScene};
-use rand::SeedableRng;
+use fabco_hw::BenchConfig;
 
 /// A fresh store with participant P1 and their session with feedback (2 demonstrations).
 fn store_with_session() -> (tempfile::TempDir, Store, ParticipantRow, SessionRow) {
@@ -34,16 +32,8 @@ fn participant(code: &str) -> NewParticipant {
     }
 }
 
-/// A real captured demonstration (no models needed for the store's own tests).
 fn take(seed: u64) -> (Vec<fabco_hw::TrackerFrame>, fabco_hw::Demonstration) {
-    let bench = BenchConfig::default_sim();
-    let scene = TaskScene::new(&bench);
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let person = Participant::new(ParticipantConfig::shipped().remove(1), &bench);
-    let start = scene.random_demonstration_start(&mut rng);
-    let motion = person.demonstrate(&scene, &start, &mut rng);
-    let (frames, demo) = capture_take(&motion, &bench, seed).expect("capture");
-    (frames, demo.expect("tracked"))
+    crate::support::tracked_take(seed, 1)
 }
 
 /// A feasibility report with known values (the store's tests need no models).
@@ -438,7 +428,10 @@ fn a_report_on_a_store_scored_by_two_model_sets_says_which_w_the_policies_learne
         .expect("an evaluation job");
     let p = fabco::results::scoring_provenance(&s, Some(&table)).expect("provenance");
     assert!(p.differs(), "{p:?}");
-    let md = p.markdown();
+    // The report's feasibility section, as `fabco report` prints it and writes feasibility.md.
+    let md = fabco::results::study_tables(&s)
+        .expect("tables")
+        .feasibility_markdown();
     assert!(
         md.contains("trained on another scoring than the one shown"),
         "{md}"
@@ -452,11 +445,11 @@ fn a_report_on_a_store_scored_by_two_model_sets_says_which_w_the_policies_learne
     let table = fabco::results::table_one(&same).expect("table").expect("job");
     let p = fabco::results::scoring_provenance(&same, Some(&table)).expect("provenance");
     assert!(!p.differs());
-    assert!(
-        p.markdown().contains("trained on the same scoring"),
-        "{}",
-        p.markdown()
-    );
+    let md = fabco::results::study_tables(&same)
+        .expect("tables")
+        .feasibility_markdown();
+    assert!(md.contains("trained on the same scoring"), "{md}");
+    assert!(!md.contains("## Feasibility under the policies' scoring"), "{md}");
 }
 
 #[test]

@@ -44,3 +44,26 @@ pub fn smoke_models(dir: &Path) -> PathBuf {
     );
     dir.join("models")
 }
+
+/// A real captured take of shipped participant `participant` (an index of
+/// `ParticipantConfig::shipped()`), drawn from `seed`: its tracker frames and its demonstration
+/// (no models needed).
+pub fn tracked_take(seed: u64, participant: usize) -> (Vec<fabco_hw::TrackerFrame>, fabco_hw::Demonstration) {
+    use fabco_hw::sim::{Participant, ParticipantConfig};
+    use fabco_hw::{BenchConfig, TaskScene};
+    use rand::SeedableRng;
+
+    let bench = BenchConfig::default_sim();
+    let scene = TaskScene::new(&bench);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let person = Participant::new(ParticipantConfig::shipped().remove(participant), &bench);
+    let take = fabco_learning::pipeline::simulated_take(
+        &scene,
+        &bench,
+        &mut rng,
+        &mut |start, rng| person.demonstrate(&scene, start, rng),
+        &mut |_| {},
+    )
+    .expect("a tracked take");
+    (take.frames, take.demonstration)
+}

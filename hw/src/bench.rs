@@ -1,7 +1,9 @@
-//! The arm the bench configuration names (`[robot] kind`), behind the safety layer.
+//! The arm the bench configuration names (`[robot] kind`), behind the safety layer; and what
+//! that arm can and is called before it is opened (the drivers' own constants, so the
+//! configuration knows no driver).
 
-use crate::arm::RobotArm;
-use crate::config::{BenchConfig, RobotKind};
+use crate::arm::{ArmCapabilities, RobotArm};
+use crate::config::{BenchConfig, RobotConfig, RobotKind};
 use crate::error::HwResult;
 use crate::pose::Pose;
 use crate::safety::SafeArm;
@@ -33,6 +35,25 @@ impl BenchArm {
     }
 }
 
+impl RobotConfig {
+    /// What the arm this names can and needs (its driver's [`RobotArm::capabilities`]).
+    pub fn capabilities(&self) -> ArmCapabilities {
+        match self.kind {
+            RobotKind::Simulated => SimArm::CAPABILITIES,
+            RobotKind::Ur5e => UrArm::CAPABILITIES,
+        }
+    }
+
+    /// The arm in a few words, as its driver names it: "simulated UR5e", "UR5e at
+    /// 192.168.1.10".
+    pub fn describe(&self) -> String {
+        match self.kind {
+            RobotKind::Simulated => SimArm::NAME.to_owned(),
+            RobotKind::Ur5e => UrArm::name_at(&self.ur5e.host),
+        }
+    }
+}
+
 macro_rules! delegate {
     ($self:ident, $a:ident => $e:expr) => {
         match $self {
@@ -45,6 +66,10 @@ macro_rules! delegate {
 impl RobotArm for BenchArm {
     fn name(&self) -> &str {
         delegate!(self, a => a.name())
+    }
+
+    fn capabilities(&self) -> ArmCapabilities {
+        delegate!(self, a => a.capabilities())
     }
 
     fn control_period_secs(&self) -> f64 {
@@ -79,4 +104,30 @@ pub fn open_bench(cfg: &BenchConfig) -> HwResult<SafeArm<BenchArm>> {
         RobotKind::Ur5e => BenchArm::Ur5e(Box::new(UrArm::connect(cfg)?)),
     };
     Ok(SafeArm::new(arm, cfg))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_simulator_steps_alone_while_a_ur5e_waits_for_its_operator() {
+        let mut robot = BenchConfig::default_sim().robot;
+        let sim = robot.capabilities();
+        assert!(sim.steps_in_lockstep && !sim.needs_operator_go && !sim.one_motion_at_a_time);
+        assert_eq!(robot.describe(), "simulated UR5e");
+        robot.kind = RobotKind::Ur5e;
+        robot.ur5e.host = "192.168.1.10".into();
+        let ur = robot.capabilities();
+        assert!(!ur.steps_in_lockstep && ur.needs_operator_go && ur.one_motion_at_a_time);
+        assert_eq!(robot.describe(), "UR5e at 192.168.1.10");
+    }
+
+    #[test]
+    fn the_opened_arm_states_what_its_configuration_said() {
+        let bench = BenchConfig::default_sim();
+        let arm = open_bench(&bench).expect("the simulated arm");
+        assert_eq!(arm.capabilities(), bench.robot.capabilities());
+        assert_eq!(arm.name(), bench.robot.describe());
+    }
 }

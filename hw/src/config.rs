@@ -59,46 +59,6 @@ pub struct RobotConfig {
     pub ur5e: crate::ur::Ur5eConfig,
 }
 
-/// What the layers above ask of the bench's arm, instead of matching on its kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ArmCapabilities {
-    /// A person must say go before each trial or motion: a real arm moves in a room with
-    /// people (its twin is treated as the arm it stands in for).
-    pub needs_operator_go: bool,
-    /// The arm is simulated in this process and steps in lockstep with the caller, faster than
-    /// real time (rollouts need no connection and no clock).
-    pub steps_in_lockstep: bool,
-    /// One controller serves one motion at a time: a job on the arm (robot data, rollouts)
-    /// leaves it busy for anything else.
-    pub one_motion_at_a_time: bool,
-}
-
-impl RobotConfig {
-    /// What this arm can and needs.
-    pub fn capabilities(&self) -> ArmCapabilities {
-        match self.kind {
-            RobotKind::Simulated => ArmCapabilities {
-                needs_operator_go: false,
-                steps_in_lockstep: true,
-                one_motion_at_a_time: false,
-            },
-            RobotKind::Ur5e => ArmCapabilities {
-                needs_operator_go: true,
-                steps_in_lockstep: false,
-                one_motion_at_a_time: true,
-            },
-        }
-    }
-
-    /// The arm in a few words: "simulated UR5e", "UR5e at 192.168.1.10".
-    pub fn describe(&self) -> String {
-        match self.kind {
-            RobotKind::Simulated => "simulated UR5e".to_owned(),
-            RobotKind::Ur5e => format!("UR5e at {}", self.ur5e.host),
-        }
-    }
-}
-
 /// The arm of the bench.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -301,6 +261,14 @@ impl BenchConfig {
         self.robot.ur5e.validate()?;
         self.mocap.natnet.validate()?;
         self.gripper.validate()?;
+        self.validate_arm()?;
+        self.validate_workspace()?;
+        self.validate_random_motion()?;
+        self.validate_scene_and_task()?;
+        self.validate_mocap()
+    }
+
+    fn validate_arm(&self) -> HwResult<()> {
         let a = &self.arm;
         positive("arm.control_period_secs", a.control_period_secs)?;
         positive("arm.servo_period_secs", a.servo_period_secs)?;
@@ -344,6 +312,10 @@ impl BenchConfig {
             finite(&format!("arm.dh.alpha_rad[{i}]"), a.dh.alpha_rad[i])?;
             finite(&format!("arm.dh.ik_seed_rad[{i}]"), a.dh.ik_seed_rad[i])?;
         }
+        Ok(())
+    }
+
+    fn validate_workspace(&self) -> HwResult<()> {
         let w = &self.workspace;
         for i in 0..3 {
             finite(&format!("workspace.centre_in_base_m[{i}]"), w.centre_in_base_m[i])?;
@@ -370,6 +342,10 @@ impl BenchConfig {
                 "leaves no room inside the rotation limits",
             ));
         }
+        Ok(())
+    }
+
+    fn validate_random_motion(&self) -> HwResult<()> {
         let r = &self.random_motion;
         if r.waypoints < 2 {
             return Err(invalid(
@@ -415,6 +391,11 @@ impl BenchConfig {
                 "needs lo <= hi",
             ));
         }
+        Ok(())
+    }
+
+    /// The scene and the task together (the tip must fit the vial's opening).
+    fn validate_scene_and_task(&self) -> HwResult<()> {
         let sc = &self.scene;
         for i in 0..3 {
             finite(&format!("scene.vial_base_m[{i}]"), sc.vial_base_m[i])?;
@@ -467,6 +448,10 @@ impl BenchConfig {
         }
         non_negative("task.grasp_offset_along_axis_m", t.grasp_offset_along_axis_m)?;
         non_negative("task.grasp_tilt_deg", t.grasp_tilt_deg)?;
+        Ok(())
+    }
+
+    fn validate_mocap(&self) -> HwResult<()> {
         let m = &self.mocap;
         positive("mocap.rate_hz", m.rate_hz)?;
         non_negative("mocap.position_noise_m", m.position_noise_m)?;
@@ -574,18 +559,5 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("bench.toml") && err.contains("dls_dampign"), "{err}");
-    }
-
-    #[test]
-    fn the_simulator_steps_alone_while_a_ur5e_waits_for_its_operator() {
-        let mut robot = BenchConfig::default_sim().robot;
-        let sim = robot.capabilities();
-        assert!(sim.steps_in_lockstep && !sim.needs_operator_go && !sim.one_motion_at_a_time);
-        assert_eq!(robot.describe(), "simulated UR5e");
-        robot.kind = RobotKind::Ur5e;
-        robot.ur5e.host = "192.168.1.10".into();
-        let ur = robot.capabilities();
-        assert!(!ur.steps_in_lockstep && ur.needs_operator_go && ur.one_motion_at_a_time);
-        assert_eq!(robot.describe(), "UR5e at 192.168.1.10");
     }
 }

@@ -171,6 +171,47 @@ pub fn record_demonstration(
     control_period_secs: f64,
     rules: &MocapConfig,
 ) -> HwResult<Demonstration> {
+    let (frames, mut stats) = read_take(tracker)?;
+    stats.frames = frames.len();
+    let duration = match (frames.first(), frames.last()) {
+        (Some(a), Some(b)) => b.time_secs - a.time_secs,
+        _ => 0.0,
+    };
+    if duration < 2.0 * control_period_secs {
+        return Err(HwError::Tracker(format!(
+            "{}: the take lasts {duration:.2} s, too short for a demonstration",
+            tracker.name()
+        )));
+    }
+    stats.longest_gap_secs = longest_gap_secs(&frames, duration);
+    let (mut out, interface, pipette) = resample_take(&frames, control_period_secs, duration, rules, stats);
+    // `out`'s poses are filled below: the steps are its tracked flags for now.
+    let steps = out.tracked.len();
+    let invalid: Vec<usize> = (0..steps).filter(|&k| !out.tracked[k]).collect();
+    out.stats.invalid_steps = invalid.len();
+    refuse_if_lost(&out.stats, &invalid, steps, rules)?;
+    // Untracked steps hold the nearest tracked pose (flagged, never used as truth).
+    out.interface = hold_nearest_tracked(&interface);
+    out.pipette = hold_nearest_tracked(&pipette);
+    let mut last_g = out
+        .gripper_opening_m
+        .iter()
+        .copied()
+        .find(|g| g.is_finite())
+        .unwrap_or(0.0);
+    for g in &mut out.gripper_opening_m {
+        if g.is_finite() {
+            last_g = *g;
+        } else {
+            *g = last_g;
+        }
+    }
+    Ok(out)
+}
+
+/// Every frame of the take, in time order, with poses that are not finite dropped (counted)
+/// and the lost frames counted.
+fn read_take(tracker: &mut dyn PoseTracker) -> HwResult<(Vec<TrackerFrame>, TrackingStats)> {
     let mut frames: Vec<TrackerFrame> = Vec::new();
     let mut stats = TrackingStats::default();
     while let Some(mut f) = tracker.next_frame()? {
@@ -210,32 +251,37 @@ pub fn record_demonstration(
         }
         frames.push(f);
     }
-    stats.frames = frames.len();
-    let duration = match (frames.first(), frames.last()) {
-        (Some(a), Some(b)) => b.time_secs - a.time_secs,
-        _ => 0.0,
-    };
-    if duration < 2.0 * control_period_secs {
-        return Err(HwError::Tracker(format!(
-            "{}: the take lasts {duration:.2} s, too short for a demonstration",
-            tracker.name()
-        )));
-    }
+    Ok((frames, stats))
+}
+
+/// The longest time without both bodies tracked, the take's ends included, seconds.
+fn longest_gap_secs(frames: &[TrackerFrame], duration: f64) -> f64 {
     let t0 = frames[0].time_secs;
     let tracked_times: Vec<f64> = frames
         .iter()
         .filter(|f| f.interface.is_some() && f.pipette.is_some())
         .map(|f| f.time_secs)
         .collect();
-    stats.longest_gap_secs = tracked_times
+    tracked_times
         .windows(2)
         .map(|w| w[1] - w[0])
         .fold(0.0, f64::max)
         .max(match (tracked_times.first(), tracked_times.last()) {
             (Some(a), Some(b)) => (a - t0).max(frames[frames.len() - 1].time_secs - b),
             _ => duration,
-        });
+        })
+}
 
+/// The take at every control step: the demonstration's times, tracked flags and openings, and
+/// each body's interpolated pose (`None` where the gap is too long to bridge).
+fn resample_take(
+    frames: &[TrackerFrame],
+    control_period_secs: f64,
+    duration: f64,
+    rules: &MocapConfig,
+    stats: TrackingStats,
+) -> (Demonstration, Vec<Option<Pose>>, Vec<Option<Pose>>) {
+    let t0 = frames[0].time_secs;
     let steps = (duration / control_period_secs + 1e-9).floor() as usize + 1;
     let mut out = Demonstration {
         control_period_secs,
@@ -254,22 +300,28 @@ pub fn record_demonstration(
         while cursor + 1 < frames.len() && frames[cursor + 1].time_secs <= t {
             cursor += 1;
         }
-        let i = interpolate(&frames, cursor, t, rules.max_interpolation_gap_secs, |f| {
+        let i = interpolate(frames, cursor, t, rules.max_interpolation_gap_secs, |f| {
             f.interface
         });
-        let p = interpolate(&frames, cursor, t, rules.max_interpolation_gap_secs, |f| {
-            f.pipette
-        });
-        let g = interpolate_scalar(&frames, cursor, t, rules.max_interpolation_gap_secs);
+        let p = interpolate(frames, cursor, t, rules.max_interpolation_gap_secs, |f| f.pipette);
+        let g = interpolate_scalar(frames, cursor, t, rules.max_interpolation_gap_secs);
         out.time_secs.push(t - t0);
         out.tracked.push(i.is_some() && p.is_some());
         out.gripper_opening_m.push(g.unwrap_or(f64::NAN));
         interface.push(i);
         pipette.push(p);
     }
-    let invalid: Vec<usize> = (0..steps).filter(|&k| !out.tracked[k]).collect();
-    out.stats.invalid_steps = invalid.len();
-    let lost_fraction = out.stats.lost_frames as f64 / out.stats.frames.max(1) as f64;
+    (out, interface, pipette)
+}
+
+/// Refuse a take that lost more frames or steps than `rules` allow, saying how much and where.
+fn refuse_if_lost(
+    stats: &TrackingStats,
+    invalid: &[usize],
+    steps: usize,
+    rules: &MocapConfig,
+) -> HwResult<()> {
+    let lost_fraction = stats.lost_frames as f64 / stats.frames.max(1) as f64;
     let invalid_fraction = invalid.len() as f64 / steps as f64;
     if lost_fraction > rules.max_lost_frame_fraction
         || invalid_fraction > rules.max_invalid_step_fraction
@@ -279,50 +331,37 @@ pub fn record_demonstration(
             "motion capture lost {} of {} frames ({:.0} %, limit {:.0} %); the longest gap was {:.2} s \
              (interpolation bridges at most {:.2} s), so {} of {} control steps ({:.0} %, limit {:.0} %) \
              could not be recovered{} — please repeat the demonstration",
-            out.stats.lost_frames,
-            out.stats.frames,
+            stats.lost_frames,
+            stats.frames,
             100.0 * lost_fraction,
             100.0 * rules.max_lost_frame_fraction,
-            out.stats.longest_gap_secs,
+            stats.longest_gap_secs,
             rules.max_interpolation_gap_secs,
             invalid.len(),
             steps,
             100.0 * invalid_fraction,
             100.0 * rules.max_invalid_step_fraction,
-            describe_runs(&invalid),
+            describe_runs(invalid),
         )));
     }
-    // Untracked steps hold the nearest tracked pose (flagged, never used as truth).
-    let fill = |v: &[Option<Pose>]| -> Vec<Pose6> {
-        let mut last = v.iter().flatten().next().copied().unwrap_or(Pose::IDENTITY);
-        let mut seq: Vec<Pose6> = v
-            .iter()
-            .map(|p| {
-                if let Some(p) = p {
-                    last = *p;
-                }
-                last.to_pose6()
-            })
-            .collect();
-        unwrap_angles(&mut seq);
-        seq
-    };
-    out.interface = fill(&interface);
-    out.pipette = fill(&pipette);
-    let mut last_g = out
-        .gripper_opening_m
+    Ok(())
+}
+
+/// Each step's pose, an untracked step holding the nearest tracked one before it (the first
+/// tracked one at the start), as 6-D poses with unwrapped angles.
+fn hold_nearest_tracked(v: &[Option<Pose>]) -> Vec<Pose6> {
+    let mut last = v.iter().flatten().next().copied().unwrap_or(Pose::IDENTITY);
+    let mut seq: Vec<Pose6> = v
         .iter()
-        .copied()
-        .find(|g| g.is_finite())
-        .unwrap_or(0.0);
-    for g in &mut out.gripper_opening_m {
-        if g.is_finite() {
-            last_g = *g;
-        } else {
-            *g = last_g;
-        }
-    }
-    Ok(out)
+        .map(|p| {
+            if let Some(p) = p {
+                last = *p;
+            }
+            last.to_pose6()
+        })
+        .collect();
+    unwrap_angles(&mut seq);
+    seq
 }
 
 fn describe_runs(idx: &[usize]) -> String {

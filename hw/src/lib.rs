@@ -25,7 +25,7 @@ pub mod task;
 pub mod twist;
 pub mod ur;
 
-pub use arm::RobotArm;
+pub use arm::{ArmCapabilities, RobotArm};
 pub use bench::{BenchArm, open_bench};
 pub use config::{BenchConfig, MocapConfig, RobotConfig, RobotKind, SceneConfig, TaskConfig};
 pub use demonstration::{

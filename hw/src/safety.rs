@@ -9,7 +9,7 @@
 //!   stays inside the limits shrunk by a margin. Stopping right away is always admissible by
 //!   induction, so a command is never refused, only scaled, and the arm never leaves its limits.
 
-use crate::arm::RobotArm;
+use crate::arm::{ArmCapabilities, RobotArm};
 use crate::config::BenchConfig;
 use crate::error::{HwError, HwResult};
 use crate::limits::{PoseLimits, SpeedLimits};
@@ -156,6 +156,10 @@ impl<A: RobotArm> SafeArm<A> {
 impl<A: RobotArm> RobotArm for SafeArm<A> {
     fn name(&self) -> &str {
         self.inner.name()
+    }
+
+    fn capabilities(&self) -> ArmCapabilities {
+        self.inner.capabilities()
     }
 
     fn control_period_secs(&self) -> f64 {

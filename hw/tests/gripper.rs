@@ -136,11 +136,10 @@ fn the_driver_opens_closes_and_reads_the_twin_and_refuses_goals_outside_the_boun
     drop(g);
     let e = RhP12Rn::open(&other).expect_err("no such id");
     assert!(e.to_string().contains("no status from id 7"), "{e}");
-    assert!(
-        matches!(
-            e,
-            fabco_hw::HwError::Gripper(GripperError::NoStatus { id: 7, .. })
-        ),
-        "{e:?}"
-    );
+    // The driver's own error; the bench's HwError converts it at its edge.
+    assert!(matches!(e, GripperError::NoStatus { id: 7, .. }), "{e:?}");
+    assert!(matches!(
+        fabco_hw::HwError::from(e),
+        fabco_hw::HwError::Gripper(GripperError::NoStatus { id: 7, .. })
+    ));
 }

@@ -163,11 +163,8 @@ fn damaged_and_unknown_datagrams_are_skipped_and_a_missing_body_is_named() {
         e.to_string().contains("pipette_typo") && e.to_string().contains("hand_interface"),
         "{e}"
     );
-    // The driver's own error type, carried by the bench's.
-    assert!(
-        matches!(e, fabco_hw::HwError::NatNet(NatNetError::Connection(_))),
-        "{e:?}"
-    );
+    // The driver's own error type: the bench's `HwError` converts it only at the trait edge.
+    assert!(matches!(e, NatNetError::Connection(_)), "{e:?}");
 }
 
 #[test]

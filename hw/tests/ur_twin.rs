@@ -306,7 +306,7 @@ fn a_powered_off_arm_is_refused_until_the_dashboard_powers_it() {
     dash.power_off().expect("power off");
     assert_eq!(dash.robot_mode().expect("mode"), RobotMode::PowerOff);
     match UrArm::connect(&cfg) {
-        Err(HwError::Ur(UrError::NotArmed(reason))) => assert!(reason.contains("POWER_OFF"), "{reason}"),
+        Err(UrError::NotArmed(reason)) => assert!(reason.contains("POWER_OFF"), "{reason}"),
         other => panic!("expected a refusal, got {other:?}"),
     }
     dash.power_on().expect("power on");
@@ -353,7 +353,7 @@ fn an_emergency_stop_is_reported_and_rearming_waits_for_its_release() {
         other => panic!("expected an emergency stop, got {other:?}"),
     }
     match arm.inner_mut().rearm() {
-        Err(HwError::Ur(UrError::NotArmed(reason))) => {
+        Err(UrError::NotArmed(reason)) => {
             assert!(reason.contains("ROBOT_EMERGENCY_STOP"), "{reason}")
         }
         other => panic!("re-arming during an emergency stop must be refused, got {other:?}"),

@@ -82,6 +82,24 @@ pub struct DynamicsSettings {
     pub control_period_secs: f64,
 }
 
+/// Hidden widths of the paper's IDM and FDM.
+pub const PAPER_DYNAMICS_HIDDEN: [usize; 5] = [256, 1024, 2048, 1024, 256];
+
+impl Default for DynamicsSettings {
+    /// The paper's network (hidden widths 256-1024-2048-1024-256) and optimiser
+    /// ([`TrainSettings::default`]), the FDM predicting the pose change, the IDM's default
+    /// representation, at the paper's 10 Hz; the presets (`crate::presets`) name their own.
+    fn default() -> Self {
+        Self {
+            hidden: PAPER_DYNAMICS_HIDDEN.to_vec(),
+            train: TrainSettings::default(),
+            fdm_target: FdmTarget::default(),
+            idm_input: IdmInput::default(),
+            control_period_secs: default_control_period_secs(),
+        }
+    }
+}
+
 /// The paper's control period (10 Hz), for metadata written before the setting existed.
 pub fn default_control_period_secs() -> f64 {
     0.1

@@ -6,6 +6,7 @@
 
 pub mod backend;
 pub mod collect;
+pub mod condition;
 pub mod data;
 pub mod digest;
 pub mod dynamics;
@@ -22,6 +23,7 @@ pub mod mlp;
 pub mod pipeline;
 pub mod policy;
 pub mod presets;
+pub mod report;
 pub mod resampling;
 mod serde_nan;
 pub mod speed;
@@ -32,6 +34,7 @@ pub mod train;
 pub mod weighting;
 
 pub use backend::{BackendChoice, BackendKind, SelectedBackend};
+pub use condition::Condition;
 pub use data::{MinMax, RobotDataset, Samples};
 pub use dynamics::{DynamicsEval, DynamicsKind, DynamicsModel, DynamicsSettings, FdmTarget};
 pub use error::{LearningError, LearningResult};
@@ -46,8 +49,8 @@ pub use idm_input::IdmInput;
 pub use mlp::{Mlp, MlpConfig};
 pub use pipeline::{Scorer, score_demonstration, score_demonstrations};
 pub use policy::{LabelSource, Method, Policy, PolicyData, PolicyFit, PolicySettings};
-pub use presets::DynamicsPreset;
-pub use study::{StudyConfig, StudyPreset, StudyResults, run_study};
+pub use presets::{DynamicsPreset, DynamicsPresetName};
+pub use study::{StudyConfig, StudyPreset, StudyPresetName, StudyResults, run_study};
 pub use train::{
     Checkpoint, EpochControl, EpochReport, Loss, LrSchedule, TrainHistory, TrainSettings, keep_training,
 };

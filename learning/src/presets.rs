@@ -5,12 +5,11 @@
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{DynamicsSettings, FdmTarget};
-use crate::error::{LearningError, LearningResult};
+use crate::error::LearningResult;
 use crate::idm_input::IdmInput;
 use crate::train::TrainSettings;
 
-/// Hidden widths of the paper's IDM and FDM.
-pub const PAPER_DYNAMICS_HIDDEN: [usize; 5] = [256, 1024, 2048, 1024, 256];
+pub use crate::dynamics::PAPER_DYNAMICS_HIDDEN;
 
 /// Sizes of a dynamics experiment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -27,8 +26,75 @@ pub struct DynamicsPreset {
     pub fdm: DynamicsSettings,
 }
 
-/// Names accepted by [`DynamicsPreset::by_name`].
-pub const PRESET_NAMES: [&str; 4] = ["paper", "quick", "starter", "smoke"];
+/// The named dynamics presets: what `--preset` picks, what a job's settings store (as its
+/// lower-case name), what the Training screen offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum DynamicsPresetName {
+    /// The paper's numbers (a GPU).
+    Paper,
+    /// Minutes on two CPU cores.
+    Quick,
+    /// What the app trains on a first start (seconds on two CPU cores).
+    Starter,
+    /// Seconds (what tests run).
+    Smoke,
+}
+
+/// The methods every preset-name enum has: `ALL` (largest first), `as_str`, `parse` (an error
+/// that lists the names), `preset` (its sizes) and `Display` (its name).
+macro_rules! preset_names {
+    ($name:ident => $preset:ty, $what:literal, [$($variant:ident = $text:literal => $ctor:ident),+ $(,)?]) => {
+        impl $name {
+            /// Every preset, largest first.
+            pub const ALL: [Self; [$(stringify!($variant)),+].len()] = [$(Self::$variant),+];
+
+            /// Its lower-case name.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $(Self::$variant => $text,)+
+                }
+            }
+
+            /// The preset called `name`.
+            pub fn parse(name: &str) -> $crate::error::LearningResult<Self> {
+                Self::ALL
+                    .into_iter()
+                    .find(|p| p.as_str() == name)
+                    .ok_or_else(|| $crate::error::LearningError::InvalidSetting {
+                        field: "preset".into(),
+                        reason: format!(
+                            concat!("unknown ", $what, " `{}` (use {})"),
+                            name,
+                            Self::ALL.map(Self::as_str).join(", ")
+                        ),
+                    })
+            }
+
+            /// Its sizes.
+            pub fn preset(self) -> $preset {
+                match self {
+                    $(Self::$variant => <$preset>::$ctor(),)+
+                }
+            }
+        }
+
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    };
+}
+pub(crate) use preset_names;
+
+preset_names!(DynamicsPresetName => DynamicsPreset, "preset", [
+    Paper = "paper" => paper,
+    Quick = "quick" => quick,
+    Starter = "starter" => starter,
+    Smoke = "smoke" => smoke,
+]);
 
 /// One network of a preset: `hidden` widths trained for `epochs` from `seed` (the paper's
 /// optimiser otherwise), in the representation the presets use.
@@ -106,18 +172,9 @@ impl DynamicsPreset {
         }
     }
 
-    /// The preset named `name` (one of [`PRESET_NAMES`]).
+    /// The preset named `name` (one of [`DynamicsPresetName::ALL`]).
     pub fn by_name(name: &str) -> LearningResult<Self> {
-        match name {
-            "paper" => Ok(Self::paper()),
-            "quick" => Ok(Self::quick()),
-            "starter" => Ok(Self::starter()),
-            "smoke" => Ok(Self::smoke()),
-            other => Err(LearningError::InvalidSetting {
-                field: "preset".into(),
-                reason: format!("unknown preset `{other}` (use {})", PRESET_NAMES.join(", ")),
-            }),
-        }
+        DynamicsPresetName::parse(name).map(DynamicsPresetName::preset)
     }
 
     /// The same preset with the IDM in representation `input` (e.g. the paper's literal one).
@@ -136,5 +193,39 @@ impl DynamicsPreset {
         self.idm.control_period_secs = secs;
         self.fdm.control_period_secs = secs;
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::{StudyPreset, StudyPresetName};
+
+    #[test]
+    fn every_named_preset_parses_from_its_name_and_carries_it() {
+        for p in DynamicsPresetName::ALL {
+            assert_eq!(DynamicsPresetName::parse(p.as_str()).expect("parse"), p);
+            assert_eq!(p.preset().name, p.as_str());
+            assert_eq!(DynamicsPreset::by_name(p.as_str()).expect("by name"), p.preset());
+            let json = serde_json::to_string(&p).expect("json");
+            assert_eq!(json, format!("\"{}\"", p.as_str()));
+        }
+        for p in StudyPresetName::ALL {
+            assert_eq!(StudyPresetName::parse(p.as_str()).expect("parse"), p);
+            assert_eq!(p.preset().name, p.as_str());
+            assert_eq!(StudyPreset::by_name(p.as_str()).expect("by name"), p.preset());
+        }
+        let e = DynamicsPresetName::parse("huge").expect_err("unknown");
+        assert!(e.to_string().contains("paper, quick, starter, smoke"), "{e}");
+        let e = StudyPresetName::parse("starter").expect_err("not a study preset");
+        assert!(e.to_string().contains("paper, quick, smoke"), "{e}");
+    }
+
+    #[test]
+    fn the_default_network_is_the_papers() {
+        let d = DynamicsSettings::default();
+        assert_eq!(d.hidden, PAPER_DYNAMICS_HIDDEN);
+        assert_eq!(d.train, TrainSettings::default());
+        assert!((d.control_period_secs - 0.1).abs() < 1e-12);
     }
 }

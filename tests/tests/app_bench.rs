@@ -350,7 +350,7 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
 
     use fabco_hw::PoseTracker;
     use fabco_hw::calibration::BaseFromMocap;
-    use fabco_hw::natnet::{NatNetTwin, NatNetTwinOptions, Version};
+    use fabco_hw::natnet::{NatNetTwin, NatNetTwinOptions};
     use rand::SeedableRng;
 
     let mut bench = BenchConfig::default_sim();
@@ -359,13 +359,8 @@ fn a_take_from_the_motion_capture_twin_waits_for_tracking_and_keeps_its_transfor
         translation_m: [0.1, -0.4, 0.05],
     };
     let mut twin = NatNetTwin::start(NatNetTwinOptions {
-        command_port: 0,
-        version: Version::new(4, 1),
-        bodies: ["interface".into(), "pipette".into()],
-        rate_hz: bench.mocap.rate_hz,
         base_from_mocap: calibration,
-        centre_in_base_m: bench.workspace.centre_in_base_m,
-        multicast: None,
+        ..NatNetTwinOptions::default()
     })
     .expect("twin");
     bench.mocap.tracker = fabco_hw::config::TrackerKind::Natnet;
@@ -531,13 +526,11 @@ fn the_calibrate_step_shows_residuals_and_takes_the_fit_or_refuses_it() {
     let ur = Arc::new(UrTwin::start(&sim, &TwinOptions::default()).expect("UR twin"));
     let mut bench = ur.bench_config(&sim);
     let mut natnet = NatNetTwin::start(NatNetTwinOptions {
-        command_port: 0,
         version: Version::new(3, 1),
-        bodies: ["interface".into(), "pipette".into()],
         rate_hz: 200.0,
         base_from_mocap: truth,
         centre_in_base_m: sim.workspace.centre_in_base_m,
-        multicast: None,
+        ..NatNetTwinOptions::default()
     })
     .expect("NatNet twin");
     bench.mocap.tracker = fabco_hw::config::TrackerKind::Natnet;

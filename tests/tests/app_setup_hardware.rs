@@ -46,7 +46,7 @@ fn a_controller_that_answers_two_seconds_late_does_not_stop_the_window() {
     }
     h.run_steps(2);
     assert!(
-        h.query_by_label_contains("connected: controller 5.15.0")
+        h.query_by_label_contains("controller 5.15.0, robot mode")
             .is_some(),
         "the check's answer is not shown"
     );

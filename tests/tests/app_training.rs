@@ -15,9 +15,9 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use fabco::gui::screens::ScreenId;
 use fabco::gui::{AppState, FabcoApp};
-use fabco::store::{EpochRow, JobKind, JobState, Store};
-use fabco::training::JobEnd;
-use fabco::training::dynamics::DynamicsJobSettings;
+use fabco::jobs::JobEnd;
+use fabco::jobs::dynamics::DynamicsJobSettings;
+use fabco::store::{EpochRow, JobKind, JobState, ModelKind, Store};
 use fabco_hw::{BenchConfig, RandomMotion, sim_bench};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::collect::collect_random_motion;
@@ -166,6 +166,12 @@ fn a_finished_training_is_selected_recorded_and_the_same_as_the_library_for_its_
     set_field(&mut h, "IDM epochs", "3");
     set_field(&mut h, "FDM epochs", "2");
     set_field(&mut h, "Seed", "7");
+    // Another store on this machine already trained its job 1 with these settings into the
+    // models folder every store shares: this job must not write into it or fail on it.
+    let models_dir = dir.path().join("app-models");
+    let others = models_dir.join("job1-smoke-seed7");
+    std::fs::create_dir_all(&others).expect("the other store's models");
+    std::fs::write(others.join("model_set.json"), "{}").expect("write");
     h.get_by_label("Start training").click();
     h.run_steps(2);
     step_until(&mut h, Duration::from_secs(120), |h| {
@@ -177,6 +183,17 @@ fn a_finished_training_is_selected_recorded_and_the_same_as_the_library_for_its_
         panic!("{:?}", job.ended)
     };
     let id = job.job_id.expect("id");
+    assert_eq!(id, 1, "a fresh store's first job");
+    assert_eq!(
+        models,
+        models_dir.join("job1-smoke-seed7-2"),
+        "the next free name"
+    );
+    assert_eq!(
+        std::fs::read_to_string(others.join("model_set.json")).expect("read"),
+        "{}",
+        "the other store's folder is left as it was"
+    );
     assert_eq!(
         selected_dir(&h).as_deref(),
         Some(models.as_path()),
@@ -238,8 +255,11 @@ fn the_training_screen_shows_a_stored_job_with_its_curves() {
     let store_path = dir.path().join("study.sqlite3");
     {
         let mut s = Store::open(&store_path).expect("store");
-        let settings =
-            DynamicsJobSettings::from_preset("smoke", &BenchConfig::default_sim(), 0).expect("preset");
+        let settings = DynamicsJobSettings::from_preset(
+            fabco_learning::DynamicsPresetName::Smoke,
+            &BenchConfig::default_sim(),
+            0,
+        );
         let id = s
             .create_training_job(
                 JobKind::Dynamics,
@@ -343,6 +363,10 @@ fn study_store(dir: &Path) -> (PathBuf, PathBuf) {
 }
 
 #[test]
+#[expect(
+    clippy::too_many_lines,
+    reason = "one end-to-end scenario, read top to bottom as a user runs it"
+)]
 fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table_one() {
     let dir = FixedDir::new("fabco-app-training-policies");
     let (store_path, dynamics) = study_store(dir.path());
@@ -390,7 +414,7 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
         .models()
         .expect("models")
         .into_iter()
-        .filter(|m| m.kind == "policy")
+        .filter(|m| m.kind == ModelKind::Policy)
         .collect();
     assert_eq!(policies.len(), 4, "{policies:?}");
     for m in &policies {
@@ -416,7 +440,7 @@ fn the_four_policies_train_from_a_scripted_session_and_their_evaluation_is_table
     assert!(scoring.is_recorded(), "{scoring:?}");
     for method in fabco_learning::Method::ALL {
         let p = fabco_learning::Policy::load(
-            &fabco::training::policies::policy_dir(&folder, &participant.code, method),
+            &fabco::jobs::policies::policy_dir(&folder, &participant.code, method),
             &cpu.device,
         )
         .expect("policy");
@@ -557,7 +581,9 @@ fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
     // The check runs on a worker: the window draws on while it waits for the controller.
     let asked = Instant::now();
     while h
-        .query_by_label_contains("connected: controller 5.15.0, robot mode RUNNING, safety mode NORMAL")
+        .query_by_label_contains(
+            "controller 5.15.0, robot mode RUNNING, safety mode NORMAL, control program running",
+        )
         .is_none()
     {
         assert!(
@@ -638,7 +664,7 @@ fn evaluate_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
 /// The Sessions screen replays an accepted demonstration on the twin after the operator's go;
 /// the arm goes where the simulator takes the same actions.
 fn replay_on_the_ur_twin(h: &mut Harness<'static, FabcoApp>, store: &Store) {
-    use fabco::training::replay::{ReplayActions, motion_of};
+    use fabco::jobs::replay::{ReplayActions, motion_of};
     h.state_mut().show_screen(ScreenId::SESSIONS);
     h.run_steps(3);
     h.get_by_label("Replay on the UR5e at 127.0.0.1").click();

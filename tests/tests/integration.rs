@@ -4,6 +4,7 @@
 mod app_bench;
 mod app_common;
 mod app_questionnaire;
+mod app_screens;
 mod app_setup_hardware;
 mod app_training;
 mod dynamics_accuracy;

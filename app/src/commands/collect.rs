@@ -2,15 +2,15 @@
 
 use anyhow::{Context, Result};
 use fabco_hw::BenchConfig;
+use fabco_learning::LearningError;
 use fabco_learning::pipeline::collect_robot_motion;
-use fabco_learning::{DynamicsPreset, LearningError};
 
 use super::{TerminalProgress, run_dir};
 use crate::cli::CollectArgs;
 
 /// Run it.
 pub fn run(bench: &BenchConfig, a: &CollectArgs) -> Result<()> {
-    let preset = DynamicsPreset::by_name(a.preset.preset.name())?;
+    let preset = a.preset.preset.preset();
     let n = a.trajectories.unwrap_or(preset.trajectories);
     let out = a
         .out

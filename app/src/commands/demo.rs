@@ -1,19 +1,22 @@
 //! `fabco demo`: a short text session on the simulated bench (no window).
 
 use anyhow::Result;
-use fabco_hw::{BenchConfig, RandomMotion, RobotArm, open_bench};
-use fabco_learning::collect::collect_random_motion;
+use fabco_hw::{BenchConfig, RobotArm, open_bench};
+use fabco_learning::pipeline::{Silent, collect_robot_motion};
 
 /// Run it.
 pub fn run(bench: &BenchConfig) -> Result<()> {
-    let mut arm = open_bench(bench)?;
-    println!(
-        "FABCO bench: {} (control period {} s)",
-        arm.name(),
-        arm.control_period_secs()
-    );
-    let motion = RandomMotion::new(bench);
-    let data = collect_random_motion(&mut arm, &motion, 3, 0, &mut |_| {})?;
+    {
+        let arm = open_bench(bench)?;
+        println!(
+            "FABCO bench: {} (control period {} s)",
+            arm.name(),
+            arm.control_period_secs()
+        );
+    }
+    // The pipeline's collection (its safety layer, and no motion on an arm that needs an
+    // operator's go: the demo cannot ask, so a real arm's bench is refused with the way to go).
+    let data = collect_robot_motion(bench, 3, 0, 1.0, &mut Silent)?;
     for (i, t) in data.trajectories.iter().enumerate() {
         let path_m: f64 = t
             .poses

@@ -3,14 +3,14 @@
 use anyhow::{Result, bail};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::pipeline::ModelSetDir;
-use fabco_learning::{DynamicsKind, DynamicsModel, DynamicsPreset, RobotDataset};
+use fabco_learning::{DynamicsKind, DynamicsModel, RobotDataset};
 
 use super::dynamics_paths;
 use crate::cli::EvalArgs;
 
 /// Run it.
 pub fn run(a: &EvalArgs, choice: BackendChoice) -> Result<()> {
-    let preset = DynamicsPreset::by_name(a.preset.preset.name())?;
+    let preset = a.preset.preset.preset();
     let (default_data, dir) = dynamics_paths(&preset, a.data.as_ref(), a.models.as_ref());
     let set = ModelSetDir::new(&dir);
     let (manifest, _) = set.read_manifest()?;

@@ -8,10 +8,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow};
-use fabco_hw::sim::{Participant, ParticipantConfig, capture_take};
+use fabco_hw::sim::{Participant, ParticipantConfig};
 use fabco_hw::{BenchConfig, TaskScene};
 use fabco_learning::MlpConfig;
 use fabco_learning::backend::{self, BackendChoice};
+use fabco_learning::pipeline::simulated_take;
 use fabco_learning::policy::{PAPER_POLICY_HIDDEN, STATE_DIM};
 use fabco_learning::presets::PAPER_DYNAMICS_HIDDEN;
 use fabco_learning::speed::train_steps_per_sec;
@@ -170,11 +171,15 @@ fn frame_times(bench: &BenchConfig, frames: usize) -> Result<(String, String)> {
             .context("no shipped participant")?,
         bench,
     );
-    let start = scene.random_demonstration_start(&mut rng);
-    let motion = person.demonstrate(&scene, &start, &mut rng);
     // The simulated motion capture's take, through the bench's own capture checks.
-    let (_, demo) = capture_take(&motion, bench, 4)?;
-    let demo = demo.map_err(|e| anyhow!("the synthetic take was refused: {e}"))?;
+    let demo = simulated_take(
+        &scene,
+        bench,
+        &mut rng,
+        &mut |start, rng| person.demonstrate(&scene, start, rng),
+        &mut |_| {},
+    )?
+    .demonstration;
     let n = demo.len().max(2);
     let w: Vec<f64> = (0..demo.len()).map(|i| i as f64 / (n - 1) as f64).collect();
     let tip = demo.pipette.last().map(|q| DVec3::new(q[0], q[1], q[2]));

@@ -15,18 +15,11 @@ use crate::tlx::export::write_workload_files;
 /// Run it.
 pub fn run(bench: &BenchConfig, a: &ReportArgs, store_path: &Path) -> Result<()> {
     let store = crate::store::open_for_reading(store_path)?;
-    let table = results::table_one(&store)?;
-    if let Some(t) = &table {
-        println!("{}", results::table_one_markdown(t));
+    let tables = results::study_tables(&store)?;
+    if tables.table1_source.is_some() {
+        println!("{}", tables.table1_markdown());
     }
-    println!(
-        "{}",
-        results::scoring_provenance(&store, table.as_ref())?.markdown()
-    );
-    println!(
-        "{}",
-        results::feasibility_markdown(&results::feasibility_rows(&store)?)
-    );
+    println!("{}", tables.feasibility_markdown());
     let (mut written, notes) = results::write_study_tables(&store, bench, &a.out)?;
     for n in notes {
         eprintln!("fabco report: {n}");

@@ -12,7 +12,7 @@ use fabco_learning::study::cells::{
     CellState, cell_dir, cell_key, collect_cells, load_cell, save_cell, study_cells,
 };
 use fabco_learning::study::{StudyEvent, prepare_dynamics, summarize_seeds};
-use fabco_learning::{StudyConfig, StudyPreset, StudyResults, TrialGate, run_study};
+use fabco_learning::{StudyConfig, StudyResults, TrialGate, run_study};
 
 use super::{command_line, progress};
 use crate::cli::StudyArgs;
@@ -28,7 +28,7 @@ pub fn run(bench: &BenchConfig, a: &StudyArgs, choice: BackendChoice, store: Opt
     if a.seeds == 0 {
         bail!("--seeds must be at least 1");
     }
-    let preset_name = StudyPreset::by_name(a.preset.name())?.name;
+    let preset_name = a.preset.as_str();
     let out = a
         .out
         .clone()
@@ -142,7 +142,7 @@ fn study_config(
     out: &Path,
     top: &Path,
 ) -> Result<StudyConfig> {
-    let mut preset = StudyPreset::by_name(a.preset.name())?;
+    let mut preset = a.preset.preset();
     preset.dynamics = preset.dynamics.with_control_period(bench.arm.control_period_secs);
     if let Some(input) = a.idm_input {
         preset.dynamics = preset.dynamics.with_idm_input(input);
@@ -222,13 +222,13 @@ fn run_seed(
         }
         StudyEvent::Demonstration {
             participant,
-            feedback,
+            condition,
             index,
             mean_w,
         } => {
             bar.set_message(format!(
                 "{participant} {} #{index}: mean w {mean_w:.3}",
-                if feedback { "with FB" } else { "without FB" }
+                condition.label()
             ));
         }
         StudyEvent::Rejected { participant, reason } => {
@@ -237,9 +237,14 @@ fn run_seed(
     })?;
     bar.finish_and_clear();
     println!("{}", results.markdown());
-    let written = results
+    let mut written = results
         .write(out)
         .with_context(|| format!("writing the study to {}", out.display()))?;
+    // The figure of the report's transition, drawn as `fabco report` draws it from a store.
+    written.push(crate::results::figures::write_transition_png(
+        &results.tables().transition(),
+        &out.join("transition.png"),
+    )?);
     for p in written {
         println!("wrote {}", p.display());
     }

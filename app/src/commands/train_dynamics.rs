@@ -3,17 +3,20 @@
 
 use anyhow::{Context, Result};
 use fabco_hw::BenchConfig;
+use fabco_learning::RobotDataset;
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::pipeline::{ModelSetDir, train_dynamics_pair};
-use fabco_learning::{DynamicsPreset, RobotDataset};
 
 use super::{TerminalProgress, command_line, dynamics_paths};
 use crate::cli::TrainArgs;
 
 /// Run it.
 pub fn run(bench: &BenchConfig, a: &TrainArgs, choice: BackendChoice) -> Result<()> {
-    let mut preset =
-        DynamicsPreset::by_name(a.preset.preset.name())?.with_control_period(bench.arm.control_period_secs);
+    let mut preset = a
+        .preset
+        .preset
+        .preset()
+        .with_control_period(bench.arm.control_period_secs);
     if let Some(input) = a.idm_input {
         preset = preset.with_idm_input(input);
     }

@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 
 use fabco_hw::calibration::BaseFromMocap;
 use fabco_hw::natnet::NatNetClient;
-use fabco_hw::{BenchConfig, Demonstration, PoseTracker, TaskStart, TrackerFrame};
+use fabco_hw::{BenchConfig, Demonstration, HwError, PoseTracker, TaskStart, TrackerFrame};
 use fabco_learning::FeasibilityReport;
 
 use super::source::{DemonstrationSource, LiveTracking, SourceError, TeleopInput};
@@ -41,10 +41,11 @@ impl std::fmt::Debug for MocapSource {
 impl MocapSource {
     /// Connect to Motive as the bench configuration says and start reading.
     pub fn connect(bench: &BenchConfig) -> Result<Self, SourceError> {
-        let mut client = NatNetClient::connect(bench)?;
+        let mut client = NatNetClient::connect(bench).map_err(HwError::from)?;
         let opening = Arc::new(Mutex::new(None::<f64>));
         if bench.encoder.enabled {
-            let mut encoder = fabco_hw::encoder::FingerEncoder::open(&bench.encoder)?;
+            let mut encoder =
+                fabco_hw::encoder::FingerEncoder::open(&bench.encoder).map_err(HwError::from)?;
             let latest = Arc::clone(&opening);
             std::thread::Builder::new()
                 .name("encoder-reader".into())

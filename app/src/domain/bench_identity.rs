@@ -87,7 +87,7 @@ impl BenchIdentity {
     /// Words for people.
     pub fn label(&self) -> String {
         let arm = match (&self.kind, &self.arm_address) {
-            (BenchKind::Ur5e, Some(a)) => format!("UR5e at {a}"),
+            (BenchKind::Ur5e, Some(a)) => fabco_hw::ur::UrArm::name_at(a),
             (k, _) => k.as_str().to_owned(),
         };
         match &self.tracker {

@@ -1,4 +1,4 @@
-//! The study's domain, without SQL or UI: the conditions, what became of an attempt and why
+//! The study's domain, without SQL or UI: the conditions (learning's `Condition`), what became of an attempt and why
 //! its recording stopped, the insertion verdict and the bench a session ran on. Every type
 //! has a stable id (`as_str` / `parse`) that the store, the exports and the CSVs write; the
 //! store maps them to its columns at its own edge (`crate::store`). The feasibility
@@ -7,13 +7,13 @@
 
 mod attempt;
 mod bench_identity;
-mod condition;
 
 pub use attempt::{AttemptStatus, StopReason};
 pub use bench_identity::{BenchIdentity, BenchKind};
-pub use condition::Condition;
 /// The insertion monitor's verdict on a demonstration or a trial, without its numbers.
 pub use fabco_hw::OutcomeKind;
+/// The study's two conditions (learning's, so the simulated study and the bench share them).
+pub use fabco_learning::Condition;
 
 /// What builds before the typed verdict wrote (store and LeRobot exports) for a take without
 /// one.

@@ -142,8 +142,8 @@ impl eframe::App for FabcoApp {
         }
         self.run_script(ctx);
         if let Some(runner) = &self.script {
-            if runner.is_training() {
-                self.screen = ScreenId::TRAINING;
+            if let Some(screen) = runner.screen() {
+                self.screen = screen;
             } else if self.state.session.is_some() {
                 self.screen = ScreenId::BENCH;
             }

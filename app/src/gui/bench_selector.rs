@@ -9,9 +9,10 @@
 //! through its driver. Every call to the hardware runs on a worker ([`BenchTask`]): the window
 //! keeps drawing while a controller or a port is slow to answer.
 
-use fabco_hw::ur::{Dashboard, UrArm};
-use fabco_hw::{BenchConfig, RobotKind};
+use fabco_hw::RobotKind;
+use fabco_hw::ur::Dashboard;
 
+use crate::bench_check::{DashboardCommand, dashboard_command, rearm};
 use crate::gui::bench_task::{BenchTask, status_ui};
 use crate::gui::state::AppState;
 
@@ -20,7 +21,7 @@ use crate::gui::state::AppState;
 pub struct BenchSelector {
     arm: BenchTask,
     sensing: BenchTask,
-    calibration: Option<crate::training::calibration::CalibrationRun>,
+    calibration: Option<crate::jobs::calibration::CalibrationRun>,
     /// The largest residual a calibration may have, millimetres.
     pub bound_mm: f64,
     calibration_verdict: Option<(bool, String)>,
@@ -40,49 +41,6 @@ impl Default for BenchSelector {
     }
 }
 
-fn dashboard(bench: &BenchConfig) -> anyhow::Result<Dashboard> {
-    let u = &bench.robot.ur5e;
-    Ok(Dashboard::connect(
-        u.address(u.dashboard_port),
-        std::time::Duration::from_secs_f64(u.timeout_secs),
-    )?)
-}
-
-/// Connect, send the control program, read the state, disconnect: what a job will meet.
-fn check(bench: &BenchConfig) -> anyhow::Result<String> {
-    let arm = UrArm::connect(bench)?;
-    let v = arm
-        .controller_version()
-        .map_or_else(|| "?".into(), |v| format!("{}.{}.{}", v.major, v.minor, v.bugfix));
-    let s = arm
-        .robot_state()
-        .ok_or_else(|| anyhow::anyhow!("no data from the controller"))?;
-    Ok(format!(
-        "connected: controller {v}, robot mode {}, safety mode {}, control program running; TCP at ({:.0}, {:.0}, {:.0}) mm in the base frame",
-        s.robot_mode,
-        s.safety_mode,
-        s.tcp_in_base[0] * 1000.0,
-        s.tcp_in_base[1] * 1000.0,
-        s.tcp_in_base[2] * 1000.0
-    ))
-}
-
-/// Clear what stops the arm (a protective stop, the pop-up), then check again.
-fn rearm(bench: &BenchConfig) -> anyhow::Result<String> {
-    let mut d = dashboard(bench)?;
-    let mode = d.safety_status()?;
-    if mode == fabco_hw::ur::SafetyMode::ProtectiveStop {
-        d.unlock_protective_stop()?;
-    } else if !mode.allows_motion() {
-        anyhow::bail!("safety mode {mode}: release the stop at the robot first");
-    }
-    d.close_safety_popup()?;
-    check(bench)
-}
-
-/// One of the dashboard's operator commands.
-type DashboardCommand = fn(&mut Dashboard) -> fabco_hw::HwResult<()>;
-
 /// The operator's dashboard buttons: label, what the spinner says, the command, what it says
 /// when it went through.
 const DASHBOARD_BUTTONS: [(&str, &str, DashboardCommand, &str); 3] = [
@@ -100,13 +58,6 @@ const DASHBOARD_BUTTONS: [(&str, &str, DashboardCommand, &str); 3] = [
         "program stopped",
     ),
 ];
-
-/// A dashboard command with what it says when it went through.
-fn dashboard_command(bench: &BenchConfig, command: DashboardCommand, done: &str) -> anyhow::Result<String> {
-    let mut d = dashboard(bench)?;
-    command(&mut d)?;
-    Ok(done.to_owned())
-}
 
 impl BenchSelector {
     /// The selector; disabled while a job runs on the arm.
@@ -137,7 +88,7 @@ impl BenchSelector {
                 let busy = state
                     .training
                     .as_ref()
-                    .is_some_and(crate::training::TrainingJob::is_running);
+                    .is_some_and(crate::jobs::TrainingJob::is_running);
                 self.sensing_ui(ui, state, busy);
             });
     }
@@ -146,7 +97,7 @@ impl BenchSelector {
         let busy = state
             .training
             .as_ref()
-            .is_some_and(crate::training::TrainingJob::is_running);
+            .is_some_and(crate::jobs::TrainingJob::is_running);
         let before = state.bench.robot.clone();
         ui.add_enabled_ui(!busy, |ui| {
             let robot = &mut state.bench.robot;
@@ -200,7 +151,9 @@ impl BenchSelector {
             ui.horizontal_wrapped(|ui| {
                 let b = state.bench.clone();
                 if ui.button("Check connection").clicked() {
-                    self.arm.start(&ctx, "checking the connection", move || check(&b));
+                    self.arm.start(&ctx, "checking the connection", move || {
+                        crate::bench_check::arm(&b)
+                    });
                 }
                 for (label, doing, command, done) in DASHBOARD_BUTTONS {
                     if ui.button(label).clicked() {
@@ -348,7 +301,7 @@ impl BenchSelector {
         let running = self
             .calibration
             .as_ref()
-            .is_some_and(crate::training::calibration::CalibrationRun::is_running);
+            .is_some_and(crate::jobs::calibration::CalibrationRun::is_running);
         ui.horizontal(|ui| {
             let l = ui.label("Largest residual allowed (mm)");
             ui.add(
@@ -366,7 +319,7 @@ impl BenchSelector {
             .clicked()
         {
             let ctx = ui.ctx().clone();
-            match crate::training::calibration::spawn(
+            match crate::jobs::calibration::spawn(
                 state.bench.clone(),
                 std::sync::Arc::clone(&state.operator),
                 move || ctx.request_repaint(),

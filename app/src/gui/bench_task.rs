@@ -3,7 +3,7 @@
 //! while the call waits on the network or a serial port, shows a spinner with what it is doing,
 //! then what the call answered.
 
-use crate::training::arm_run::ArmRun;
+use crate::jobs::arm_run::ArmRun;
 
 /// One slot of calls (the arm's, or the sensors'): at most one runs, the last answer stays.
 #[derive(Debug, Default)]

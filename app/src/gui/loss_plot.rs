@@ -4,7 +4,7 @@
 use egui::Color32;
 use egui_plot::{GridInput, GridMark, HoverPosition, Legend, Line, LineStyle, MarkerShape, Plot, Points};
 
-use crate::training::Curve;
+use crate::jobs::Curve;
 
 /// Colours of the networks, in the order they appear (IDM, FDM, then policies).
 const COLOURS: [Color32; 6] = [

@@ -6,7 +6,7 @@ use crate::gui::state::AppState;
 /// Show the prompt or the running trial, if any; take the operator's keys.
 pub fn show(ctx: &egui::Context, state: &AppState) {
     let panel = &state.operator;
-    let arm = format!("UR5e at {}", state.bench.robot.ur5e.host);
+    let arm = state.bench.robot.describe();
     if let Some(p) = panel.prompt() {
         egui::Window::new("Operator: next trial")
             .collapsible(false)

@@ -8,14 +8,16 @@
 use std::time::{Duration, Instant};
 
 use fabco_hw::sim::SHIPPED_PARTICIPANTS;
+use fabco_learning::DynamicsPresetName;
 
 use super::frame_stats::FrameStats;
+use super::screens::ScreenId;
 use super::state::{AppState, SourceChoice};
 use crate::bench_session::Phase;
 use crate::domain::Condition;
+use crate::jobs::JobEnd;
+use crate::jobs::dynamics::DynamicsJobSettings;
 use crate::store::NewParticipant;
-use crate::training::JobEnd;
-use crate::training::dynamics::DynamicsJobSettings;
 
 /// One step of a script.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -42,6 +44,8 @@ pub enum ScriptStep {
     HoldTraining,
     /// Check the store records the job with its epochs, then close the window.
     QuitTraining,
+    /// Hold the script's screen (`show-<screen>`) on the store as it is, for the hold time.
+    HoldScreen,
 }
 
 /// A script and its settings.
@@ -56,24 +60,48 @@ pub struct Script {
     /// How long to hold the feedback view (or the Training screen), seconds.
     pub hold_feedback_secs: f64,
     /// The dynamics preset a training script trains.
-    pub training_preset: Option<String>,
+    pub training_preset: Option<DynamicsPresetName>,
+    /// The screen the script keeps on (a training script: Training; `show-<screen>`: that one;
+    /// `None`: the app follows the session).
+    pub screen: Option<ScreenId>,
 }
 
-/// Names accepted by [`Script::by_name`] (and `train-<preset>` for every dynamics preset).
-pub const SCRIPT_NAMES: [&str; 3] = ["accept-one", "accept-one-without-feedback", "train-<preset>"];
+/// Names accepted by [`Script::by_name`] (`train-<preset>` for every dynamics preset,
+/// `show-<screen>` for every screen of the top bar).
+pub const SCRIPT_NAMES: [&str; 4] = [
+    "accept-one",
+    "accept-one-without-feedback",
+    "train-<preset>",
+    "show-<screen>",
+];
 
 impl Script {
     /// A named script.
     pub fn by_name(name: &str, hold_feedback_secs: f64) -> Option<Self> {
         use ScriptStep as S;
         if let Some(preset) = name.strip_prefix("train-") {
-            fabco_learning::DynamicsPreset::by_name(preset).ok()?;
+            let preset = DynamicsPresetName::parse(preset).ok()?;
             return Some(Self {
                 steps: vec![S::StartTraining, S::HoldTraining, S::QuitTraining],
                 condition: Condition::WithFeedback,
                 profile: 1,
                 hold_feedback_secs,
-                training_preset: Some(preset.to_owned()),
+                training_preset: Some(preset),
+                screen: Some(ScreenId::TRAINING),
+            });
+        }
+        if let Some(id) = name.strip_prefix("show-") {
+            let screen = super::screens::all()
+                .iter()
+                .map(|s| s.id())
+                .find(|s| s.as_str() == id)?;
+            return Some(Self {
+                steps: vec![S::HoldScreen],
+                condition: Condition::WithFeedback,
+                profile: 1,
+                hold_feedback_secs,
+                training_preset: None,
+                screen: Some(screen),
             });
         }
         let condition = match name {
@@ -96,6 +124,7 @@ impl Script {
             profile: 1,
             hold_feedback_secs,
             training_preset: None,
+            screen: None,
         })
     }
 
@@ -144,10 +173,10 @@ fn timeout(step: ScriptStep) -> Duration {
 impl ScriptRunner {
     /// Run `script`.
     pub fn new(script: Script) -> Self {
-        let hold = if script.is_training() {
-            "Training screen while the job trains"
-        } else {
-            "feedback view auto-rotating"
+        let hold = match script.screen {
+            _ if script.is_training() => "Training screen while the job trains".to_owned(),
+            Some(s) => format!("the {} screen", s.as_str()),
+            None => "feedback view auto-rotating".to_owned(),
         };
         Self {
             script,
@@ -172,6 +201,11 @@ impl ScriptRunner {
     /// True when the script trains (the app shows the Training screen).
     pub fn is_training(&self) -> bool {
         self.script.is_training()
+    }
+
+    /// The screen the script keeps on, if any.
+    pub fn screen(&self) -> Option<ScreenId> {
+        self.script.screen
     }
 
     /// The step running now.
@@ -302,8 +336,8 @@ impl ScriptRunner {
                 Ok(true)
             }
             S::StartTraining => {
-                let preset = self.script.training_preset.as_deref().unwrap_or("smoke");
-                let settings = DynamicsJobSettings::from_preset(preset, &state.bench, 0)?;
+                let preset = self.script.training_preset.unwrap_or(DynamicsPresetName::Smoke);
+                let settings = DynamicsJobSettings::from_preset(preset, &state.bench, 0);
                 let c = ctx.clone();
                 state.start_dynamics_training(settings, move || c.request_repaint())?;
                 Ok(true)
@@ -327,42 +361,55 @@ impl ScriptRunner {
                 Ok(!job.is_running()
                     || self.step_began.elapsed().as_secs_f64() >= self.script.hold_feedback_secs)
             }
+            S::HoldScreen => {
+                let what = format!("the {} screen", self.script.screen.map_or("?", ScreenId::as_str));
+                self.announce_hold(&what);
+                self.hold_stats.frame();
+                ctx.request_repaint();
+                Ok(self.step_began.elapsed().as_secs_f64() >= self.script.hold_feedback_secs)
+            }
             S::QuitTraining => {
-                let job = state
-                    .training
-                    .as_ref()
-                    .ok_or_else(|| anyhow::anyhow!("no training job"))?;
-                let id = job
-                    .job_id
-                    .ok_or_else(|| anyhow::anyhow!("the job never reached the store"))?;
-                let epochs = state.store.training_epochs(id)?;
-                if epochs.is_empty() {
-                    anyhow::bail!("training job {id} has no epoch in the store");
-                }
-                // The rate of the first network between its first and last epoch (the
-                // collection before it not counted), for the comparison with the CLI.
-                let first = &epochs[0].model;
-                let times: Vec<f64> = epochs
-                    .iter()
-                    .filter(|e| &e.model == first)
-                    .map(|e| e.elapsed_s)
-                    .collect();
-                let rate = match (times.first(), times.last()) {
-                    (Some(a), Some(b)) if times.len() > 1 && b > a => format!(
-                        "{:.3} {first} epochs/s over epochs 1-{}",
-                        (times.len() - 1) as f64 / (b - a),
-                        times.len()
-                    ),
-                    _ => "too few epochs for a rate".to_owned(),
-                };
-                println!(
-                    "script: training job {id} recorded {} epoch(s) in {} ({rate}; {})",
-                    epochs.len(),
-                    state.store.path().display(),
-                    job.stage
-                );
+                report_training(state)?;
                 Ok(true)
             }
         }
     }
+}
+
+/// Print what the scripted training job left in the store (its epochs and their rate).
+fn report_training(state: &AppState) -> anyhow::Result<()> {
+    let job = state
+        .training
+        .as_ref()
+        .ok_or_else(|| anyhow::anyhow!("no training job"))?;
+    let id = job
+        .job_id
+        .ok_or_else(|| anyhow::anyhow!("the job never reached the store"))?;
+    let epochs = state.store.training_epochs(id)?;
+    if epochs.is_empty() {
+        anyhow::bail!("training job {id} has no epoch in the store");
+    }
+    // The rate of the first network between its first and last epoch (the
+    // collection before it not counted), for the comparison with the CLI.
+    let first = &epochs[0].model;
+    let times: Vec<f64> = epochs
+        .iter()
+        .filter(|e| &e.model == first)
+        .map(|e| e.elapsed_s)
+        .collect();
+    let rate = match (times.first(), times.last()) {
+        (Some(a), Some(b)) if times.len() > 1 && b > a => format!(
+            "{:.3} {first} epochs/s over epochs 1-{}",
+            (times.len() - 1) as f64 / (b - a),
+            times.len()
+        ),
+        _ => "too few epochs for a rate".to_owned(),
+    };
+    println!(
+        "script: training job {id} recorded {} epoch(s) in {} ({rate}; {})",
+        epochs.len(),
+        state.store.path().display(),
+        job.stage
+    );
+    Ok(())
 }

@@ -14,13 +14,13 @@ use crate::bench_session::BenchSession;
 use crate::demonstrate::{DemonstrationSource, SyntheticSource, TeleopInput, TeleopSource};
 use crate::domain::Condition;
 use crate::dynamics_models::{self, LoadedModels, ModelSet};
+use crate::jobs::dynamics::{self as dynamics_job, DynamicsJobSettings};
+use crate::jobs::evaluation::{self as evaluation_job, EvaluationSettings};
+use crate::jobs::policies::{self as policies_job, PoliciesJobSettings};
+use crate::jobs::{JobEnd, TrainingJob};
 use crate::starter_models::STARTER_PRESET;
 use crate::store::JobKind;
 use crate::store::{NewParticipant, ParticipantRow, Store};
-use crate::training::dynamics::{self as dynamics_job, DynamicsJobSettings};
-use crate::training::evaluation::{self as evaluation_job, EvaluationSettings};
-use crate::training::policies::{self as policies_job, PoliciesJobSettings};
-use crate::training::{JobEnd, TrainingJob};
 
 /// How the app is started.
 #[derive(Debug, Clone)]
@@ -109,9 +109,9 @@ pub struct AppState {
     /// A screen asked for the NASA-TLX questionnaire of (participant id, condition).
     pub tlx_request: Option<(i64, Condition)>,
     /// The operator's go / stop for rollouts on a real arm.
-    pub operator: std::sync::Arc<crate::training::operator::OperatorPanel>,
+    pub operator: std::sync::Arc<crate::jobs::operator::OperatorPanel>,
     /// A demonstration replayed on the arm (running or the last one).
-    pub replay: Option<crate::training::replay::ReplayRun>,
+    pub replay: Option<crate::jobs::replay::ReplayRun>,
     loaded: Option<LoadedModels>,
 }
 
@@ -133,7 +133,7 @@ impl AppState {
         if cut_off > 0 {
             log::warn!("{cut_off} training job(s) were cut off when the app last closed; marked interrupted");
         }
-        crate::training::remove_partial_folders(&o.models_dir);
+        crate::jobs::remove_partial_folders(&o.models_dir);
         let backend = backend::select(o.backend)?;
         let mut s = Self {
             bench: o.bench,
@@ -204,7 +204,7 @@ impl AppState {
 
     /// Start training starter models in the background (the Setup screen's first-start button).
     pub fn start_starter_training(&mut self, repaint: impl Fn() + Send + Sync + 'static) -> Result<()> {
-        let settings = DynamicsJobSettings::from_preset(STARTER_PRESET, &self.bench, 0)?;
+        let settings = DynamicsJobSettings::from_preset(STARTER_PRESET, &self.bench, 0);
         self.start_dynamics_training(settings, repaint)
     }
 

@@ -112,7 +112,7 @@ struct Provenance<'a> {
 #[derive(Debug, Serialize)]
 struct ModelRef {
     id: i64,
-    kind: String,
+    kind: crate::store::ModelKind,
     sha256: String,
     path: String,
 }

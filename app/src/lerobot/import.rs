@@ -213,11 +213,7 @@ fn register_dataset_models(
     let made_by = format!("fabco import lerobot {}", dataset.dir.display());
     let mut out = Vec::new();
     for kind in [ModelKind::Idm, ModelKind::Fdm] {
-        let named: Vec<&DatasetModel> = dataset
-            .models
-            .iter()
-            .filter(|m| m.kind == kind.as_str())
-            .collect();
+        let named: Vec<&DatasetModel> = dataset.models.iter().filter(|m| m.kind == kind).collect();
         for m in &named {
             let id = store.register_model(&NewModel {
                 kind,

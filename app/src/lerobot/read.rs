@@ -50,8 +50,8 @@ pub struct DatasetEpisode {
 pub struct DatasetModel {
     /// Its id in the exporting store.
     pub id: i64,
-    /// "idm" or "fdm".
-    pub kind: String,
+    /// Which model (`idm`, `fdm`).
+    pub kind: crate::store::ModelKind,
     /// SHA-256 of its record.
     pub sha256: String,
     /// Its record file where it was exported.

@@ -9,55 +9,25 @@ use fabco_render::scene::{Legend, Path as ScenePath};
 use fabco_render::{ColorMap, Image, OffscreenTarget, OrbitCamera, RenderContext, Renderer};
 use plotters::prelude::*;
 
-use crate::domain::{AttemptStatus, Condition};
+use fabco_learning::report::TransitionPoint;
+
+use crate::domain::Condition;
 use crate::feedback_scene::{bench_scene, interface_points};
 use crate::store::Store;
 
 const WITH_FEEDBACK: RGBColor = RGBColor(0, 114, 178);
 const WITHOUT_FEEDBACK: RGBColor = RGBColor(230, 159, 0);
 
-/// Mean w at one demonstration index across participants.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TransitionPoint {
-    /// 1-based accepted-demonstration index.
-    pub index: usize,
-    /// With feedback: mean over participants, SD, participants.
-    pub with_feedback: (f64, f64, usize),
-    /// Without feedback: the same.
-    pub without_feedback: (f64, f64, usize),
-}
-
-fn mean_sd_n(v: &[f64]) -> (f64, f64, usize) {
-    let (m, sd) = fabco_learning::stats::mean_sd(v);
-    (m, sd, v.len())
-}
-
-/// The per-demonstration mean w of every participant's accepted demonstrations, by index.
-pub fn transition(store: &Store) -> Result<Vec<TransitionPoint>> {
-    let sessions = store.sessions()?;
-    // [condition][index] -> one value per participant
-    let mut by_index: [Vec<Vec<f64>>; 2] = [Vec::new(), Vec::new()];
-    for s in &sessions {
-        let side = usize::from(s.condition == Condition::WithoutFeedback);
-        for d in store.demonstrations(s.id)? {
-            if let (AttemptStatus::Accepted, Some(k), Some(w)) = (d.status, d.accepted_index, d.mean_w) {
-                let k = (k as usize).saturating_sub(1);
-                let list = &mut by_index[side];
-                if list.len() <= k {
-                    list.resize(k + 1, Vec::new());
-                }
-                list[k].push(w);
-            }
-        }
-    }
-    let n = by_index[0].len().max(by_index[1].len());
-    Ok((0..n)
-        .map(|k| TransitionPoint {
-            index: k + 1,
-            with_feedback: mean_sd_n(by_index[0].get(k).map_or(&[][..], Vec::as_slice)),
-            without_feedback: mean_sd_n(by_index[1].get(k).map_or(&[][..], Vec::as_slice)),
-        })
-        .collect())
+/// Draw the transition figure ([`transition_chart`], [`super::TRANSITION_SIZE_PX`]) into the
+/// PNG file `path` (`fabco report` and `fabco study` alike).
+pub fn write_transition_png(
+    points: &[TransitionPoint],
+    path: &std::path::Path,
+) -> Result<std::path::PathBuf> {
+    let (w, h) = super::TRANSITION_SIZE_PX;
+    let img = transition_chart(points, w, h).map_err(anyhow::Error::msg)?;
+    fabco_render::export::save_png(&img, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(path.to_path_buf())
 }
 
 /// The transition figure as an RGBA image.

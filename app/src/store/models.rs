@@ -5,8 +5,9 @@ use rusqlite::{OptionalExtension, params};
 
 use super::{Store, StoreResult, now_unix_s};
 
-/// Which model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which model (stored and exported as `idm`, `fdm`, `policy`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum ModelKind {
     /// Inverse dynamics model.
     Idm,
@@ -17,6 +18,14 @@ pub enum ModelKind {
 }
 
 impl ModelKind {
+    /// Every kind.
+    pub const ALL: [Self; 3] = [Self::Idm, Self::Fdm, Self::Policy];
+
+    /// Parse a stored name.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+
     /// Name in the store.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -47,8 +56,8 @@ pub struct NewModel {
 pub struct ModelRow {
     /// Row id.
     pub id: i64,
-    /// Kind name.
-    pub kind: String,
+    /// Which model.
+    pub kind: ModelKind,
     /// Record file.
     pub path: String,
     /// SHA-256, hex.
@@ -98,7 +107,7 @@ impl Store {
         stmt.query_map([], |r| {
             Ok(ModelRow {
                 id: r.get("id")?,
-                kind: r.get("kind")?,
+                kind: super::parse_text(r, "kind", ModelKind::parse)?,
                 path: r.get("path")?,
                 sha256: r.get("sha256")?,
                 made_by: r.get("made_by")?,

@@ -5,7 +5,7 @@ use fabco_hw::TrackingStats;
 use fabco_learning::StudyResults;
 
 use super::{NewAttempt, NewParticipant, ScoredBy, Store, StoreError, StoreResult, now_unix_s};
-use crate::domain::{AttemptStatus, BenchIdentity, Condition, StopReason};
+use crate::domain::{AttemptStatus, BenchIdentity, StopReason};
 
 /// What an import wrote.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -75,15 +75,11 @@ impl Store {
                 .collect();
             demos.sort_by_key(|d| (d.session, d.index));
             for d in demos {
-                let condition = if d.feedback {
-                    Condition::WithFeedback
-                } else {
-                    Condition::WithoutFeedback
-                };
+                let condition = d.condition;
                 let target = results
                     .demonstrations
                     .iter()
-                    .filter(|x| x.participant == name && x.feedback == d.feedback)
+                    .filter(|x| x.participant == name && x.condition == d.condition)
                     .count();
                 let fresh = self.session_for(p.id, condition)?.is_none();
                 let session = self.open_session(p.id, condition, target.max(1), bench, "fabco study")?;
@@ -94,7 +90,7 @@ impl Store {
                         status: AttemptStatus::Rejected,
                         stop_reason: StopReason::SourceEnded,
                         reject_reason: Some(r.reason.clone()),
-                        feedback_shown: d.feedback,
+                        feedback_shown: d.condition.shows_feedback(),
                         recorded_at_unix_s: now_unix_s(),
                         frames: &r.frames,
                         demonstration: None,
@@ -116,7 +112,7 @@ impl Store {
                     status: AttemptStatus::Accepted,
                     stop_reason: StopReason::SourceEnded,
                     reject_reason: None,
-                    feedback_shown: d.feedback,
+                    feedback_shown: d.condition.shows_feedback(),
                     recorded_at_unix_s: now_unix_s(),
                     frames: &d.frames,
                     demonstration: Some(&d.demonstration),

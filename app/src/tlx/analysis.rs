@@ -160,16 +160,16 @@ pub fn workload_markdown(rows: &[WorkloadRow], scale: TlxScale) -> String {
     let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     let ms = |((m, sd), n): ((f64, f64), usize)| {
         if n == 0 {
-            "-".to_owned()
+            "–".to_owned()
         } else {
             format!("{m:.2} ± {sd:.2} (n {n})")
         }
     };
     for r in rows {
-        let (t, pt) = r.paired_t.map_or(("-".into(), "-".into()), |t| {
+        let (t, pt) = r.paired_t.map_or(("–".into(), "–".into()), |t| {
             (format!("{:.2}", t.t), format!("{:.4}", t.p_two_sided))
         });
-        let (w, pw) = r.wilcoxon.map_or(("-".into(), "-".into()), |w| {
+        let (w, pw) = r.wilcoxon.map_or(("–".into(), "–".into()), |w| {
             (
                 format!("{:.1}", w.w_plus),
                 format!("{:.4}{}", w.p_two_sided, if w.exact { " (exact)" } else { "" }),

@@ -27,12 +27,15 @@ use serde::{Deserialize, Serialize};
 
 pub use twin::EncoderTwin;
 
-use crate::error::{HwError, HwResult};
 use crate::serial::SerialLine;
 
-/// What can go wrong with the finger encoder; [`crate::HwError::Encoder`] carries it.
+/// What can go wrong with the finger encoder; the driver returns it, `crate::HwError` converts
+/// it (`#[from]`) at the bench's edge.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum EncoderError {
+    /// Its serial line (or the twin's pseudo-terminal) failed.
+    #[error(transparent)]
+    Serial(#[from] crate::serial::SerialError),
     /// Nothing parsable came within the timeout.
     #[error(
         "no valid encoder line for {timeout_secs:.1} s on {port}{}",
@@ -47,6 +50,9 @@ pub enum EncoderError {
         last_skipped: Option<String>,
     },
 }
+
+/// Result of the encoder driver.
+pub type EncoderResult<T> = Result<T, EncoderError>;
 
 /// One reading.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,7 +173,7 @@ pub struct FingerEncoder {
 
 impl FingerEncoder {
     /// Open the serial line.
-    pub fn open(cfg: &EncoderConfig) -> HwResult<Self> {
+    pub fn open(cfg: &EncoderConfig) -> EncoderResult<Self> {
         let timeout = Duration::from_secs_f64(cfg.timeout_secs.max(0.1));
         let line = SerialLine::open(Path::new(&cfg.port), cfg.baud, Duration::from_millis(100))?;
         Ok(Self {
@@ -191,7 +197,7 @@ impl FingerEncoder {
     }
 
     /// The next valid reading (skipping damaged lines).
-    pub fn next_reading(&mut self) -> HwResult<EncoderReading> {
+    pub fn next_reading(&mut self) -> EncoderResult<EncoderReading> {
         let deadline = Instant::now() + self.timeout;
         let mut buf = [0u8; 512];
         loop {
@@ -219,11 +225,11 @@ impl FingerEncoder {
                 self.stats.rejected += 1;
             }
             if Instant::now() > deadline {
-                return Err(HwError::Encoder(EncoderError::NoValidLine {
+                return Err(EncoderError::NoValidLine {
                     timeout_secs: self.timeout.as_secs_f64(),
                     port: self.line.path().display().to_string(),
                     last_skipped: self.last_error.clone(),
-                }));
+                });
             }
             let n = self.line.read_some(&mut buf)?;
             self.pending.extend_from_slice(&buf[..n]);

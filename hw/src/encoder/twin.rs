@@ -1,9 +1,8 @@
 //! A twin of the interface's encoder on a pseudo-terminal: it writes the lines it is given.
 
-use crate::error::HwResult;
 use crate::serial::PtyMaster;
 
-use super::{EncoderReading, format_line};
+use super::{EncoderReading, EncoderResult, format_line};
 
 /// The twin.
 #[derive(Debug)]
@@ -13,7 +12,7 @@ pub struct EncoderTwin {
 
 impl EncoderTwin {
     /// A new twin.
-    pub fn start() -> HwResult<Self> {
+    pub fn start() -> EncoderResult<Self> {
         Ok(Self {
             pty: PtyMaster::open()?,
         })
@@ -25,12 +24,12 @@ impl EncoderTwin {
     }
 
     /// Send one reading as its protocol line.
-    pub fn send(&mut self, r: &EncoderReading) -> HwResult<()> {
-        self.pty.write_all(format_line(r).as_bytes())
+    pub fn send(&mut self, r: &EncoderReading) -> EncoderResult<()> {
+        Ok(self.pty.write_all(format_line(r).as_bytes())?)
     }
 
     /// Send raw bytes (damaged lines, noise).
-    pub fn send_raw(&mut self, bytes: &[u8]) -> HwResult<()> {
-        self.pty.write_all(bytes)
+    pub fn send_raw(&mut self, bytes: &[u8]) -> EncoderResult<()> {
+        Ok(self.pty.write_all(bytes)?)
     }
 }

@@ -4,8 +4,7 @@
 //! extra `FD`). Own codec: the packet layer is small and shares the serial layer with the
 //! encoder; the `dynamixel2` crate would bring its own serial crate and bus abstraction.
 
-use super::GripperError;
-use crate::error::{HwError, HwResult};
+use super::{GripperError, GripperResult};
 
 /// The packet header.
 pub const HEADER: [u8; 4] = [0xFF, 0xFF, 0xFD, 0x00];
@@ -96,14 +95,14 @@ impl Packet {
     }
 }
 
-fn bad(what: &str) -> HwError {
-    HwError::Gripper(GripperError::Packet(what.to_owned()))
+fn bad(what: &str) -> GripperError {
+    GripperError::Packet(what.to_owned())
 }
 
 /// Take one packet off the front of `bytes`: the packet and the bytes used, or `None` when more
 /// are needed. Bytes before a header are skipped (counted in the bytes used); a packet with a
 /// wrong CRC is an error that says so (its bytes are used).
-pub fn decode(bytes: &[u8]) -> (HwResult<Option<Packet>>, usize) {
+pub fn decode(bytes: &[u8]) -> (GripperResult<Option<Packet>>, usize) {
     let Some(start) = bytes.windows(4).position(|w| w == HEADER) else {
         // Keep a possible partial header at the end.
         let keep = bytes.len().min(3);

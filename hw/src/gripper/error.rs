@@ -1,12 +1,23 @@
-//! What can go wrong with the gripper: its DYNAMIXEL bytes, its answers, a refused command.
-//! [`crate::HwError::Gripper`] carries it above this driver; the serial line's own failures are
-//! [`crate::serial::SerialError`].
+//! What can go wrong with the gripper: its configuration, its serial line, its DYNAMIXEL bytes,
+//! its answers, a refused command. The driver returns it; `crate::HwError` converts it
+//! (`#[from]`) at the bench's edge.
 
 use thiserror::Error;
 
 /// An error of the gripper driver.
 #[derive(Debug, Error, PartialEq)]
 pub enum GripperError {
+    /// A `[gripper]` value of the bench TOML is out of its range.
+    #[error("invalid configuration: `{field}` {reason}")]
+    InvalidConfig {
+        /// Dotted path of the field, e.g. `gripper.closed_position`.
+        field: String,
+        /// Why the value is refused.
+        reason: String,
+    },
+    /// Its serial line (the U2D2, or the twin's pseudo-terminal) failed.
+    #[error(transparent)]
+    Serial(#[from] crate::serial::SerialError),
     /// Bytes on the line that are not a DYNAMIXEL Protocol 2.0 packet (length, CRC, layout).
     #[error("Dynamixel packet: {0}")]
     Packet(String),
@@ -33,3 +44,6 @@ pub enum GripperError {
     #[error("gripper twin: {0}")]
     Twin(String),
 }
+
+/// Result of the gripper driver.
+pub type GripperResult<T> = Result<T, GripperError>;

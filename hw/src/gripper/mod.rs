@@ -8,9 +8,7 @@ pub mod twin;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{HwError, HwResult};
-
-pub use error::GripperError;
+pub use error::{GripperError, GripperResult};
 pub use rh_p12_rn::RhP12Rn;
 pub use twin::GripperTwin;
 
@@ -19,11 +17,11 @@ pub trait Gripper {
     /// Human-readable name.
     fn name(&self) -> &str;
     /// Enable or disable the motor's torque.
-    fn set_torque(&mut self, on: bool) -> HwResult<()>;
+    fn set_torque(&mut self, on: bool) -> GripperResult<()>;
     /// Command a closure: 0 open, 1 closed; anything outside [0, 1] is refused.
-    fn set_closure(&mut self, closure: f64) -> HwResult<()>;
+    fn set_closure(&mut self, closure: f64) -> GripperResult<()>;
     /// The present closure, 0 open to 1 closed.
-    fn closure(&mut self) -> HwResult<f64>;
+    fn closure(&mut self) -> GripperResult<f64>;
 }
 
 /// `[gripper]` of the bench TOML.
@@ -62,8 +60,8 @@ impl Default for GripperConfig {
 
 impl GripperConfig {
     /// Check the values.
-    pub fn validate(&self) -> HwResult<()> {
-        let invalid = |field: &str, reason: &str| HwError::InvalidConfig {
+    pub fn validate(&self) -> GripperResult<()> {
+        let invalid = |field: &str, reason: &str| GripperError::InvalidConfig {
             field: format!("gripper.{field}"),
             reason: reason.to_owned(),
         };

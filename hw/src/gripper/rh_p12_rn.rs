@@ -7,8 +7,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use super::dynamixel::{self, Packet};
-use super::{Gripper, GripperConfig, GripperError};
-use crate::error::{HwError, HwResult};
+use super::{Gripper, GripperConfig, GripperError, GripperResult};
 use crate::serial::SerialLine;
 
 /// Model number, 2 bytes (EEPROM).
@@ -57,8 +56,8 @@ pub struct GripperIdentity {
     pub position_limits: (i32, i32),
 }
 
-fn unexpected(what: String) -> HwError {
-    HwError::Gripper(GripperError::UnexpectedStatus(what))
+fn unexpected(what: String) -> GripperError {
+    GripperError::UnexpectedStatus(what)
 }
 
 /// The gripper driver.
@@ -72,7 +71,7 @@ pub struct RhP12Rn {
 
 impl RhP12Rn {
     /// Open the serial line and ping the gripper.
-    pub fn open(cfg: &GripperConfig) -> HwResult<Self> {
+    pub fn open(cfg: &GripperConfig) -> GripperResult<Self> {
         cfg.validate()?;
         let line = SerialLine::open(
             Path::new(&cfg.port),
@@ -91,7 +90,7 @@ impl RhP12Rn {
     }
 
     /// One instruction, its status back (checked: id, error byte).
-    fn transact(&mut self, p: &Packet) -> HwResult<Packet> {
+    fn transact(&mut self, p: &Packet) -> GripperResult<Packet> {
         self.line.write_all(&p.encode())?;
         let deadline = Instant::now() + Duration::from_secs_f64(self.cfg.timeout_secs);
         let mut buf = [0u8; 256];
@@ -101,9 +100,7 @@ impl RhP12Rn {
             match decoded {
                 Ok(Some(s)) if s.instruction == dynamixel::STATUS && s.id == self.cfg.id => {
                     if s.error & 0x7F != 0 {
-                        return Err(HwError::Gripper(GripperError::Status(dynamixel::error_text(
-                            s.error,
-                        ))));
+                        return Err(GripperError::Status(dynamixel::error_text(s.error)));
                     }
                     return Ok(s);
                 }
@@ -112,11 +109,11 @@ impl RhP12Rn {
                 Err(e) => return Err(e),
             }
             if Instant::now() > deadline {
-                return Err(HwError::Gripper(GripperError::NoStatus {
+                return Err(GripperError::NoStatus {
                     id: self.cfg.id,
                     port: self.cfg.port.clone(),
                     timeout_secs: self.cfg.timeout_secs,
-                }));
+                });
             }
             let n = self.line.read_some(&mut buf)?;
             self.pending.extend_from_slice(&buf[..n]);
@@ -124,7 +121,7 @@ impl RhP12Rn {
     }
 
     /// Ping: the model number.
-    pub fn ping(&mut self) -> HwResult<u16> {
+    pub fn ping(&mut self) -> GripperResult<u16> {
         let s = self.transact(&Packet::instruction(self.cfg.id, dynamixel::PING, Vec::new()))?;
         match s.params.as_slice() {
             [lo, hi, ..] => Ok(u16::from_le_bytes([*lo, *hi])),
@@ -133,12 +130,12 @@ impl RhP12Rn {
     }
 
     /// Goal position in ticks; outside the configured bounds it is refused and nothing is sent.
-    pub fn set_goal_position(&mut self, ticks: i32) -> HwResult<()> {
+    pub fn set_goal_position(&mut self, ticks: i32) -> GripperResult<()> {
         let (lo, hi) = (self.cfg.open_position, self.cfg.closed_position);
         if !(lo..=hi).contains(&ticks) {
-            return Err(HwError::Gripper(GripperError::Refused(format!(
+            return Err(GripperError::Refused(format!(
                 "goal position {ticks} is outside [{lo}, {hi}]"
-            ))));
+            )));
         }
         self.transact(&dynamixel::write(
             self.cfg.id,
@@ -149,7 +146,7 @@ impl RhP12Rn {
     }
 
     /// The EEPROM's identity and limits, in one read of its first 56 bytes.
-    pub fn identity(&mut self) -> HwResult<GripperIdentity> {
+    pub fn identity(&mut self) -> GripperResult<GripperIdentity> {
         let s = self.transact(&dynamixel::read(self.cfg.id, MODEL_NUMBER_ADDR, 56))?;
         let b = s.params.as_slice();
         if b.len() != 56 {
@@ -174,7 +171,7 @@ impl RhP12Rn {
     }
 
     /// Present position, ticks.
-    pub fn present_position(&mut self) -> HwResult<i32> {
+    pub fn present_position(&mut self) -> GripperResult<i32> {
         let s = self.transact(&dynamixel::read(self.cfg.id, PRESENT_POSITION, 4))?;
         match s.params.as_slice() {
             [a, b, c, d] => Ok(i32::from_le_bytes([*a, *b, *c, *d])),
@@ -188,16 +185,16 @@ impl Gripper for RhP12Rn {
         &self.name
     }
 
-    fn set_torque(&mut self, on: bool) -> HwResult<()> {
+    fn set_torque(&mut self, on: bool) -> GripperResult<()> {
         self.transact(&dynamixel::write(self.cfg.id, TORQUE_ENABLE, &[u8::from(on)]))
             .map(|_| ())
     }
 
-    fn set_closure(&mut self, closure: f64) -> HwResult<()> {
+    fn set_closure(&mut self, closure: f64) -> GripperResult<()> {
         if !(0.0..=1.0).contains(&closure) {
-            return Err(HwError::Gripper(GripperError::Refused(format!(
+            return Err(GripperError::Refused(format!(
                 "closure {closure} is outside [0, 1]"
-            ))));
+            )));
         }
         let (lo, hi) = (
             f64::from(self.cfg.open_position),
@@ -206,7 +203,7 @@ impl Gripper for RhP12Rn {
         self.set_goal_position((lo + closure * (hi - lo)).round() as i32)
     }
 
-    fn closure(&mut self) -> HwResult<f64> {
+    fn closure(&mut self) -> GripperResult<f64> {
         let (lo, hi) = (
             f64::from(self.cfg.open_position),
             f64::from(self.cfg.closed_position),

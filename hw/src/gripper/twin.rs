@@ -16,7 +16,7 @@ use super::rh_p12_rn::{
     MIN_POSITION_LIMIT_ADDR, MODEL_NUMBER_ADDR, OPERATING_MODE_ADDR, PRESENT_POSITION, PROTOCOL_TYPE_ADDR,
     RETURN_DELAY_ADDR, TEMPERATURE_LIMIT_ADDR, TORQUE_ENABLE,
 };
-use crate::error::HwResult;
+use super::{GripperError, GripperResult};
 use crate::serial::PtyMaster;
 
 /// Model number the twin reports (that of the RH-P12-RN(A)).
@@ -140,7 +140,7 @@ fn answer(id: u8, p: &Packet, table: &mut Table) -> Option<Packet> {
 
 impl GripperTwin {
     /// Start a twin answering as DYNAMIXEL `id`.
-    pub fn start(id: u8) -> HwResult<Self> {
+    pub fn start(id: u8) -> GripperResult<Self> {
         let mut pty = PtyMaster::open()?;
         let slave = pty.slave_path().to_path_buf();
         let stop = Arc::new(AtomicBool::new(false));
@@ -182,9 +182,7 @@ impl GripperTwin {
                     }
                 }
             })
-            .map_err(|e| {
-                crate::error::HwError::Gripper(super::GripperError::Twin(format!("spawning its thread: {e}")))
-            })?;
+            .map_err(|e| GripperError::Twin(format!("spawning its thread: {e}")))?;
         Ok(Self {
             slave,
             stop,

@@ -9,17 +9,19 @@ use std::time::{Duration, Instant};
 
 use glam::{DQuat, DVec3};
 
-use super::codec::{self, FrameOfData, NatNetError, RigidBodyData, Sender, ServerInfo, Version, id};
+use super::codec::{
+    self, FrameOfData, NatNetError, NatNetResult, RigidBodyData, Sender, ServerInfo, Version, id,
+};
 use super::config::NatNetConfig;
 use crate::config::BenchConfig;
 use crate::demonstration::{PoseTracker, TrackerFrame};
-use crate::error::{HwError, HwResult};
+use crate::error::HwResult;
 use crate::pose::Pose;
 
 const MAX_DATAGRAM: usize = 65_536;
 
-fn err(e: impl std::fmt::Display) -> HwError {
-    HwError::NatNet(NatNetError::Connection(e.to_string()))
+fn err(e: impl std::fmt::Display) -> NatNetError {
+    NatNetError::Connection(e.to_string())
 }
 
 /// What the client knows of the stream, for the live view.
@@ -57,7 +59,7 @@ pub struct NatNetClient {
 
 impl NatNetClient {
     /// Connect to the Motive named in `bench.mocap.natnet`.
-    pub fn connect(bench: &BenchConfig) -> HwResult<Self> {
+    pub fn connect(bench: &BenchConfig) -> NatNetResult<Self> {
         let cfg = bench.mocap.natnet.clone();
         cfg.validate()?;
         let timeout = Duration::from_secs_f64(cfg.timeout_secs);
@@ -137,7 +139,7 @@ impl NatNetClient {
         Ok(c)
     }
 
-    fn join_multicast(&mut self, timeout: Duration) -> HwResult<()> {
+    fn join_multicast(&mut self, timeout: Duration) -> NatNetResult<()> {
         let group: Ipv4Addr = self
             .cfg
             .multicast_group
@@ -162,7 +164,7 @@ impl NatNetClient {
         Ok(())
     }
 
-    fn send(&self, datagram: &[u8]) -> HwResult<()> {
+    fn send(&self, datagram: &[u8]) -> NatNetResult<()> {
         self.command
             .send_to(datagram, self.server)
             .map(|_| ())
@@ -170,7 +172,7 @@ impl NatNetClient {
     }
 
     /// The next datagram of type `want` on the command socket (frames in between are skipped).
-    fn await_reply(&mut self, want: u16) -> HwResult<Vec<u8>> {
+    fn await_reply(&mut self, want: u16) -> NatNetResult<Vec<u8>> {
         let deadline = Instant::now() + Duration::from_secs_f64(self.cfg.timeout_secs);
         loop {
             let n = match self.command.recv_from(&mut self.buf) {
@@ -211,7 +213,7 @@ impl NatNetClient {
     }
 
     /// Discard every datagram already waiting (frames from before a move), returning how many.
-    pub fn drain(&mut self) -> HwResult<usize> {
+    pub fn drain(&mut self) -> NatNetResult<usize> {
         let socket = self.data.as_ref().unwrap_or(&self.command);
         socket.set_nonblocking(true).map_err(err)?;
         let mut n = 0;
@@ -223,7 +225,7 @@ impl NatNetClient {
     }
 
     /// The next frame of data, decoded.
-    pub fn next_data_frame(&mut self) -> HwResult<FrameOfData> {
+    pub fn next_data_frame(&mut self) -> NatNetResult<FrameOfData> {
         let deadline = Instant::now() + Duration::from_secs_f64(self.cfg.timeout_secs);
         loop {
             if !self.cfg.multicast && self.last_keepalive.elapsed() > Duration::from_secs(1) {

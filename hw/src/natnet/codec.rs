@@ -46,6 +46,14 @@ pub const SENDER_BYTES: usize = 264;
 /// What is wrong with NatNet bytes.
 #[derive(Debug, Error, PartialEq)]
 pub enum NatNetError {
+    /// A value of the bench TOML's section for this driver is out of its range.
+    #[error("invalid configuration: `{field}` {reason}")]
+    InvalidConfig {
+        /// Dotted path of the field.
+        field: String,
+        /// Why the value is refused.
+        reason: String,
+    },
     /// A field needed more bytes than the packet had.
     #[error("NatNet packet truncated in `{field}`: needed {needed} byte(s), {available} left")]
     Truncated {

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::codec::{NatNetError, NatNetResult};
 use crate::calibration::BaseFromMocap;
-use crate::error::{HwError, HwResult};
 
 /// The NatNet connection.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -51,8 +51,8 @@ impl Default for NatNetConfig {
 
 impl NatNetConfig {
     /// Check the values.
-    pub fn validate(&self) -> HwResult<()> {
-        let invalid = |field: &str, reason: &str| HwError::InvalidConfig {
+    pub fn validate(&self) -> NatNetResult<()> {
+        let invalid = |field: &str, reason: &str| NatNetError::InvalidConfig {
             field: format!("mocap.natnet.{field}"),
             reason: reason.to_owned(),
         };

@@ -16,6 +16,6 @@ mod models;
 pub mod twin;
 
 pub use client::{NatNetClient, TrackingStatus};
-pub use codec::{NatNetError, Version};
+pub use codec::{NatNetError, NatNetResult, Version};
 pub use config::NatNetConfig;
 pub use twin::{NatNetTwin, NatNetTwinOptions};

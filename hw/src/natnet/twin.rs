@@ -13,11 +13,11 @@ use std::time::Duration;
 use glam::DVec3;
 
 use super::codec::{
-    self, FrameOfData, NatNetError, RigidBodyData, RigidBodyDescription, Sender, ServerInfo, Version, id,
+    self, FrameOfData, NatNetError, NatNetResult, RigidBodyData, RigidBodyDescription, Sender, ServerInfo,
+    Version, id,
 };
 use crate::calibration::BaseFromMocap;
 use crate::demonstration::TrackerFrame;
-use crate::error::{HwError, HwResult};
 use crate::pose::Pose;
 
 /// How the twin serves.
@@ -37,6 +37,25 @@ pub struct NatNetTwinOptions {
     pub centre_in_base_m: [f64; 3],
     /// Also send frames to this multicast group and port.
     pub multicast: Option<SocketAddr>,
+}
+
+impl Default for NatNetTwinOptions {
+    /// A twin for the simulated bench's defaults: any free port, NatNet 4.1, the default rigid
+    /// bodies and rate of `[mocap.natnet]`, Motive's frame on the robot base (identity), the
+    /// default workspace centre, unicast only.
+    fn default() -> Self {
+        let bench = crate::config::BenchConfig::default_sim();
+        let natnet = &bench.mocap.natnet;
+        Self {
+            command_port: 0,
+            version: Version::new(4, 1),
+            bodies: [natnet.interface_body.clone(), natnet.pipette_body.clone()],
+            rate_hz: bench.mocap.rate_hz,
+            base_from_mocap: BaseFromMocap::IDENTITY,
+            centre_in_base_m: bench.workspace.centre_in_base_m,
+            multicast: None,
+        }
+    }
 }
 
 struct Shared {
@@ -62,8 +81,8 @@ impl std::fmt::Debug for NatNetTwin {
     }
 }
 
-fn err(e: impl std::fmt::Display) -> HwError {
-    HwError::NatNet(NatNetError::Twin(e.to_string()))
+fn err(e: impl std::fmt::Display) -> NatNetError {
+    NatNetError::Twin(e.to_string())
 }
 
 fn answer(
@@ -72,7 +91,7 @@ fn answer(
     shared: &Shared,
     datagram: &[u8],
     from: SocketAddr,
-) -> HwResult<()> {
+) -> NatNetResult<()> {
     let (kind, payload) = codec::split(datagram)?;
     let reply = match kind {
         id::CONNECT => {
@@ -153,7 +172,7 @@ fn answer(
 
 impl NatNetTwin {
     /// Start answering on the command port.
-    pub fn start(options: NatNetTwinOptions) -> HwResult<Self> {
+    pub fn start(options: NatNetTwinOptions) -> NatNetResult<Self> {
         options.version.check()?;
         let socket = UdpSocket::bind(("127.0.0.1", options.command_port)).map_err(err)?;
         let address = socket.local_addr().map_err(err)?;
@@ -227,7 +246,7 @@ impl NatNetTwin {
     }
 
     /// Send one tracker frame to every client (and the multicast group).
-    pub fn send_frame(&mut self, frame: &TrackerFrame) -> HwResult<()> {
+    pub fn send_frame(&mut self, frame: &TrackerFrame) -> NatNetResult<()> {
         self.frame_number += 1;
         let data = FrameOfData {
             frame_number: self.frame_number,
@@ -246,7 +265,7 @@ impl NatNetTwin {
     }
 
     /// Send a datagram of any kind (tests: unknown messages, damaged frames).
-    pub fn send_raw(&self, datagram: &[u8]) -> HwResult<()> {
+    pub fn send_raw(&self, datagram: &[u8]) -> NatNetResult<()> {
         let clients = self.shared.clients.lock().map(|c| c.clone()).unwrap_or_default();
         for c in clients {
             self.socket.send_to(datagram, c).map_err(err)?;

@@ -15,10 +15,8 @@ use std::time::Duration;
 use rustix::termios::{self, OptionalActions, SpecialCodeIndex};
 use thiserror::Error;
 
-use crate::error::{HwError, HwResult};
-
-/// A serial line or pseudo-terminal failed: opening, configuring, reading or writing it.
-/// [`crate::HwError::Serial`] carries it above this module.
+/// A serial line or pseudo-terminal failed: opening, configuring, reading or writing it. The
+/// gripper's and the encoder's errors carry it; `crate::HwError` converts it at the bench's edge.
 #[derive(Debug, Error, PartialEq)]
 #[error("serial line {line}: {reason}")]
 pub struct SerialError {
@@ -28,15 +26,18 @@ pub struct SerialError {
     pub reason: String,
 }
 
-fn err(line: &str, e: impl std::fmt::Display) -> HwError {
-    HwError::Serial(SerialError {
+/// Result of the serial layer.
+pub type SerialResult<T> = Result<T, SerialError>;
+
+fn err(line: &str, e: impl std::fmt::Display) -> SerialError {
+    SerialError {
         line: line.to_owned(),
         reason: e.to_string(),
-    })
+    }
 }
 
 /// Raw mode at `baud`, reads returning after `timeout` (0.1 s resolution, at most 25.5 s).
-fn configure(fd: impl AsFd, baud: u32, timeout: Duration, what: &str) -> HwResult<()> {
+fn configure(fd: impl AsFd, baud: u32, timeout: Duration, what: &str) -> SerialResult<()> {
     let mut t = termios::tcgetattr(&fd).map_err(|e| err(what, e))?;
     t.make_raw();
     t.set_speed(baud)
@@ -55,7 +56,7 @@ pub struct SerialLine {
 
 impl SerialLine {
     /// Open `path` (a tty) in raw mode.
-    pub fn open(path: &Path, baud: u32, timeout: Duration) -> HwResult<Self> {
+    pub fn open(path: &Path, baud: u32, timeout: Duration) -> SerialResult<Self> {
         let what = path.display().to_string();
         let file = OpenOptions::new()
             .read(true)
@@ -75,14 +76,14 @@ impl SerialLine {
     }
 
     /// Write all of `bytes`.
-    pub fn write_all(&mut self, bytes: &[u8]) -> HwResult<()> {
+    pub fn write_all(&mut self, bytes: &[u8]) -> SerialResult<()> {
         self.file
             .write_all(bytes)
             .map_err(|e| err(&self.path.display().to_string(), e))
     }
 
     /// Read what arrives within the timeout (0 bytes: nothing came).
-    pub fn read_some(&mut self, buf: &mut [u8]) -> HwResult<usize> {
+    pub fn read_some(&mut self, buf: &mut [u8]) -> SerialResult<usize> {
         match self.file.read(buf) {
             Ok(n) => Ok(n),
             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(0),
@@ -91,7 +92,7 @@ impl SerialLine {
     }
 
     /// Drop what is waiting to be read.
-    pub fn flush_input(&mut self) -> HwResult<()> {
+    pub fn flush_input(&mut self) -> SerialResult<()> {
         termios::tcflush(&self.file, termios::QueueSelector::IFlush).map_err(|e| err("flushing", e))
     }
 }
@@ -105,7 +106,7 @@ pub struct PtyMaster {
 
 impl PtyMaster {
     /// A new pseudo-terminal in raw mode.
-    pub fn open() -> HwResult<Self> {
+    pub fn open() -> SerialResult<Self> {
         use rustix::pty::{OpenptFlags, grantpt, openpt, ptsname, unlockpt};
         let fd: OwnedFd = openpt(OpenptFlags::RDWR | OpenptFlags::NOCTTY).map_err(|e| err("openpt", e))?;
         grantpt(&fd).map_err(|e| err("grantpt", e))?;
@@ -125,12 +126,12 @@ impl PtyMaster {
     }
 
     /// Write all of `bytes` to the driver.
-    pub fn write_all(&mut self, bytes: &[u8]) -> HwResult<()> {
+    pub fn write_all(&mut self, bytes: &[u8]) -> SerialResult<()> {
         self.file.write_all(bytes).map_err(|e| err("pty write", e))
     }
 
     /// Read what the driver sent within 0.1 s.
-    pub fn read_some(&mut self, buf: &mut [u8]) -> HwResult<usize> {
+    pub fn read_some(&mut self, buf: &mut [u8]) -> SerialResult<usize> {
         match self.file.read(buf) {
             Ok(n) => Ok(n),
             // No slave open yet (EIO on Linux) reads as nothing.

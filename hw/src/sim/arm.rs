@@ -8,7 +8,7 @@
 
 use glam::{DQuat, DVec3};
 
-use crate::arm::RobotArm;
+use crate::arm::{ArmCapabilities, RobotArm};
 use crate::config::{ArmConfig, BenchConfig};
 use crate::error::HwResult;
 use crate::kinematics::{Joints, Kinematics, TcpInBase};
@@ -128,9 +128,25 @@ impl SimArm {
     }
 }
 
+impl SimArm {
+    /// Its name.
+    pub const NAME: &str = "simulated UR5e";
+
+    /// In this process, stepped by the caller: no operator, no connection, no clock.
+    pub const CAPABILITIES: ArmCapabilities = ArmCapabilities {
+        needs_operator_go: false,
+        steps_in_lockstep: true,
+        one_motion_at_a_time: false,
+    };
+}
+
 impl RobotArm for SimArm {
     fn name(&self) -> &str {
-        "simulated UR5e"
+        Self::NAME
+    }
+
+    fn capabilities(&self) -> ArmCapabilities {
+        Self::CAPABILITIES
     }
 
     fn control_period_secs(&self) -> f64 {

@@ -19,14 +19,14 @@ use glam::DVec3;
 
 use super::config::Ur5eConfig;
 use super::dashboard::Dashboard;
-use super::error::UrError;
+use super::error::{UrError, UrResult};
 use super::frames::{base_from_workspace, workspace_from_base};
 use super::modes::{RobotMode, RuntimeState, SafetyMode};
 use super::program::{self, ProgramParams, STATE_RUNNING, STATE_WATCHDOG};
 use super::rtde::{ControllerVersion, RtdeClient, RtdeError, Value};
-use crate::arm::RobotArm;
+use crate::arm::{ArmCapabilities, RobotArm};
 use crate::config::BenchConfig;
-use crate::error::{HwError, HwResult};
+use crate::error::HwResult;
 use crate::pose::Pose;
 use crate::twist::Twist;
 
@@ -56,12 +56,8 @@ pub struct RobotState {
 }
 
 impl RobotState {
-    fn from_values(v: &[Value]) -> HwResult<Self> {
-        let bad = |what: &str| {
-            HwError::Ur(UrError::Connection(format!(
-                "data package: `{what}` has the wrong type"
-            )))
-        };
+    fn from_values(v: &[Value]) -> UrResult<Self> {
+        let bad = |what: &str| UrError::Connection(format!("data package: `{what}` has the wrong type"));
         let f = |i: usize, what: &str| v.get(i).and_then(Value::as_f64).ok_or_else(|| bad(what));
         let v6 = |i: usize, what: &str| v.get(i).and_then(Value::as_vector6d).ok_or_else(|| bad(what));
         let int = |i: usize, what: &str| v.get(i).and_then(Value::as_i64).ok_or_else(|| bad(what));
@@ -77,7 +73,12 @@ impl RobotState {
             counter_seen: int(8, "counter register")? as i32,
             move_done: int(9, "move register")? as i32,
         };
-        crate::error::ensure_finite("actual_TCP_pose", &s.tcp_in_base)?;
+        if !s.tcp_in_base.iter().all(|v| v.is_finite()) {
+            return Err(UrError::Connection(format!(
+                "data package: non-finite value in `actual_TCP_pose`: {:?}",
+                s.tcp_in_base
+            )));
+        }
         Ok(s)
     }
 }
@@ -100,13 +101,26 @@ pub struct UrArm {
 }
 
 impl UrArm {
+    /// A real arm (or its twin, treated as the arm it stands in for): an operator's go before it
+    /// moves, one motion at a time, in real time.
+    pub const CAPABILITIES: ArmCapabilities = ArmCapabilities {
+        needs_operator_go: true,
+        steps_in_lockstep: false,
+        one_motion_at_a_time: true,
+    };
+
+    /// The name of the UR5e at `host` ("UR5e at 192.168.1.10").
+    pub fn name_at(host: &str) -> String {
+        format!("UR5e at {host}")
+    }
+
     /// Connect to the controller named in `bench.robot.ur5e`, send the control program and
     /// wait until it runs.
-    pub fn connect(bench: &BenchConfig) -> HwResult<Self> {
+    pub fn connect(bench: &BenchConfig) -> UrResult<Self> {
         let cfg = bench.robot.ur5e.clone();
         cfg.validate()?;
         let mut arm = Self {
-            name: format!("UR5e at {}", cfg.host),
+            name: Self::name_at(&cfg.host),
             params: ProgramParams::for_arm(&bench.arm, cfg.watchdog_secs),
             cfg,
             control_period_secs: bench.arm.control_period_secs,
@@ -128,7 +142,7 @@ impl UrArm {
         Duration::from_secs_f64(self.cfg.timeout_secs)
     }
 
-    fn open_rtde(&mut self) -> HwResult<()> {
+    fn open_rtde(&mut self) -> UrResult<()> {
         let mut c = RtdeClient::connect(self.cfg.address(self.cfg.rtde_port), self.timeout())?;
         c.negotiate_protocol_version()?;
         self.controller_version = Some(c.controller_version()?);
@@ -179,39 +193,35 @@ impl UrArm {
     }
 
     /// A dashboard connection to this arm's controller.
-    pub fn dashboard(&self) -> HwResult<Dashboard> {
+    pub fn dashboard(&self) -> UrResult<Dashboard> {
         Dashboard::connect(self.cfg.address(self.cfg.dashboard_port), self.timeout())
     }
 
-    fn send_program(&self) -> HwResult<()> {
+    fn send_program(&self) -> UrResult<()> {
         let addr = self.cfg.address(self.cfg.script_port);
         let a = addr
             .to_socket_addrs()
-            .map_err(|e| HwError::Ur(UrError::Connection(format!("resolving {addr}: {e}"))))?
+            .map_err(|e| UrError::Connection(format!("resolving {addr}: {e}")))?
             .next()
-            .ok_or_else(|| HwError::Ur(UrError::Connection(format!("{addr} resolved to nothing"))))?;
+            .ok_or_else(|| UrError::Connection(format!("{addr} resolved to nothing")))?;
         let mut s = TcpStream::connect_timeout(&a, self.timeout())
-            .map_err(|e| HwError::Ur(UrError::Connection(format!("script port {addr}: {e}"))))?;
+            .map_err(|e| UrError::Connection(format!("script port {addr}: {e}")))?;
         s.write_all(program::script(&self.params).as_bytes())
             .and_then(|()| s.shutdown(std::net::Shutdown::Write))
-            .map_err(|e| {
-                HwError::Ur(UrError::Connection(format!(
-                    "sending the control program to {addr}: {e}"
-                )))
-            })
+            .map_err(|e| UrError::Connection(format!("sending the control program to {addr}: {e}")))
     }
 
-    fn start_program(&mut self) -> HwResult<()> {
+    fn start_program(&mut self) -> UrResult<()> {
         let s = self
             .latest
-            .ok_or_else(|| HwError::Ur(UrError::Connection("no data from the controller".into())))?;
+            .ok_or_else(|| UrError::Connection("no data from the controller".into()))?;
         if s.robot_mode != RobotMode::Running || !s.safety_mode.allows_motion() {
             let reason = format!(
                 "the arm is in robot mode {} and safety mode {}: power it on, release the brakes and clear any stop",
                 s.robot_mode, s.safety_mode
             );
             self.disarmed = Some(reason.clone());
-            return Err(HwError::Ur(UrError::NotArmed(reason)));
+            return Err(UrError::NotArmed(reason));
         }
         self.send_program()?;
         let deadline = Instant::now() + 3 * self.timeout();
@@ -226,7 +236,7 @@ impl UrArm {
                     s.runtime_state, s.program_state
                 );
                 self.disarmed = Some(reason.clone());
-                return Err(HwError::Ur(UrError::NotArmed(reason)));
+                return Err(UrError::NotArmed(reason));
             }
         }
         self.command = Twist::ZERO;
@@ -237,14 +247,14 @@ impl UrArm {
     /// Clear a stop and arm the driver again: reconnect when the connection was lost, unlock a
     /// protective stop through the dashboard, send the control program again. An emergency
     /// stop must be released at the robot first.
-    pub fn rearm(&mut self) -> HwResult<()> {
+    pub fn rearm(&mut self) -> UrResult<()> {
         let mut dash = self.dashboard()?;
         match dash.safety_status()? {
             SafetyMode::ProtectiveStop => dash.unlock_protective_stop()?,
             m if !m.allows_motion() => {
-                return Err(HwError::Ur(UrError::NotArmed(format!(
+                return Err(UrError::NotArmed(format!(
                     "safety mode {m}: release the stop at the robot first"
-                ))));
+                )));
             }
             _ => {}
         }
@@ -259,13 +269,13 @@ impl UrArm {
     }
 
     /// The socket failed: close it, disarm, and say so.
-    fn lose_connection(&mut self, e: &dyn std::fmt::Display) -> HwError {
+    fn lose_connection(&mut self, e: &dyn std::fmt::Display) -> UrError {
         if let Some(c) = self.rtde.take() {
             c.shutdown();
         }
         let reason = format!("connection lost: {e}");
         self.disarm(reason.clone());
-        HwError::Ur(UrError::Connection(reason))
+        UrError::Connection(reason)
     }
 
     fn disarm(&mut self, reason: String) {
@@ -275,9 +285,9 @@ impl UrArm {
 
     /// One RTDE cycle: write the registers (counter advanced), read the state. Errors of the
     /// connection drop it.
-    fn exchange_raw(&mut self, mode: i32, values: [f64; 6]) -> HwResult<RobotState> {
+    fn exchange_raw(&mut self, mode: i32, values: [f64; 6]) -> UrResult<RobotState> {
         let Some(c) = self.rtde.as_mut() else {
-            return Err(HwError::Ur(UrError::NotArmed("not connected".into())));
+            return Err(UrError::NotArmed("not connected".into()));
         };
         self.counter = self.counter.wrapping_add(1);
         let mut inputs = vec![
@@ -289,7 +299,7 @@ impl UrArm {
         let result = c
             .send_inputs(&inputs)
             .and_then(|()| c.receive_outputs())
-            .map_err(HwError::from)
+            .map_err(UrError::from)
             .and_then(|v| RobotState::from_values(&v));
         match result {
             Ok(s) => {
@@ -301,7 +311,7 @@ impl UrArm {
     }
 
     /// Take the newest state waiting on the socket (after the host fell behind) and check it.
-    fn catch_up(&mut self) -> HwResult<()> {
+    fn catch_up(&mut self) -> UrResult<()> {
         if self.disarmed.is_some() {
             return Ok(());
         }
@@ -320,22 +330,20 @@ impl UrArm {
     }
 
     /// One cycle while armed: stops of any kind disarm and are errors.
-    fn exchange(&mut self, mode: i32, values: [f64; 6]) -> HwResult<RobotState> {
+    fn exchange(&mut self, mode: i32, values: [f64; 6]) -> UrResult<RobotState> {
         if let Some(reason) = &self.disarmed {
-            return Err(HwError::Ur(UrError::NotArmed(reason.clone())));
+            return Err(UrError::NotArmed(reason.clone()));
         }
         let s = self.exchange_raw(mode, values)?;
         self.check(s).map(|()| s)
     }
 
     /// A state that stops the arm disarms the driver and is an error.
-    fn check(&mut self, s: RobotState) -> HwResult<()> {
-        let stopped = |reason: &str| {
-            HwError::Ur(UrError::Stopped {
-                reason: reason.to_owned(),
-                safety_mode: s.safety_mode,
-                robot_mode: s.robot_mode,
-            })
+    fn check(&mut self, s: RobotState) -> UrResult<()> {
+        let stopped = |reason: &str| UrError::Stopped {
+            reason: reason.to_owned(),
+            safety_mode: s.safety_mode,
+            robot_mode: s.robot_mode,
         };
         let err = if !s.safety_mode.allows_motion() {
             Some(stopped(&format!("safety stop: {}", s.safety_mode)))
@@ -368,6 +376,10 @@ impl RobotArm for UrArm {
         &self.name
     }
 
+    fn capabilities(&self) -> ArmCapabilities {
+        Self::CAPABILITIES
+    }
+
     fn control_period_secs(&self) -> f64 {
         self.control_period_secs
     }
@@ -375,7 +387,7 @@ impl RobotArm for UrArm {
     fn tcp_pose(&self) -> HwResult<Pose> {
         let s = self
             .latest
-            .ok_or_else(|| HwError::Ur(UrError::Connection("no data from the controller yet".into())))?;
+            .ok_or_else(|| UrError::Connection("no data from the controller yet".into()))?;
         let pose = workspace_from_base(s.tcp_in_base, self.centre_in_base_m);
         pose.validate()?;
         Ok(pose)
@@ -384,7 +396,7 @@ impl RobotArm for UrArm {
     fn send_twist(&mut self, twist: Twist) -> HwResult<Twist> {
         if let Some(reason) = &self.disarmed {
             self.command = Twist::ZERO;
-            return Err(HwError::Ur(UrError::NotArmed(reason.clone())));
+            return Err(UrError::NotArmed(reason.clone()).into());
         }
         self.command = Twist::ZERO;
         self.command = twist.checked("twist command")?;
@@ -396,7 +408,7 @@ impl RobotArm for UrArm {
         let start = self
             .latest
             .map(|s| s.timestamp_secs)
-            .ok_or_else(|| HwError::Ur(UrError::Connection("no data from the controller yet".into())))?;
+            .ok_or_else(|| UrError::Connection("no data from the controller yet".into()))?;
         let deadline =
             Instant::now() + Duration::from_secs_f64(self.control_period_secs) + 2 * self.timeout();
         loop {
@@ -407,7 +419,7 @@ impl RobotArm for UrArm {
             if Instant::now() > deadline {
                 let reason = "the controller's clock did not advance".to_owned();
                 self.disarm(reason.clone());
-                return Err(HwError::Ur(UrError::Connection(reason)));
+                return Err(UrError::Connection(reason).into());
             }
         }
     }
@@ -428,10 +440,11 @@ impl RobotArm for UrArm {
             if Instant::now() > deadline {
                 let reason = format!("the move to {target:?} did not finish within {budget:?}");
                 self.disarm(reason.clone());
-                return Err(HwError::Ur(UrError::NotArmed(reason)));
+                return Err(UrError::NotArmed(reason).into());
             }
         }
-        self.exchange(program::mode::STOP, [0.0; 6]).map(|_| ())
+        self.exchange(program::mode::STOP, [0.0; 6])?;
+        Ok(())
     }
 
     fn stop(&mut self) -> HwResult<()> {
@@ -439,7 +452,8 @@ impl RobotArm for UrArm {
         if self.disarmed.is_some() {
             return Ok(());
         }
-        self.exchange(program::mode::STOP, [0.0; 6]).map(|_| ())
+        self.exchange(program::mode::STOP, [0.0; 6])?;
+        Ok(())
     }
 }
 

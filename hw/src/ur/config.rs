@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{HwError, HwResult};
+use super::error::{UrError, UrResult};
 
 /// The UR5e controller's address and the driver's timing.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,8 +42,8 @@ impl Default for Ur5eConfig {
 
 impl Ur5eConfig {
     /// Check the values.
-    pub fn validate(&self) -> HwResult<()> {
-        let invalid = |field: &str, reason: &str| HwError::InvalidConfig {
+    pub fn validate(&self) -> UrResult<()> {
+        let invalid = |field: &str, reason: &str| UrError::InvalidConfig {
             field: format!("robot.ur5e.{field}"),
             reason: reason.to_owned(),
         };

@@ -1,5 +1,6 @@
 //! What can go wrong with the UR5e: the RTDE exchange, the connection, a stop, the driver's
-//! arming, the dashboard. [`crate::HwError::Ur`] carries it above this driver.
+//! arming, the dashboard, its `[robot.ur5e]` settings. The driver returns it; `crate::HwError`
+//! converts it (`#[from]`) where the bench's `RobotArm` answers.
 
 use thiserror::Error;
 
@@ -9,6 +10,14 @@ use super::rtde::RtdeError;
 /// An error of the UR5e driver.
 #[derive(Debug, Error)]
 pub enum UrError {
+    /// A value of the bench TOML's section for this driver is out of its range.
+    #[error("invalid configuration: `{field}` {reason}")]
+    InvalidConfig {
+        /// Dotted path of the field.
+        field: String,
+        /// Why the value is refused.
+        reason: String,
+    },
     /// The RTDE exchange with the controller failed (bytes, recipe, socket).
     #[error(transparent)]
     Rtde(#[from] RtdeError),
@@ -32,3 +41,6 @@ pub enum UrError {
     #[error("robot dashboard: {0}")]
     Dashboard(String),
 }
+
+/// Result of the UR5e driver.
+pub type UrResult<T> = Result<T, UrError>;

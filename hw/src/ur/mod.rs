@@ -22,7 +22,7 @@ pub mod twin;
 pub use arm::{RobotState, UrArm};
 pub use config::Ur5eConfig;
 pub use dashboard::Dashboard;
-pub use error::UrError;
+pub use error::{UrError, UrResult};
 pub use modes::{RobotMode, RuntimeState, SafetyMode};
 pub use twin::{TwinClock, TwinOptions, UrTwin};
 

@@ -11,7 +11,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{LearningError, LearningResult};
-use crate::pipeline::{Scorer, score_demonstration};
+use crate::pipeline::{Scorer, score_demonstration, simulated_take};
 use crate::resampling::auroc;
 
 /// What to measure.
@@ -25,6 +25,22 @@ pub struct DetectionSettings {
     pub demonstrations: usize,
     /// Seed of the starts, the motions and the capture.
     pub seed: u64,
+}
+
+impl Default for DetectionSettings {
+    /// What `fabco experiment detect` runs without flags: every habit in the approach, at the
+    /// default sizes, 5 demonstrations per participant and habit, seed 0.
+    fn default() -> Self {
+        Self {
+            factors: HabitKind::ALL
+                .iter()
+                .map(|&k| (k, InjectionPhase::default()))
+                .collect(),
+            sizes: HabitSizes::default(),
+            demonstrations: 5,
+            seed: 0,
+        }
+    }
 }
 
 /// One habit in one phase.
@@ -145,8 +161,14 @@ pub fn habit_detection(
             let mut rng =
                 rand::rngs::StdRng::seed_from_u64(s.seed ^ ((f as u64) << 32) ^ (0x5EED + j as u64));
             for _ in 0..s.demonstrations {
-                let (motion, demo, _) =
-                    super::takes::take_with_retries(&person, &scene, bench, &mut rng, Some(&injection))?;
+                let take = simulated_take(
+                    &scene,
+                    bench,
+                    &mut rng,
+                    &mut |start, rng| person.demonstrate_with(&scene, start, rng, Some(&injection)),
+                    &mut |_| {},
+                )?;
+                let (motion, demo) = (take.motion, take.demonstration);
                 let report = score_demonstration(scorer, (&demo).into())?;
                 scores.push(&report.pose_w, &motion.habit_tags(&demo.time_secs));
             }

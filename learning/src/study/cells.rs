@@ -13,7 +13,7 @@ use super::{StudyConfig, StudyResults};
 use crate::error::{LearningError, LearningResult, io_err};
 
 /// Bumped when what decides a seed's results changes meaning.
-const CELL_FORMAT: u32 = 1;
+const CELL_FORMAT: u32 = 2;
 
 /// The file a finished cell writes into its folder.
 pub const CELL_FILE: &str = "results.json";

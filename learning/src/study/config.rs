@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use fabco_hw::sim::ParticipantConfig;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{LearningError, LearningResult};
+use crate::error::LearningResult;
 use crate::feasibility::FeasibilitySettings;
 use crate::policy::{LabelSource, PolicySettings};
 use crate::presets::DynamicsPreset;
@@ -24,12 +24,27 @@ pub struct StudyPreset {
     pub policy: PolicySettings,
     /// Trials per method and participant (paper: 30).
     pub trials: usize,
-    /// Most attempts at one demonstration when motion capture rejects it.
-    pub max_attempts: usize,
 }
 
-/// Names accepted by [`StudyPreset::by_name`].
-pub const STUDY_PRESET_NAMES: [&str; 3] = ["paper", "quick", "smoke"];
+/// The named study presets: what `fabco study --preset` picks, what a policies job's settings
+/// store (as its lower-case name), what the Training screen offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum StudyPresetName {
+    /// The paper's sizes (a GPU).
+    Paper,
+    /// About 3 minutes on two CPU cores once its IDM/FDM are cached (about 10 more the first time).
+    Quick,
+    /// Seconds.
+    Smoke,
+}
+
+crate::presets::preset_names!(StudyPresetName => StudyPreset, "study preset", [
+    Paper = "paper" => paper,
+    Quick = "quick" => quick,
+    Smoke = "smoke" => smoke,
+]);
 
 impl StudyPreset {
     /// The paper's sizes (a GPU): 50 demonstrations per condition, 2000 policy epochs, 30 trials.
@@ -40,7 +55,6 @@ impl StudyPreset {
             demonstrations_per_condition: 50,
             policy: PolicySettings::default(),
             trials: 30,
-            max_attempts: 10,
         }
     }
 
@@ -62,24 +76,12 @@ impl StudyPreset {
             demonstrations_per_condition: 6,
             policy: PolicySettings::default().with_epochs(4),
             trials: 4,
-            max_attempts: 10,
         }
     }
 
-    /// The preset named `name` (one of [`STUDY_PRESET_NAMES`]).
+    /// The preset named `name` (one of [`StudyPresetName::ALL`]).
     pub fn by_name(name: &str) -> LearningResult<Self> {
-        match name {
-            "paper" => Ok(Self::paper()),
-            "quick" => Ok(Self::quick()),
-            "smoke" => Ok(Self::smoke()),
-            _ => Err(LearningError::InvalidSetting {
-                field: "preset".into(),
-                reason: format!(
-                    "unknown study preset `{name}` (use {})",
-                    STUDY_PRESET_NAMES.join(", ")
-                ),
-            }),
-        }
+        StudyPresetName::parse(name).map(StudyPresetName::preset)
     }
 }
 

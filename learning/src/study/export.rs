@@ -1,5 +1,5 @@
-//! The study's results as files: `report.md` and one CSV per table, each written by
-//! `csv::Writer` from a `Serialize` row type whose field names are the header.
+//! The study's results as files: `report.md`, the report's tables (`crate::report`), and the
+//! study's own CSVs, each written from a `Serialize` row type whose field names are the header.
 
 use std::path::{Path, PathBuf};
 
@@ -7,43 +7,7 @@ use serde::Serialize;
 
 use super::results::StudyResults;
 use crate::error::{LearningResult, io_err};
-
-/// A row of `table1.csv`.
-#[derive(Debug, Serialize)]
-struct Table1Row<'a> {
-    participant: &'a str,
-    method: &'a str,
-    successes: usize,
-    trials: usize,
-    rate: f64,
-    ci95_low: f64,
-    ci95_high: f64,
-    /// `reason:count;reason:count`.
-    failures: String,
-}
-
-/// A row of `feasibility.csv`.
-#[derive(Debug, Serialize)]
-struct FeasibilityRow<'a> {
-    participant: &'a str,
-    mean_w_feedback: f64,
-    sd_w_feedback: f64,
-    mean_w_no_feedback: f64,
-    sd_w_no_feedback: f64,
-    welch_t: f64,
-    welch_df: f64,
-    p_two_sided: f64,
-}
-
-/// A row of `transition.csv`.
-#[derive(Debug, Serialize)]
-struct TransitionCsvRow {
-    index: usize,
-    mean_w_feedback: f64,
-    var_w_feedback: f64,
-    mean_w_no_feedback: f64,
-    var_w_no_feedback: f64,
-}
+use crate::report::write_rows;
 
 /// A row of `demonstration_summary.csv`.
 #[derive(Debug, Serialize)]
@@ -147,75 +111,33 @@ fn join_counts(counts: &[(String, usize)]) -> String {
         .join(";")
 }
 
-/// Write `rows` as a CSV file at `path` (header from the row type).
-fn write_csv<R: Serialize>(path: &Path, rows: impl IntoIterator<Item = R>) -> LearningResult<()> {
-    let fail = |e: csv::Error| io_err(path)(e.into());
-    let mut w = csv::Writer::from_path(path).map_err(fail)?;
-    for r in rows {
-        w.serialize(r).map_err(fail)?;
-    }
-    w.flush().map_err(io_err(path))
-}
-
 impl StudyResults {
-    /// Write `report.md`, `table1.csv`, `feasibility.csv`, `transition.csv`,
-    /// `demonstration_summary.csv`, `sigma_w.csv`,
-    /// `demonstrations.csv` (every step of every demonstration with its w and residual) and
-    /// `rollouts.csv` (every step of every rollout) into `dir`.
+    /// Write `report.md`, the report's tables (`table1.md`/`.csv`, `feasibility.md`/`.csv`,
+    /// `transition.md`/`.csv`, as `fabco report` writes them from a store),
+    /// `demonstration_summary.csv`, `sigma_w.csv`, `demonstrations.csv` (every step of every
+    /// demonstration with its w and residual) and `rollouts.csv` (every step of every rollout)
+    /// into `dir`; returns the files written.
     pub fn write(&self, dir: &Path) -> LearningResult<Vec<PathBuf>> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-        let path = |name: &str| dir.join(name);
-        let report = path("report.md");
+        let report = dir.join("report.md");
         std::fs::write(&report, self.markdown()).map_err(io_err(&report))?;
+        let mut written = vec![report];
+        written.extend(self.tables().write(dir)?);
+        written.push(self.write_demonstration_summary(&dir.join("demonstration_summary.csv"))?);
+        written.push(self.write_sigma_w(&dir.join("sigma_w.csv"))?);
+        written.push(self.write_demonstration_steps(&dir.join("demonstrations.csv"))?);
+        written.push(self.write_rollout_steps(&dir.join("rollouts.csv"))?);
+        Ok(written)
+    }
 
-        write_csv(
-            &path("table1.csv"),
-            self.table1.iter().map(|c| Table1Row {
-                participant: &c.participant,
-                method: c.method.slug(),
-                successes: c.success.successes,
-                trials: c.success.trials,
-                rate: c.success.rate,
-                ci95_low: c.success.low,
-                ci95_high: c.success.high,
-                failures: join_counts(&c.failures),
-            }),
-        )?;
-        write_csv(
-            &path("feasibility.csv"),
-            self.feasibility_comparison.iter().map(|c| {
-                let (welch_t, welch_df, p_two_sided) = c
-                    .welch
-                    .map_or((f64::NAN, f64::NAN, f64::NAN), |w| (w.t, w.df, w.p_two_sided));
-                FeasibilityRow {
-                    participant: &c.participant,
-                    mean_w_feedback: c.with_feedback.0,
-                    sd_w_feedback: c.with_feedback.1,
-                    mean_w_no_feedback: c.without_feedback.0,
-                    sd_w_no_feedback: c.without_feedback.1,
-                    welch_t,
-                    welch_df,
-                    p_two_sided,
-                }
-            }),
-        )?;
-        write_csv(
-            &path("transition.csv"),
-            self.transition.iter().map(|r| TransitionCsvRow {
-                index: r.index,
-                mean_w_feedback: r.mean_with_feedback,
-                var_w_feedback: r.var_with_feedback,
-                mean_w_no_feedback: r.mean_without_feedback,
-                var_w_no_feedback: r.var_without_feedback,
-            }),
-        )?;
-        write_csv(
-            &path("demonstration_summary.csv"),
+    fn write_demonstration_summary(&self, path: &Path) -> LearningResult<PathBuf> {
+        write_rows(
+            path,
             self.demonstration_summary
                 .iter()
                 .map(|d| DemonstrationSummaryRow {
                     participant: &d.participant,
-                    feedback: d.feedback,
+                    feedback: d.condition.shows_feedback(),
                     demonstrations: d.demonstrations,
                     inserted: d.inserted,
                     failures: join_counts(&d.failures),
@@ -223,10 +145,13 @@ impl StudyResults {
                     mean_near_vial_rows: d.mean_near_vial_rows,
                     rejected_attempts: d.rejected_attempts,
                 }),
-        )?;
+        )
+    }
+
+    fn write_sigma_w(&self, path: &Path) -> LearningResult<PathBuf> {
         let c = &self.calibration;
-        write_csv(
-            &path("sigma_w.csv"),
+        write_rows(
+            path,
             [SigmaRow {
                 sigma_w_in_use: c.sigma_w_in_use,
                 mean_robot_w_in_use: c.mean_robot_w_in_use,
@@ -238,9 +163,12 @@ impl StudyResults {
                 median_residual: c.median_residual,
                 transitions: c.transitions,
             }],
-        )?;
-        write_csv(
-            &path("demonstrations.csv"),
+        )
+    }
+
+    fn write_demonstration_steps(&self, path: &Path) -> LearningResult<PathBuf> {
+        write_rows(
+            path,
             self.demonstrations.iter().flat_map(|d| {
                 let dm = &d.demonstration;
                 let res = d.feasibility.pose_residual();
@@ -248,7 +176,7 @@ impl StudyResults {
                     let (r, p, q) = (res[k], dm.interface[k], dm.pipette[k]);
                     DemonstrationStepRow {
                         participant: &d.participant,
-                        feedback: d.feedback,
+                        feedback: d.condition.shows_feedback(),
                         index: d.index,
                         session: d.session,
                         step: k,
@@ -284,9 +212,12 @@ impl StudyResults {
                     }
                 })
             }),
-        )?;
-        write_csv(
-            &path("rollouts.csv"),
+        )
+    }
+
+    fn write_rollout_steps(&self, path: &Path) -> LearningResult<PathBuf> {
+        write_rows(
+            path,
             self.policies.iter().flat_map(|pr| {
                 pr.rollouts.iter().flat_map(move |r| {
                     (0..r.tcp.len()).map(move |k| {
@@ -320,19 +251,6 @@ impl StudyResults {
                     })
                 })
             }),
-        )?;
-        Ok([
-            "report.md",
-            "table1.csv",
-            "feasibility.csv",
-            "transition.csv",
-            "demonstration_summary.csv",
-            "sigma_w.csv",
-            "demonstrations.csv",
-            "rollouts.csv",
-        ]
-        .into_iter()
-        .map(path)
-        .collect())
+        )
     }
 }

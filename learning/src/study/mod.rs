@@ -15,10 +15,9 @@ mod results;
 mod seeds;
 pub mod stages;
 
-pub use config::{STUDY_PRESET_NAMES, StudyConfig, StudyPreset};
+pub use config::{StudyConfig, StudyPreset, StudyPresetName};
 pub use results::{
-    DemoRecord, DemonstrationSummary, FeasibilityComparison, PolicyRollouts, RejectedTake, StudyEvent,
-    StudyResults, SuccessCell, TransitionRow,
+    DemoRecord, DemonstrationSummary, PolicyRollouts, RejectedTake, StudyEvent, StudyResults, SuccessCell,
 };
 pub use seeds::{PairedRow, SeedRow, SeedSummary, summarize_seeds};
 
@@ -72,9 +71,6 @@ pub fn run_study(
     let demonstrations = stages::demonstrations::demonstrations(bench, cfg, &models.scorer, on_event)?;
     let policies = stages::policies::policies(bench, cfg, &models, &demonstrations, backend, gate, on_event)?;
     let table1 = stages::statistics::table1(&policies);
-    let feasibility_comparison =
-        stages::statistics::feasibility_comparison(&cfg.participants, &demonstrations);
-    let transition = stages::statistics::transition(&demonstrations, p.demonstrations_per_condition);
     let mut label_quality = crate::label_quality::demonstration_label_quality(
         bench,
         demonstrations.iter().map(|d| (&d.demonstration, &d.feasibility)),
@@ -100,8 +96,6 @@ pub fn run_study(
         demonstrations,
         policies,
         table1,
-        feasibility_comparison,
-        transition,
         label_quality,
         demonstration_summary,
         wall_secs: start_time.elapsed().as_secs_f64(),

@@ -4,13 +4,14 @@
 use fabco_hw::{Demonstration, TrackerFrame};
 use serde::{Deserialize, Serialize};
 
+use crate::condition::Condition;
 use crate::dynamics::DynamicsEval;
 use crate::evaluate::Rollout;
 use crate::feasibility::{FeasibilityReport, FeasibilitySettings, Scoring, SigmaCalibration};
 use crate::idm_input::IdmInput;
 use crate::label_quality::LabelQualityRow;
 use crate::policy::{LabelSource, Method};
-use crate::stats::{Proportion, WelchTest};
+use crate::report::{StudyTables, feasibility_rows};
 
 /// Progress of a study run.
 #[derive(Debug, Clone)]
@@ -30,8 +31,8 @@ pub enum StudyEvent {
     Demonstration {
         /// Participant.
         participant: String,
-        /// With feedback.
-        feedback: bool,
+        /// Its condition.
+        condition: Condition,
         /// 1-based index.
         index: usize,
         /// Its mean feasibility.
@@ -51,8 +52,8 @@ pub enum StudyEvent {
 pub struct DemoRecord {
     /// Participant name.
     pub participant: String,
-    /// Made with feasibility feedback.
-    pub feedback: bool,
+    /// Its condition (with or without feasibility feedback).
+    pub condition: Condition,
     /// 1-based index within the condition.
     pub index: usize,
     /// Which session it was in (1 = first).
@@ -83,55 +84,9 @@ pub struct DemoRecord {
     pub infeasibility_tags: Vec<Option<fabco_hw::InfeasibilityKind>>,
 }
 
-/// A take the motion-capture checks rejected.
-#[derive(Debug, Clone)]
-pub struct RejectedTake {
-    /// Its frames.
-    pub frames: Vec<TrackerFrame>,
-    /// Why it was rejected.
-    pub reason: String,
-}
+pub use crate::pipeline::RejectedTake;
 
-/// A cell of Table I.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct SuccessCell {
-    /// Participant.
-    pub participant: String,
-    /// Method.
-    pub method: Method,
-    /// Success rate with its 95 % Wilson interval.
-    pub success: Proportion,
-    /// Failure reasons and counts.
-    pub failures: Vec<(String, usize)>,
-}
-
-/// Feasibility with vs without feedback, for one participant.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct FeasibilityComparison {
-    /// Participant.
-    pub participant: String,
-    /// Mean and SD of per-demonstration mean w with feedback.
-    pub with_feedback: (f64, f64),
-    /// The same without feedback.
-    pub without_feedback: (f64, f64),
-    /// Welch's t-test (with - without).
-    pub welch: Option<WelchTest>,
-}
-
-/// The feasibility at one demonstration index across participants.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct TransitionRow {
-    /// 1-based index.
-    pub index: usize,
-    /// Mean over participants with feedback.
-    pub mean_with_feedback: f64,
-    /// Variance over participants with feedback.
-    pub var_with_feedback: f64,
-    /// Mean without feedback.
-    pub mean_without_feedback: f64,
-    /// Variance without feedback.
-    pub var_without_feedback: f64,
-}
+pub use crate::report::SuccessCell;
 
 /// What one participant demonstrated in one condition: whether the demonstrations are
 /// successful insertions (the paper's are), and how many rows they give policy learning.
@@ -139,8 +94,8 @@ pub struct TransitionRow {
 pub struct DemonstrationSummary {
     /// Participant.
     pub participant: String,
-    /// With feasibility feedback.
-    pub feedback: bool,
+    /// The condition.
+    pub condition: Condition,
     /// Demonstrations recorded.
     pub demonstrations: usize,
     /// Of those, the insertion monitor found a successful insertion in.
@@ -204,10 +159,6 @@ pub struct StudyResults {
     pub policies: Vec<PolicyRollouts>,
     /// Table I.
     pub table1: Vec<SuccessCell>,
-    /// Feasibility with vs without feedback.
-    pub feasibility_comparison: Vec<FeasibilityComparison>,
-    /// Feasibility transition over the demonstrations.
-    pub transition: Vec<TransitionRow>,
     /// The action labels against the true commands: demonstrations per phase (IDM and finite
     /// differences against the plant inversion), held-out robot motion by speed.
     #[serde(default)]
@@ -220,20 +171,38 @@ pub struct StudyResults {
 }
 
 impl StudyResults {
-    /// Participants in order.
+    /// Participants in the order they demonstrated.
     pub fn participants(&self) -> Vec<String> {
         let mut out: Vec<String> = Vec::new();
-        for c in &self.feasibility_comparison {
-            if !out.contains(&c.participant) {
-                out.push(c.participant.clone());
+        for d in &self.demonstrations {
+            if !out.contains(&d.participant) {
+                out.push(d.participant.clone());
             }
         }
         out
     }
 
-    pub(super) fn cell(&self, participant: &str, method: Method) -> Option<&SuccessCell> {
-        self.table1
-            .iter()
-            .find(|c| c.participant == participant && c.method == method)
+    /// The report's tables of this study (the adapter of `crate::report` for a study in
+    /// memory): Table I of its rollouts, every demonstration's mean w under the study's one
+    /// scoring, and that scoring.
+    pub fn tables(&self) -> StudyTables {
+        let trials = self.table1.first().map_or(0, |c| c.success.trials);
+        StudyTables {
+            table1_source: (!self.table1.is_empty())
+                .then(|| format!("`fabco study` seed {}, {trials} trials per policy", self.seed)),
+            table1: self.table1.clone(),
+            scoring_lines: vec![format!(
+                "w of every demonstration, and so the labels and weights of every policy, from one scoring: {} (scoring {}).",
+                self.scoring.describe(),
+                &self.scoring.sha256()[..12.min(self.scoring.sha256().len())]
+            )],
+            feasibility_source: "the study's one scoring".into(),
+            feasibility: feasibility_rows(
+                self.demonstrations
+                    .iter()
+                    .map(|d| (d.participant.as_str(), d.condition, d.mean_w)),
+            ),
+            extra_feasibility: Vec::new(),
+        }
     }
 }

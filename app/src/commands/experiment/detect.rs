@@ -7,7 +7,7 @@ use fabco_hw::sim::{HabitKind, HabitSizes, ParticipantConfig};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::experiment::{DetectionSettings, detection, habit_detection};
 use fabco_learning::pipeline::{DynamicsBuild, ModelSetDir, build_dynamics_set};
-use fabco_learning::{DynamicsPreset, FeasibilitySettings, Scorer};
+use fabco_learning::{FeasibilitySettings, Scorer};
 
 use crate::cli::DetectArgs;
 use crate::commands::TerminalProgress;
@@ -23,7 +23,10 @@ pub fn run(bench: &BenchConfig, d: &DetectArgs, choice: BackendChoice) -> Result
     let (idm, fdm) = match &d.models {
         Some(dir) => ModelSetDir::new(dir).load_models(&selected.device)?,
         None => {
-            let preset = DynamicsPreset::by_name(d.preset.preset.name())?
+            let preset = d
+                .preset
+                .preset
+                .preset()
                 .with_control_period(bench.arm.control_period_secs);
             let build = DynamicsBuild {
                 preset,

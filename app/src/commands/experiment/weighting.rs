@@ -57,7 +57,7 @@ pub fn design_from(bench: &BenchConfig, a: &WeightingArgs) -> Result<(WeightingD
     }
     d.sizes = super::edited_sizes(d.sizes, &a.sizes)?;
     if let Some(p) = a.dynamics {
-        p.name().clone_into(&mut d.dynamics_preset);
+        p.as_str().clone_into(&mut d.dynamics_preset);
     }
     let mut base_text = None;
     if let Some(store) = &a.demonstrations_from {
@@ -102,7 +102,7 @@ pub fn recorded_demonstrations(
             let period = row.control_period_s.unwrap_or(bench.arm.control_period_secs);
             out.push(weighting::base::RecordedDemonstration {
                 participant: p.code.clone(),
-                demonstration: crate::training::policies::demonstration_of(&stored.steps, period),
+                demonstration: crate::jobs::policies::demonstration_of(&stored.steps, period),
             });
         }
     }

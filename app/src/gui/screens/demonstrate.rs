@@ -172,8 +172,14 @@ impl Screen for DemonstrateScreen {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame, state: &mut AppState) -> Option<ScreenId> {
         let now = ui.input(|i| i.time);
         let Some(session) = &mut state.session else {
-            ui.label("No session is open: choose a participant and a condition in Setup.");
-            return (ui.button("Go to setup").clicked()).then_some(ScreenId::SETUP);
+            // The form screens' margin (this screen draws its own panels once a session is open).
+            return egui::Frame::central_panel(ui.style())
+                .fill(egui::Color32::TRANSPARENT)
+                .show(ui, |ui| {
+                    ui.label("No session is open: choose a participant and a condition in Setup.");
+                    (ui.button("Go to setup").clicked()).then_some(ScreenId::SETUP)
+                })
+                .inner;
         };
         let mut error = None;
         let mut open_tlx = false;

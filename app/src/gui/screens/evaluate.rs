@@ -12,8 +12,9 @@ use glam::Vec3;
 use super::{Screen, ScreenId};
 use crate::feedback_scene::{bench_scene, interface_points};
 use crate::gui::state::AppState;
+use crate::jobs::evaluation::EvaluationSettings;
+use crate::jobs::policies::participants_in;
 use crate::store::{JobKind, JobState};
-use crate::training::evaluation::{EvaluationSettings, participants_in};
 
 /// What the 3-D view shows on this screen.
 const ROLLOUTS: &str = "rollouts";
@@ -137,7 +138,9 @@ impl EvaluateScreen {
         let Some(cache) = &self.cache else { return };
         let running = state.training.as_ref().is_some_and(|j| j.is_running());
         if cache.policies_jobs.is_empty() {
-            ui.label("No trained policies yet: train the four policies on the Training screen.");
+            ui.label(
+                "No policies trained in this store to evaluate yet: train the four on the Training screen.",
+            );
             return;
         }
         let chosen = self
@@ -289,7 +292,7 @@ impl EvaluateScreen {
             });
             let twist = |v: Option<&[f64; 6]>| {
                 v.map_or_else(
-                    || "-".to_owned(),
+                    || "–".to_owned(),
                     |v| format!("v ({:.1}, {:.1}, {:.1}) mm/s", v[0] * 1e3, v[1] * 1e3, v[2] * 1e3),
                 )
             };

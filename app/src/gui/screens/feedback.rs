@@ -122,28 +122,8 @@ impl Screen for FeedbackScreen {
         let rejected = review.is_rejected();
         let demo = review.scored.take.demonstration.as_ref().ok();
         let report = review.scored.report.as_ref();
-        if state.scene_view.content() != REVIEW {
-            if let Some(d) = demo {
-                let tip = d.pipette.last().map(|p| DVec3::new(p[0], p[1], p[2]));
-                let w = report.filter(|_| show).map(|r| r.pose_w.as_slice());
-                state.scene_view.set_scene(
-                    demonstration_scene(&state.bench, &d.interface, tip, w),
-                    REVIEW,
-                    true,
-                );
-            } else {
-                state
-                    .scene_view
-                    .set_scene(crate::feedback_scene::bench_scene(&state.bench), REVIEW, true);
-            }
-            state.scene_view.set_auto_rotate(true, true);
-            state.scene_view.set_mouse_orbits(true);
-            self.pinned = None;
-            self.frames_shown = 0;
-            self.latency_reported = false;
-        } else {
-            self.frames_shown += 1;
-        }
+        let w = report.filter(|_| show).map(|r| r.pose_w.as_slice());
+        self.show_review(&mut state.scene_view, &state.bench, demo, w);
         let (enter, redo_key) = ui.input(|i| {
             (
                 i.key_pressed(Key::Enter),
@@ -233,34 +213,69 @@ impl Screen for FeedbackScreen {
         }
         let accept = accept || (enter && !typing && !rejected);
         let redo = redo || (redo_key && !typing);
-        let Some(session) = &mut state.session else {
-            return None;
-        };
-        let result = if accept {
-            Some(session.accept(&mut state.store))
-        } else if redo {
-            Some(session.redo(&mut state.store))
-        } else {
-            None
-        };
-        match result {
-            Some(Ok(saved)) => {
-                let text = match saved.accepted_index {
-                    Some(k) => format!("demonstration {k} of {} saved", session.progress.target),
-                    None => format!(
-                        "attempt kept as {} (not used for learning)",
-                        saved.status.as_str()
-                    ),
-                };
-                state.notify(false, text);
-                Some(ScreenId::BENCH)
-            }
-            Some(Err(e)) => {
-                state.notify(true, format!("not saved: {e:#}"));
-                None
-            }
-            None => None,
+        save_decision(state, accept, redo)
+    }
+}
+
+impl FeedbackScreen {
+    /// The take's path in the view (coloured by `w` when given), once per take: the view
+    /// rotates on its own and the mouse orbits it.
+    fn show_review(
+        &mut self,
+        view: &mut crate::gui::scene_view::SceneView,
+        bench: &fabco_hw::BenchConfig,
+        demo: Option<&fabco_hw::Demonstration>,
+        w: Option<&[f64]>,
+    ) {
+        if view.content() == REVIEW {
+            self.frames_shown += 1;
+            return;
         }
+        match demo {
+            Some(d) => {
+                let tip = d.pipette.last().map(|p| DVec3::new(p[0], p[1], p[2]));
+                view.set_scene(demonstration_scene(bench, &d.interface, tip, w), REVIEW, true);
+            }
+            None => view.set_scene(crate::feedback_scene::bench_scene(bench), REVIEW, true),
+        }
+        view.set_auto_rotate(true, true);
+        view.set_mouse_orbits(true);
+        self.pinned = None;
+        self.frames_shown = 0;
+        self.latency_reported = false;
+    }
+}
+
+/// Accept or redo the take under review as asked, and say what was saved; back to the bench
+/// once it is.
+fn save_decision(state: &mut AppState, accept: bool, redo: bool) -> Option<ScreenId> {
+    let Some(session) = &mut state.session else {
+        return None;
+    };
+    let result = if accept {
+        Some(session.accept(&mut state.store))
+    } else if redo {
+        Some(session.redo(&mut state.store))
+    } else {
+        None
+    };
+    match result {
+        Some(Ok(saved)) => {
+            let text = match saved.accepted_index {
+                Some(k) => format!("demonstration {k} of {} saved", session.progress.target),
+                None => format!(
+                    "attempt kept as {} (not used for learning)",
+                    saved.status.as_str()
+                ),
+            };
+            state.notify(false, text);
+            Some(ScreenId::BENCH)
+        }
+        Some(Err(e)) => {
+            state.notify(true, format!("not saved: {e:#}"));
+            None
+        }
+        None => None,
     }
 }
 

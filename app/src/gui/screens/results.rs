@@ -6,12 +6,12 @@
 //! writes). Everything is recomputed only when the store or the scale changes.
 
 use super::{Screen, ScreenId};
+use crate::domain::Condition;
 use crate::gui::state::AppState;
 use crate::lerobot::export::{ExportFilter, export_dataset};
-use crate::results::figures::{TransitionPoint, transition};
 use crate::results::{
-    FeasibilityRow, ScoringProvenance, TableOne, failures_text, feasibility_rows, scoring_provenance,
-    success_text, table_one, write_study_tables,
+    FeasibilityRow, ScoringProvenance, TableOne, TransitionPoint, failures_text, feasibility_rows,
+    scoring_provenance, success_text, table_one, transition, write_study_tables,
 };
 use crate::store::QuestionnaireRow;
 use crate::tlx::TlxScale;
@@ -46,7 +46,7 @@ impl std::fmt::Debug for ResultsScreen {
 }
 
 fn p_text(p: Option<f64>) -> String {
-    p.map_or("-".into(), |p| format!("{p:.4}"))
+    p.map_or("–".into(), |p| format!("{p:.4}"))
 }
 
 impl ResultsScreen {
@@ -61,7 +61,7 @@ impl ResultsScreen {
         let feasibility = feasibility_rows(&state.store).map_err(|e| format!("{e:#}"))?;
         let provenance =
             scoring_provenance(&state.store, table_one.as_ref()).map_err(|e| format!("{e:#}"))?;
-        let transition = transition(&state.store).map_err(|e| format!("{e:#}"))?;
+        let transition = transition(&feasibility);
         let rows = workload_table(&questionnaires, self.scale);
         self.computed = Some(Computed {
             key,
@@ -138,9 +138,9 @@ impl ResultsScreen {
                     for (mean_sd, n) in [r.side(true), r.side(false)] {
                         ui.label(crate::results::mean_sd_text(mean_sd, n, 2));
                     }
-                    ui.label(r.paired_t.map_or("-".into(), |t| format!("{:.2}", t.t)));
+                    ui.label(r.paired_t.map_or("–".into(), |t| format!("{:.2}", t.t)));
                     ui.label(p_text(r.paired_t.map(|t| t.p_two_sided)));
-                    ui.label(r.wilcoxon.map_or("-".into(), |w| format!("{:.1}", w.w_plus)));
+                    ui.label(r.wilcoxon.map_or("–".into(), |w| format!("{:.1}", w.w_plus)));
                     ui.label(p_text(r.wilcoxon.map(|w| w.p_two_sided)));
                     ui.end_row();
                 }
@@ -264,7 +264,7 @@ fn table_one_ui(ui: &mut egui::Ui, t: Option<&TableOne>) {
                             }
                         }
                         None => {
-                            ui.label("-");
+                            ui.label("–");
                         }
                     }
                 }
@@ -312,17 +312,13 @@ fn feasibility_grid_ui(ui: &mut egui::Ui, id: &str, rows: &[FeasibilityRow]) {
         ui.end_row();
         for r in rows {
             ui.label(&r.participant);
-            for with in [true, false] {
-                let n = if with {
-                    r.with_feedback.len()
-                } else {
-                    r.without_feedback.len()
-                };
-                ui.label(crate::results::mean_sd_text(r.side(with), n, 3));
+            for condition in Condition::BOTH {
+                let n = r.values(condition).len();
+                ui.label(crate::results::mean_sd_text(r.side(condition), n, 3));
             }
             ui.label(
                 r.welch
-                    .map_or("-".into(), |w| format!("{:.2} ({:.1})", w.t, w.df)),
+                    .map_or("–".into(), |w| format!("{:.2} ({:.1})", w.t, w.df)),
             );
             ui.label(p_text(r.welch.map(|w| w.p_two_sided)));
             ui.end_row();

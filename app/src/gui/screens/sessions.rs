@@ -159,12 +159,12 @@ impl SessionsScreen {
         let running = state
             .replay
             .as_ref()
-            .is_some_and(crate::training::replay::ReplayRun::is_running);
+            .is_some_and(crate::jobs::replay::ReplayRun::is_running);
         let arm_busy = state.bench.robot.capabilities().one_motion_at_a_time
             && state
                 .training
                 .as_ref()
-                .is_some_and(crate::training::TrainingJob::is_running);
+                .is_some_and(crate::jobs::TrainingJob::is_running);
         ui.add_enabled_ui(!running, |ui| {
             let l = ui.label("Demonstration");
             egui::ComboBox::from_id_salt("replay-demonstration")
@@ -197,7 +197,7 @@ impl SessionsScreen {
                 .load_demonstration(chosen)
                 .map_err(anyhow::Error::from)
                 .and_then(|demo| {
-                    crate::training::replay::ReplayRun::spawn(
+                    crate::jobs::replay::ReplayRun::spawn(
                         state.bench.clone(),
                         &demo,
                         std::sync::Arc::clone(&state.operator),

@@ -8,9 +8,9 @@ use super::{Screen, ScreenId};
 use crate::domain::Condition;
 use crate::gui::bench_selector::BenchSelector;
 use crate::gui::state::{AppState, SourceChoice};
+use crate::jobs::arm_run::ArmRun;
 use crate::starter_models;
 use crate::store::{NewParticipant, ParticipantRow};
-use crate::training::arm_run::ArmRun;
 
 /// The setup screen's own state (the form).
 #[derive(Debug)]

@@ -2,22 +2,21 @@
 //! custom ones) as a background job, with live loss curves, epochs per second, the time left
 //! and Cancel (the models from before stay selected); every job of the store with its curve.
 
-use fabco_learning::study::STUDY_PRESET_NAMES;
-use fabco_learning::{DynamicsPreset, presets::PRESET_NAMES};
+use fabco_learning::{DynamicsPresetName, StudyPresetName};
 
 use super::{Screen, ScreenId};
 use crate::domain::Condition;
 use crate::gui::loss_plot::loss_plot;
 use crate::gui::state::AppState;
+use crate::jobs::dynamics::DynamicsJobSettings;
+use crate::jobs::policies::PoliciesJobSettings;
+use crate::jobs::{Curve, push_epoch};
 use crate::store::{JobState, TrainingJobRow};
-use crate::training::dynamics::DynamicsJobSettings;
-use crate::training::policies::PoliciesJobSettings;
-use crate::training::{Curve, push_epoch};
 
 /// The settings form, as typed (parsed when the job starts).
 #[derive(Debug, Clone, PartialEq)]
 struct Form {
-    preset: String,
+    preset: DynamicsPresetName,
     trajectories: String,
     idm_hidden: String,
     idm_epochs: String,
@@ -31,9 +30,10 @@ fn widths(h: &[usize]) -> String {
 }
 
 impl Form {
-    fn from_preset(p: &DynamicsPreset, seed: u64) -> Self {
+    fn from_preset(name: DynamicsPresetName, seed: u64) -> Self {
+        let p = name.preset();
         Self {
-            preset: p.name.clone(),
+            preset: name,
             trajectories: p.trajectories.to_string(),
             idm_hidden: widths(&p.idm.hidden),
             idm_epochs: p.idm.train.epochs.to_string(),
@@ -61,8 +61,7 @@ impl Form {
             .trim()
             .parse::<u64>()
             .map_err(|_| format!("seed: `{}` is not a whole number", self.seed))?;
-        let mut s = DynamicsJobSettings::from_preset(&self.preset, &state.bench, seed)
-            .map_err(|e| format!("{e:#}"))?;
+        let mut s = DynamicsJobSettings::from_preset(self.preset, &state.bench, seed);
         s.preset.trajectories = number("trajectories", &self.trajectories)?;
         s.preset.idm.hidden = hidden("IDM hidden widths", &self.idm_hidden)?;
         s.preset.idm.train.epochs = number("IDM epochs", &self.idm_epochs)?;
@@ -101,7 +100,7 @@ struct History {
 /// The policies form.
 #[derive(Debug, Clone)]
 struct PoliciesForm {
-    preset: String,
+    preset: StudyPresetName,
     chosen: std::collections::BTreeSet<i64>,
     weighting: fabco_learning::WeightingRule,
 }
@@ -109,7 +108,7 @@ struct PoliciesForm {
 impl Default for PoliciesForm {
     fn default() -> Self {
         Self {
-            preset: "smoke".into(),
+            preset: StudyPresetName::Smoke,
             chosen: Default::default(),
             weighting: fabco_learning::WeightingRule::default(),
         }
@@ -215,30 +214,26 @@ fn best_summary(curves: &[Curve]) -> String {
 
 impl TrainingScreen {
     fn form_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        let form = self.form.get_or_insert_with(|| {
-            let p = DynamicsPreset::by_name(crate::starter_models::STARTER_PRESET)
-                .expect("the starter preset exists");
-            Form::from_preset(&p, 0)
-        });
+        let form = self
+            .form
+            .get_or_insert_with(|| Form::from_preset(crate::starter_models::STARTER_PRESET, 0));
         let running = state.training.as_ref().is_some_and(|j| j.is_running());
         ui.add_enabled_ui(!running, |ui| {
             egui::Grid::new("training-form").num_columns(2).show(ui, |ui| {
                 let l = ui.label("Preset");
-                let mut chosen = form.preset.clone();
+                let mut chosen = form.preset;
                 egui::ComboBox::from_id_salt("training-preset")
-                    .selected_text(&chosen)
+                    .selected_text(chosen.as_str())
                     .show_ui(ui, |ui| {
-                        for name in PRESET_NAMES {
-                            ui.selectable_value(&mut chosen, name.to_owned(), name);
+                        for name in DynamicsPresetName::ALL {
+                            ui.selectable_value(&mut chosen, name, name.as_str());
                         }
                     })
                     .response
                     .labelled_by(l.id);
-                if chosen != form.preset
-                    && let Ok(p) = DynamicsPreset::by_name(&chosen)
-                {
+                if chosen != form.preset {
                     let seed = form.seed.trim().parse().unwrap_or(0);
-                    *form = Form::from_preset(&p, seed);
+                    *form = Form::from_preset(chosen, seed);
                 }
                 ui.end_row();
                 for (label, text) in [
@@ -366,10 +361,10 @@ impl TrainingScreen {
             ui.horizontal(|ui| {
                 let l = ui.label("Policy sizes");
                 egui::ComboBox::from_id_salt("policies-preset")
-                    .selected_text(&form.preset)
+                    .selected_text(form.preset.as_str())
                     .show_ui(ui, |ui| {
-                        for name in STUDY_PRESET_NAMES {
-                            ui.selectable_value(&mut form.preset, name.to_owned(), name);
+                        for name in StudyPresetName::ALL {
+                            ui.selectable_value(&mut form.preset, name, name.as_str());
                         }
                     })
                     .response
@@ -423,16 +418,12 @@ impl TrainingScreen {
             )
             .clicked()
         {
-            let started =
-                PoliciesJobSettings::from_preset(&form.preset, participants, dynamics, state.feasibility)
-                    .map(|s| PoliciesJobSettings {
-                        weighting: form.weighting,
-                        ..s
-                    })
-                    .and_then(|s| {
-                        let ctx = ui.ctx().clone();
-                        state.start_policy_training(s, move || ctx.request_repaint())
-                    });
+            let settings = PoliciesJobSettings {
+                weighting: form.weighting,
+                ..PoliciesJobSettings::from_preset(form.preset, participants, dynamics, state.feasibility)
+            };
+            let ctx = ui.ctx().clone();
+            let started = state.start_policy_training(settings, move || ctx.request_repaint());
             match started {
                 Ok(()) => self.shown = None,
                 Err(e) => state.notify(true, format!("{e:#}")),

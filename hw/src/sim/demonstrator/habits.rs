@@ -35,7 +35,7 @@ use crate::error::{HwError, HwResult};
 use crate::limits::PoseLimits;
 use crate::pose::Pose;
 
-use super::motion::MotionPhase;
+use super::phase::{MotionPhase, min_jerk};
 
 /// A habit that changes a demonstration (its ground-truth tag).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -465,8 +465,8 @@ impl PlacedInjection {
         let u = t_secs - self.t0_secs;
         let level = match self.kind {
             HabitKind::WristBeyondLimit | HabitKind::LeaveWorkspace => {
-                let up = super::motion::min_jerk(u / self.ramp_secs);
-                let down = super::motion::min_jerk((self.window_secs - u) / self.ramp_secs);
+                let up = min_jerk(u / self.ramp_secs);
+                let down = min_jerk((self.window_secs - u) / self.ramp_secs);
                 up.min(down)
             }
             HabitKind::Jump | HabitKind::GlitchTrain => 1.0,

@@ -39,6 +39,7 @@ mod config;
 mod habits;
 mod motion;
 mod participant;
+mod phase;
 pub mod recorded;
 #[cfg(test)]
 mod tests;

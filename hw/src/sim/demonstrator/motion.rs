@@ -2,7 +2,6 @@
 //! the aim error's correction, sampled by the motion-capture simulator.
 
 use glam::{DQuat, DVec3};
-use serde::{Deserialize, Serialize};
 
 use crate::pose::Pose;
 use crate::sim::mocap::MotionSource;
@@ -10,24 +9,8 @@ use crate::task::{GraspOffset, TaskScene, TaskStart};
 
 use super::config::Traits;
 use super::habits::{HabitKind, PlacedInjection};
-
-/// What a person was doing at a moment of a demonstration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum MotionPhase {
-    /// Waiting at the start.
-    Rest,
-    /// Snapping the pipette upright.
-    Snap,
-    /// Carrying it to the vial.
-    Transport,
-    /// Descending to the rim, correcting the aim.
-    Approach,
-    /// Inserting.
-    Insertion,
-    /// Holding still at the end.
-    Hold,
-}
+pub use super::phase::MotionPhase;
+pub(super) use super::phase::min_jerk;
 
 /// One sample of the planned (tremor-free) grip motion.
 #[derive(Debug, Clone, Copy)]
@@ -78,11 +61,6 @@ pub struct HandMotion {
     pub traits: Traits,
     /// Where it started.
     pub start: TaskStart,
-}
-
-pub(super) fn min_jerk(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 }
 
 impl HandMotion {

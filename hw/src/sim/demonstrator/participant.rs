@@ -114,11 +114,9 @@ impl Participant {
         ));
     }
 
-    fn plan(&self, scene: &TaskScene, start: &TaskStart, rng: &mut impl Rng) -> HandMotion {
-        let cfg = &self.config;
-        let st = &cfg.style;
-        // This demonstration's traits: the current ones, varied.
-        let vary = Normal::new(0.0, cfg.variability).expect("validated variability");
+    /// This demonstration's traits: the current ones, varied.
+    fn varied_traits(&self, rng: &mut impl Rng) -> Traits {
+        let vary = Normal::new(0.0, self.config.variability).expect("validated variability");
         let f = self
             .current
             .fields()
@@ -127,6 +125,12 @@ impl Participant {
         tr.haste = tr.haste.max(0.05);
         tr.correction_secs = tr.correction_secs.max(0.02);
         tr.start_snap_fraction = tr.start_snap_fraction.min(1.0);
+        tr
+    }
+
+    fn plan(&self, scene: &TaskScene, start: &TaskStart, rng: &mut impl Rng) -> HandMotion {
+        let st = &self.config.style;
+        let tr = self.varied_traits(rng);
 
         let grasp = start.grasp;
         let r0 = start.pose.rotation;
@@ -197,20 +201,8 @@ impl Participant {
         }
         add_line(&mut path, q1, rim, v_approach, MotionPhase::Approach);
         add_line(&mut path, rim, bottom, v_insert, MotionPhase::Insertion);
-        // Speed along the path: accelerate from rest, respect the caps, stop at the bottom.
         let n = path.len();
-        let mut v = vec![0.0_f64; n];
-        for i in 1..n {
-            let ds = path[i].arc_m - path[i - 1].arc_m;
-            v[i] = path[i]
-                .cap_mps
-                .min((v[i - 1] * v[i - 1] + 2.0 * accel * ds).sqrt());
-        }
-        v[n - 1] = 0.0;
-        for i in (0..n - 1).rev() {
-            let ds = path[i + 1].arc_m - path[i].arc_m;
-            v[i] = v[i].min((v[i + 1] * v[i + 1] + 2.0 * accel * ds).sqrt());
-        }
+        let v = speed_profile(&path, accel);
         // Rotation over the transport: start (after the snap) to upright, plus the excursion.
         let excursion_rad = tr.rotation_excursion_deg.to_radians();
         let axis = match st.excursion_axis.as_str() {
@@ -227,11 +219,7 @@ impl Participant {
                 .normalize()
         };
         // Time along the path, then resample at the knot step.
-        let mut times = vec![0.0_f64; n];
-        for i in 1..n {
-            let ds = path[i].arc_m - path[i - 1].arc_m;
-            times[i] = times[i - 1] + 2.0 * ds / (v[i] + v[i - 1]).max(1e-6);
-        }
+        let times = path_times(&path, &v);
         let t_offset = knots.len() as f64 * KNOT_SECS;
         let total = times[n - 1];
         let mut j = 0usize;
@@ -276,25 +264,7 @@ impl Participant {
             e0,
             e_final: DVec3::new(aim.sample(rng), aim.sample(rng), 0.0) * 0.08,
         });
-        // Tremor: three sinusoids per demonstration, 6-11 Hz, random directions.
-        let tremor = (0..3)
-            .map(|_| {
-                let dir = |rng: &mut dyn rand::RngCore| {
-                    DVec3::new(
-                        rng.random_range(-1.0..1.0),
-                        rng.random_range(-1.0..1.0),
-                        rng.random_range(-1.0..1.0),
-                    )
-                    .normalize_or_zero()
-                };
-                (
-                    dir(rng) * tr.tremor_m / 3f64.sqrt(),
-                    dir(rng) * tr.tremor_deg.to_radians() / 3f64.sqrt(),
-                    rng.random_range(6.0..11.0),
-                    rng.random_range(0.0..std::f64::consts::TAU),
-                )
-            })
-            .collect();
+        let tremor = tremor(&tr, rng);
         HandMotion {
             scene: scene.clone(),
             grasp,
@@ -307,6 +277,58 @@ impl Participant {
             start: *start,
         }
     }
+}
+
+/// Tremor: three sinusoids per demonstration, 6-11 Hz, random directions (translation,
+/// rotation, frequency, phase).
+fn tremor(tr: &Traits, rng: &mut impl Rng) -> Vec<(DVec3, DVec3, f64, f64)> {
+    (0..3)
+        .map(|_| {
+            let dir = |rng: &mut dyn rand::RngCore| {
+                DVec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+                .normalize_or_zero()
+            };
+            (
+                dir(rng) * tr.tremor_m / 3f64.sqrt(),
+                dir(rng) * tr.tremor_deg.to_radians() / 3f64.sqrt(),
+                rng.random_range(6.0..11.0),
+                rng.random_range(0.0..std::f64::consts::TAU),
+            )
+        })
+        .collect()
+}
+
+/// Speed along the path: accelerate from rest at `accel`, respect each point's cap, and
+/// brake to stop at the last point.
+fn speed_profile(path: &[PathPoint], accel: f64) -> Vec<f64> {
+    let n = path.len();
+    let mut v = vec![0.0_f64; n];
+    for i in 1..n {
+        let ds = path[i].arc_m - path[i - 1].arc_m;
+        v[i] = path[i]
+            .cap_mps
+            .min((v[i - 1] * v[i - 1] + 2.0 * accel * ds).sqrt());
+    }
+    v[n - 1] = 0.0;
+    for i in (0..n - 1).rev() {
+        let ds = path[i + 1].arc_m - path[i].arc_m;
+        v[i] = v[i].min((v[i + 1] * v[i + 1] + 2.0 * accel * ds).sqrt());
+    }
+    v
+}
+
+/// The time at each path point for the speeds `v` (trapezoidal in arc length).
+fn path_times(path: &[PathPoint], v: &[f64]) -> Vec<f64> {
+    let mut times = vec![0.0_f64; path.len()];
+    for i in 1..path.len() {
+        let ds = path[i].arc_m - path[i - 1].arc_m;
+        times[i] = times[i - 1] + 2.0 * ds / (v[i] + v[i - 1]).max(1e-6);
+    }
+    times
 }
 
 /// A point of the geometric path with its arc length and speed cap.

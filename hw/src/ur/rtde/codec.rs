@@ -6,6 +6,7 @@
 //! [`RtdeError`] that names the field that was wrong.
 
 use super::error::{RtdeError, RtdeResult};
+use super::reader::Reader;
 use super::types::{Recipe, VarType};
 
 /// Bytes of the header: size (u16) and type (u8).
@@ -247,61 +248,6 @@ pub fn split_frame(bytes: &[u8]) -> RtdeResult<Option<(Frame, usize)>> {
         },
         size,
     )))
-}
-
-/// Reads fields off a payload, naming each one in its error.
-pub(crate) struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    pub(crate) fn new(bytes: &'a [u8]) -> Self {
-        Self { bytes, at: 0 }
-    }
-
-    pub(crate) fn take(&mut self, n: usize, field: &'static str) -> RtdeResult<&'a [u8]> {
-        let left = self.bytes.len() - self.at;
-        if left < n {
-            return Err(RtdeError::Truncated {
-                field,
-                needed: n,
-                available: left,
-            });
-        }
-        let s = &self.bytes[self.at..self.at + n];
-        self.at += n;
-        Ok(s)
-    }
-
-    pub(crate) fn u8(&mut self, field: &'static str) -> RtdeResult<u8> {
-        Ok(self.take(1, field)?[0])
-    }
-
-    pub(crate) fn array<const N: usize>(&mut self, field: &'static str) -> RtdeResult<[u8; N]> {
-        let s = self.take(N, field)?;
-        let mut a = [0u8; N];
-        a.copy_from_slice(s);
-        Ok(a)
-    }
-
-    pub(crate) fn rest(&mut self) -> &'a [u8] {
-        let s = &self.bytes[self.at..];
-        self.at = self.bytes.len();
-        s
-    }
-
-    pub(crate) fn finish(&self, field: &'static str) -> RtdeResult<()> {
-        let left = self.bytes.len() - self.at;
-        if left == 0 {
-            Ok(())
-        } else {
-            Err(RtdeError::Malformed {
-                field,
-                reason: format!("{left} unexpected trailing byte(s)"),
-            })
-        }
-    }
 }
 
 fn utf8(bytes: &[u8], field: &'static str) -> RtdeResult<String> {

@@ -5,6 +5,7 @@
 pub mod client;
 pub mod codec;
 pub mod error;
+mod reader;
 pub mod types;
 
 use std::io::Read;

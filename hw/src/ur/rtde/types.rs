@@ -1,7 +1,7 @@
 //! RTDE variable types, values and recipes.
 
-use super::codec::Reader;
 use super::error::{RtdeError, RtdeResult};
+use super::reader::Reader;
 
 /// The type of an RTDE variable, as the controller names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -212,8 +212,8 @@ pub fn holm(p: &mut [Option<f64>]) {
     }
 }
 
-/// Summarise `results`, which must hold every cell of `design`.
-pub fn summarize(design: &WeightingDesign, results: &[CellResult]) -> LearningResult<ExperimentSummary> {
+/// An error naming the cells of `design` that `results` does not hold yet.
+fn check_every_cell_done(design: &WeightingDesign, results: &[CellResult]) -> LearningResult<()> {
     let cells = design.cells();
     let missing: Vec<usize> = cells
         .iter()
@@ -236,6 +236,112 @@ pub fn summarize(design: &WeightingDesign, results: &[CellResult]) -> LearningRe
             missing[0]
         )));
     }
+    Ok(())
+}
+
+/// How well w found `factor`'s habit over its injected cells, and the harm the habit did.
+fn factor_summary(
+    results: &[CellResult],
+    factor: Factor,
+    loss: Loss,
+    harm: Option<Interval>,
+) -> FactorSummary {
+    let injected: Vec<&CellResult> = results
+        .iter()
+        .filter(|r| r.cell.factor == Some(factor) && r.cell.dose > 0.0)
+        .collect();
+    let avg = |f: &dyn Fn(&CellResult) -> Option<f64>| {
+        let v: Vec<f64> = injected
+            .iter()
+            .filter_map(|r| f(r))
+            .filter(|x| x.is_finite())
+            .collect();
+        (!v.is_empty()).then(|| mean(&v))
+    };
+    let habit_rows: usize = injected
+        .iter()
+        .map(|r| r.rows.iter().filter(|x| x.habit).count())
+        .sum();
+    let both: usize = injected
+        .iter()
+        .map(|r| {
+            r.rows
+                .iter()
+                .filter(|x| x.habit && x.infeasible.is_some())
+                .count()
+        })
+        .sum();
+    FactorSummary {
+        factor,
+        loss,
+        auroc_habit: avg(&|r| r.detection.auroc),
+        auroc_infeasible: avg(&|r| r.infeasibility_detection.auroc),
+        mean_w_habit: avg(&|r| Some(r.detection.mean_w_injected)).unwrap_or(f64::NAN),
+        mean_w_clean: avg(&|r| Some(r.detection.mean_w_clean)).unwrap_or(f64::NAN),
+        mean_w_infeasible: avg(&|r| Some(r.infeasibility_detection.mean_w_injected)).unwrap_or(f64::NAN),
+        infeasible_share_of_habit_rows: if habit_rows == 0 {
+            f64::NAN
+        } else {
+            both as f64 / habit_rows as f64
+        },
+        harm,
+    }
+}
+
+/// Holm's step-down within `loss`: the weighting rules × infeasible factors as one family, the
+/// oracles and controls as another.
+fn holm_per_loss(contrasts: &mut [Contrast], loss: Loss) {
+    for rules in [true, false] {
+        let members: Vec<usize> = contrasts
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| {
+                c.loss == loss
+                    && c.reference == Arm::UNWEIGHTED
+                    && c.factor.kind.is_infeasible()
+                    && c.arm.is_weighting_rule() == rules
+            })
+            .map(|(i, _)| i)
+            .collect();
+        let mut p: Vec<Option<f64>> = members.iter().map(|&i| contrasts[i].p).collect();
+        holm(&mut p);
+        for (&i, q) in members.iter().zip(p) {
+            contrasts[i].p_holm = q;
+        }
+    }
+}
+
+/// The positive control's verdict: w − unweighted above zero under every loss.
+fn control_verdict(design: &WeightingDesign, contrasts: &[Contrast]) -> Option<ControlVerdict> {
+    design.label_corruption.map(|_| {
+        let effects: Vec<(Loss, Option<Interval>)> = design
+            .losses
+            .iter()
+            .map(|&loss| {
+                let e = design.factors.iter().find_map(|&f| {
+                    contrasts
+                        .iter()
+                        .find(|c| {
+                            c.factor == f
+                                && c.loss == loss
+                                && c.arm == Arm::W
+                                && c.reference == Arm::UNWEIGHTED
+                        })
+                        .and_then(|c| c.difference)
+                });
+                (loss, e)
+            })
+            .collect();
+        ControlVerdict {
+            passes: effects.iter().all(|(_, e)| e.is_some_and(|e| e.low > 0.0)),
+            effects,
+        }
+    })
+}
+
+/// Summarise `results`, which must hold every cell of `design`.
+pub fn summarize(design: &WeightingDesign, results: &[CellResult]) -> LearningResult<ExperimentSummary> {
+    check_every_cell_done(design, results)?;
     let b = &design.bootstrap;
     let nonzero: Vec<f64> = design.doses.iter().copied().filter(|d| *d > 0.0).collect();
     let zero_per_dose: Vec<f64> = vec![0.0; nonzero.len()];
@@ -260,47 +366,7 @@ pub fn summarize(design: &WeightingDesign, results: &[CellResult]) -> LearningRe
             let unweighted = groups(design, results, factor, &nonzero, Arm::UNWEIGHTED, loss);
             let baseline = groups(design, results, factor, &zero_per_dose, Arm::UNWEIGHTED, loss);
             let harm = paired_difference(&unweighted, &baseline, b);
-            let injected: Vec<&CellResult> = results
-                .iter()
-                .filter(|r| r.cell.factor == Some(factor) && r.cell.dose > 0.0)
-                .collect();
-            let avg = |f: &dyn Fn(&CellResult) -> Option<f64>| {
-                let v: Vec<f64> = injected
-                    .iter()
-                    .filter_map(|r| f(r))
-                    .filter(|x| x.is_finite())
-                    .collect();
-                (!v.is_empty()).then(|| mean(&v))
-            };
-            let habit_rows: usize = injected
-                .iter()
-                .map(|r| r.rows.iter().filter(|x| x.habit).count())
-                .sum();
-            let both: usize = injected
-                .iter()
-                .map(|r| {
-                    r.rows
-                        .iter()
-                        .filter(|x| x.habit && x.infeasible.is_some())
-                        .count()
-                })
-                .sum();
-            factors.push(FactorSummary {
-                factor,
-                loss,
-                auroc_habit: avg(&|r| r.detection.auroc),
-                auroc_infeasible: avg(&|r| r.infeasibility_detection.auroc),
-                mean_w_habit: avg(&|r| Some(r.detection.mean_w_injected)).unwrap_or(f64::NAN),
-                mean_w_clean: avg(&|r| Some(r.detection.mean_w_clean)).unwrap_or(f64::NAN),
-                mean_w_infeasible: avg(&|r| Some(r.infeasibility_detection.mean_w_injected))
-                    .unwrap_or(f64::NAN),
-                infeasible_share_of_habit_rows: if habit_rows == 0 {
-                    f64::NAN
-                } else {
-                    both as f64 / habit_rows as f64
-                },
-                harm,
-            });
+            factors.push(factor_summary(results, factor, loss, harm));
             for &arm in design.arms.iter().filter(|a| **a != Arm::UNWEIGHTED) {
                 let a = groups(design, results, factor, &nonzero, arm, loss);
                 contrasts.push(contrast(
@@ -318,25 +384,7 @@ pub fn summarize(design: &WeightingDesign, results: &[CellResult]) -> LearningRe
                 }
             }
         }
-        // Holm per loss: the weighting rules × infeasible factors; the oracles and controls apart.
-        for rules in [true, false] {
-            let members: Vec<usize> = contrasts
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| {
-                    c.loss == loss
-                        && c.reference == Arm::UNWEIGHTED
-                        && c.factor.kind.is_infeasible()
-                        && c.arm.is_weighting_rule() == rules
-                })
-                .map(|(i, _)| i)
-                .collect();
-            let mut p: Vec<Option<f64>> = members.iter().map(|&i| contrasts[i].p).collect();
-            holm(&mut p);
-            for (&i, q) in members.iter().zip(p) {
-                contrasts[i].p_holm = q;
-            }
-        }
+        holm_per_loss(&mut contrasts, loss);
     }
     for c in &mut contrasts {
         if c.reference == Arm::UNWEIGHTED {
@@ -347,30 +395,7 @@ pub fn summarize(design: &WeightingDesign, results: &[CellResult]) -> LearningRe
             c.reading = Some(read(design, f, c));
         }
     }
-    let control = design.label_corruption.map(|_| {
-        let effects: Vec<(Loss, Option<Interval>)> = design
-            .losses
-            .iter()
-            .map(|&loss| {
-                let e = design.factors.iter().find_map(|&f| {
-                    contrasts
-                        .iter()
-                        .find(|c| {
-                            c.factor == f
-                                && c.loss == loss
-                                && c.arm == Arm::W
-                                && c.reference == Arm::UNWEIGHTED
-                        })
-                        .and_then(|c| c.difference)
-                });
-                (loss, e)
-            })
-            .collect();
-        ControlVerdict {
-            passes: effects.iter().all(|(_, e)| e.is_some_and(|e| e.low > 0.0)),
-            effects,
-        }
-    });
+    let control = control_verdict(design, &contrasts);
     Ok(ExperimentSummary {
         seeds: design.seeds.clone(),
         points,

@@ -20,9 +20,9 @@ use crate::backend::SelectedBackend;
 use crate::data::MinMax;
 use crate::error::{LearningError, LearningResult};
 use crate::experiment::detection::{TagDetection, TagScores};
-use crate::experiment::takes::take_with_retries;
 use crate::feasibility::FeasibilityReport;
 use crate::pipeline::PairedTrials;
+use crate::pipeline::simulated_take;
 use crate::pipeline::{Scorer, score_demonstration};
 use crate::policy::{Method, Policy};
 use crate::train::{Loss, keep_training};
@@ -167,10 +167,16 @@ fn synthetic_takes(
             let k = j * n + i;
             let mut rng = demo_rng(cell.seed, k);
             let inject = if carry[k] { injection } else { None };
-            let (motion, demo, rejected) = take_with_retries(&person, &scene, ctx.bench, &mut rng, inject)?;
-            rejected_takes += rejected;
-            let habit = motion.habit_tags(&demo.time_secs);
-            out.push((demo, habit));
+            let take = simulated_take(
+                &scene,
+                ctx.bench,
+                &mut rng,
+                &mut |start, rng| person.demonstrate_with(&scene, start, rng, inject),
+                &mut |_| {},
+            )?;
+            rejected_takes += take.rejected.len();
+            let habit = take.motion.habit_tags(&take.demonstration.time_secs);
+            out.push((take.demonstration, habit));
         }
     }
     Ok((out, rejected_takes))

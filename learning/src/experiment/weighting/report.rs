@@ -40,9 +40,26 @@ fn join<T: ToString>(v: &[T]) -> String {
     v.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")
 }
 
-/// The report in Markdown.
+/// The report in Markdown: the design and its power, the positive control and the dose-0
+/// check, detection, the contrasts per loss, success by dose and arm, the files.
 pub fn markdown(design: &WeightingDesign, summary: &ExperimentSummary, results: &[CellResult]) -> String {
     let mut out = String::new();
+    design_section(&mut out, design, summary, results);
+    control_section(&mut out, design, summary);
+    detection_section(&mut out, design, summary);
+    contrasts_section(&mut out, design, summary);
+    dose_tables(&mut out, design, summary);
+    files_section(&mut out);
+    out
+}
+
+/// The design in words, its power, sigma_w per dynamics seed, the intervals and the rule.
+fn design_section(
+    out: &mut String,
+    design: &WeightingDesign,
+    summary: &ExperimentSummary,
+    results: &[CellResult],
+) {
     let trials: usize = results
         .iter()
         .flat_map(|r| &r.arms)
@@ -136,6 +153,10 @@ pub fn markdown(design: &WeightingDesign, summary: &ExperimentSummary, results: 
         "Reading rule (fixed in the design before the run): {}\n",
         design.rule.text
     );
+}
+
+/// The positive control's verdict and the dose-0 identity check.
+fn control_section(out: &mut String, design: &WeightingDesign, summary: &ExperimentSummary) {
     if let Some(c) = &summary.control {
         let _ = writeln!(
             out,
@@ -161,6 +182,10 @@ pub fn markdown(design: &WeightingDesign, summary: &ExperimentSummary, results: 
         "Dose 0: every arm whose rows all had weight 1 gave the trials of unweighted: {}.\n",
         if summary.dose0_identical { "yes" } else { "NO" }
     );
+}
+
+/// How well w finds each habit (AUROC against both tags), under the first loss.
+fn detection_section(out: &mut String, design: &WeightingDesign, summary: &ExperimentSummary) {
     out.push_str("## Detection per habit and phase\n\n");
     out.push_str(
         "| habit | phase | AUROC vs habit tag | AUROC vs infeasibility tag | mean w habit / clean / infeasible | infeasible share of habit rows |\n|---|---|---|---|---|---|\n",
@@ -180,6 +205,10 @@ pub fn markdown(design: &WeightingDesign, summary: &ExperimentSummary, results: 
             f.infeasible_share_of_habit_rows
         );
     }
+}
+
+/// Per loss: each arm − unweighted over the non-zero doses, with p, Holm and the reading.
+fn contrasts_section(out: &mut String, design: &WeightingDesign, summary: &ExperimentSummary) {
     for &loss in &design.losses {
         let _ = writeln!(
             out,
@@ -212,6 +241,10 @@ pub fn markdown(design: &WeightingDesign, summary: &ExperimentSummary, results: 
             }
         }
     }
+}
+
+/// Success by dose and arm, a table per factor and loss.
+fn dose_tables(out: &mut String, design: &WeightingDesign, summary: &ExperimentSummary) {
     out.push_str("\nDifferences in percentage points. Holm over the weighting rules × infeasible factors of each loss; the oracles and `dropped` in a family of their own.\n\n## Success by dose and arm\n\n");
     for &loss in &design.losses {
         for &factor in &design.factors {
@@ -242,6 +275,10 @@ pub fn markdown(design: &WeightingDesign, summary: &ExperimentSummary, results: 
             out.push('\n');
         }
     }
+}
+
+/// Where the figure and the files are.
+fn files_section(out: &mut String) {
     let _ = writeln!(
         out,
         "## Figure\n\n`{FIGURE_FILE}`: success against dose per arm, one panel per habit and phase, \
@@ -249,7 +286,6 @@ pub fn markdown(design: &WeightingDesign, summary: &ExperimentSummary, results: 
          (one row per cell), `rows.csv` (one row per training row: w, the habit tag, the \
          infeasibility tag), `summary.json`, `cells/` (each cell's result under its cache key)."
     );
-    out
 }
 
 fn kind_phase(r: &CellResult) -> (&'static str, &'static str) {

@@ -8,6 +8,7 @@ use super::super::results::{DemoRecord, PolicyRollouts, StudyEvent};
 use super::StudyProgress;
 use super::dynamics::ScoringModels;
 use crate::backend::SelectedBackend;
+use crate::condition::Condition;
 use crate::error::LearningResult;
 use crate::evaluate::TrialGate;
 use crate::pipeline::{PairedTrials, ParticipantDemonstrations, PolicySetSettings, train_policy_set};
@@ -48,18 +49,18 @@ pub fn policies(
         .participants
         .iter()
         .map(|pc| {
-            let of = |feedback: bool| {
+            let of = |condition: Condition| {
                 demonstrations
                     .iter()
                     .enumerate()
-                    .filter(|(_, d)| d.participant == pc.name && d.feedback == feedback)
+                    .filter(|(_, d)| d.participant == pc.name && d.condition == condition)
                     .map(|(i, d)| (&d.demonstration, report_of(i)))
                     .collect()
             };
             ParticipantDemonstrations {
                 participant: pc.name.clone(),
-                with_feedback: of(true),
-                without_feedback: of(false),
+                with_feedback: of(Condition::WithFeedback),
+                without_feedback: of(Condition::WithoutFeedback),
             }
         })
         .collect();

@@ -1,15 +1,14 @@
-//! Stage 4: the statistics of the paper's tables: Table I (success with Wilson intervals and
-//! failure reasons), feasibility with vs without feedback (Welch's t-test), and the
-//! feasibility transition over the demonstrations.
+//! Stage 4: the statistics of the study's own tables: Table I (success with Wilson intervals and
+//! failure reasons) and the demonstrations' summary. The feasibility with vs without feedback
+//! and its transition are the report's (`crate::report`), from the demonstrations' mean w.
 
 use fabco_hw::sim::ParticipantConfig;
 use fabco_hw::{OutcomeKind, TaskScene};
 
-use super::super::results::{
-    DemoRecord, DemonstrationSummary, FeasibilityComparison, PolicyRollouts, SuccessCell, TransitionRow,
-};
+use super::super::results::{DemoRecord, DemonstrationSummary, PolicyRollouts, SuccessCell};
+use crate::condition::Condition;
 use crate::label_quality::near_vial;
-use crate::stats::{mean_sd, welch_t_test, wilson_interval};
+use crate::stats::wilson_interval;
 
 /// How often each label occurs, in order of first appearance.
 fn count_labels<'a>(labels: impl Iterator<Item = &'a str>) -> Vec<(String, usize)> {
@@ -45,57 +44,6 @@ pub fn table1(policies: &[PolicyRollouts]) -> Vec<SuccessCell> {
         .collect()
 }
 
-/// Per participant: per-demonstration mean w with vs without feedback.
-pub fn feasibility_comparison(
-    participants: &[ParticipantConfig],
-    demonstrations: &[DemoRecord],
-) -> Vec<FeasibilityComparison> {
-    let means = |name: &str, fb: bool| -> Vec<f64> {
-        demonstrations
-            .iter()
-            .filter(|d| d.participant == name && d.feedback == fb)
-            .map(|d| d.mean_w)
-            .collect()
-    };
-    participants
-        .iter()
-        .map(|pc| {
-            let a = means(&pc.name, true);
-            let b = means(&pc.name, false);
-            FeasibilityComparison {
-                participant: pc.name.clone(),
-                with_feedback: mean_sd(&a),
-                without_feedback: mean_sd(&b),
-                welch: welch_t_test(&a, &b),
-            }
-        })
-        .collect()
-}
-
-/// Mean and variance of w across participants at each demonstration index.
-pub fn transition(demonstrations: &[DemoRecord], demonstrations_per_condition: usize) -> Vec<TransitionRow> {
-    (1..=demonstrations_per_condition)
-        .map(|index| {
-            let at = |fb: bool| -> Vec<f64> {
-                demonstrations
-                    .iter()
-                    .filter(|d| d.index == index && d.feedback == fb)
-                    .map(|d| d.mean_w)
-                    .collect()
-            };
-            let (mf, sf) = mean_sd(&at(true));
-            let (mn, sn) = mean_sd(&at(false));
-            TransitionRow {
-                index,
-                mean_with_feedback: mf,
-                var_with_feedback: sf * sf,
-                mean_without_feedback: mn,
-                var_without_feedback: sn * sn,
-            }
-        })
-        .collect()
-}
-
 /// Per participant and condition: insertions, failure outcomes, rows and near-vial rows.
 pub fn demonstration_summary(
     scene: &TaskScene,
@@ -104,10 +52,10 @@ pub fn demonstration_summary(
 ) -> Vec<DemonstrationSummary> {
     let mut out = Vec::new();
     for pc in participants {
-        for feedback in [true, false] {
+        for condition in Condition::BOTH {
             let demos: Vec<&DemoRecord> = demonstrations
                 .iter()
-                .filter(|d| d.participant == pc.name && d.feedback == feedback)
+                .filter(|d| d.participant == pc.name && d.condition == condition)
                 .collect();
             let n = demos.len();
             let failures = count_labels(
@@ -135,7 +83,7 @@ pub fn demonstration_summary(
             };
             out.push(DemonstrationSummary {
                 participant: pc.name.clone(),
-                feedback,
+                condition,
                 demonstrations: n,
                 inserted: demos
                     .iter()

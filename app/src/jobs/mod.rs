@@ -287,6 +287,36 @@ pub(crate) fn end_job(
     end
 }
 
+/// The folder a job's models go to, `models_dir/<name>`, and the `.partial` one they are
+/// written in until complete, which this creates (claiming the name). The models folder is
+/// shared by every store on the machine, and job ids count per store, so where another store's
+/// job already took `<name>` (or is writing it now) the next free `<name>-2`, `<name>-3`, … is
+/// taken: a job never writes into, removes or renames onto another job's folder.
+pub(crate) fn claim_job_folders(models_dir: &std::path::Path, name: &str) -> Result<(PathBuf, PathBuf)> {
+    std::fs::create_dir_all(models_dir).with_context(|| format!("creating {}", models_dir.display()))?;
+    for k in 1..=1000 {
+        let name = if k == 1 {
+            name.to_owned()
+        } else {
+            format!("{name}-{k}")
+        };
+        let final_dir = models_dir.join(&name);
+        let partial = models_dir.join(format!("{name}.partial"));
+        if final_dir.exists() {
+            continue;
+        }
+        match std::fs::create_dir(&partial) {
+            Ok(()) => return Ok((final_dir, partial)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            Err(e) => return Err(e).with_context(|| format!("creating {}", partial.display())),
+        }
+    }
+    anyhow::bail!(
+        "no free folder for `{name}` in {} (1000 taken)",
+        models_dir.display()
+    )
+}
+
 /// Remove the `.partial` folders a cut-off job left in `models_dir` (call when no job of this
 /// app runs, i.e. when it starts). They never hold a model that was in use.
 pub fn remove_partial_folders(models_dir: &std::path::Path) {

@@ -19,7 +19,7 @@ use fabco_learning::pipeline::{
 };
 use fabco_learning::policy::LabelSource;
 use fabco_learning::{
-    FeasibilityReport, FeasibilitySettings, Method, PolicySettings, SelectedBackend, StudyPreset,
+    FeasibilityReport, FeasibilitySettings, Method, PolicySettings, SelectedBackend, StudyPresetName,
 };
 use serde::{Deserialize, Serialize};
 
@@ -30,8 +30,8 @@ use crate::store::{JobKind, StepRow, Store};
 /// What a policies job trains.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PoliciesJobSettings {
-    /// The study preset the policy sizes come from (`smoke`, `quick`, `paper`).
-    pub preset: String,
+    /// The study preset the policy sizes come from (stored as `smoke`, `quick`, `paper`).
+    pub preset: StudyPresetName,
     /// Network and training of every policy.
     pub policy: PolicySettings,
     /// Participants (store ids) to train for.
@@ -45,22 +45,36 @@ pub struct PoliciesJobSettings {
     pub weighting: fabco_learning::WeightingRule,
 }
 
+impl Default for PoliciesJobSettings {
+    /// The Training screen's first choice: the `smoke` study preset's policy sizes, no
+    /// participants yet and no IDM / FDM folder chosen (`dynamics_dir` empty: set it before the
+    /// job starts), the default feasibility settings and the paper's weighting.
+    fn default() -> Self {
+        Self::from_preset(
+            StudyPresetName::Smoke,
+            Vec::new(),
+            PathBuf::new(),
+            FeasibilitySettings::default(),
+        )
+    }
+}
+
 impl PoliciesJobSettings {
     /// A study preset's policy sizes for `participants`, labelled by the models in `dynamics_dir`.
     pub fn from_preset(
-        name: &str,
+        preset: StudyPresetName,
         participants: Vec<i64>,
         dynamics_dir: PathBuf,
         feasibility: FeasibilitySettings,
-    ) -> Result<Self> {
-        Ok(Self {
-            preset: name.to_owned(),
-            policy: StudyPreset::by_name(name)?.policy,
+    ) -> Self {
+        Self {
+            preset,
+            policy: preset.preset().policy,
             participants,
             dynamics_dir,
             feasibility,
             weighting: fabco_learning::WeightingRule::default(),
-        })
+        }
     }
 
     /// Epochs of every policy together.
@@ -72,6 +86,20 @@ impl PoliciesJobSettings {
 /// Where a trained policy lies inside a job's folder.
 pub fn policy_dir(job_dir: &Path, participant_code: &str, method: Method) -> PathBuf {
     job_dir.join(participant_code).join(method.slug())
+}
+
+/// The participants with a policy folder in `dir` (sorted).
+pub fn participants_in(dir: &Path) -> Vec<String> {
+    let mut out: Vec<String> = std::fs::read_dir(dir)
+        .map(|r| {
+            r.flatten()
+                .filter(|e| e.path().is_dir())
+                .filter_map(|e| e.file_name().to_str().map(str::to_owned))
+                .collect()
+        })
+        .unwrap_or_default();
+    out.sort();
+    out
 }
 
 /// A stored demonstration as the learning layer sees it.
@@ -197,8 +225,10 @@ fn run(
             Ok(v) => v,
             Err(end) => return end,
         };
-    let final_dir = models_dir.join(format!("job{job_id}-policies"));
-    let partial = models_dir.join(format!("job{job_id}-policies.partial"));
+    let (final_dir, partial) = match super::claim_job_folders(models_dir, &format!("job{job_id}-policies")) {
+        Ok(v) => v,
+        Err(e) => return super::end_job(ctx, &mut store, job_id, Path::new(""), Err(e)),
+    };
     let result = train(ctx, settings, &mut store, job_id, &selected, period_s, &partial)
         .and_then(|()| {
             std::fs::rename(&partial, &final_dir)
@@ -212,7 +242,7 @@ fn run(
 /// of its record, with its metadata), as the dynamics models are. Returns their ids.
 pub fn register_policies(store: &mut Store, job_dir: &Path, job_id: i64) -> Result<Vec<i64>> {
     let mut ids = Vec::new();
-    for code in super::evaluation::participants_in(job_dir) {
+    for code in participants_in(job_dir) {
         for method in Method::ALL {
             let (record, meta) = fabco_learning::policy::policy_paths(&policy_dir(job_dir, &code, method));
             if !record.exists() {
@@ -250,9 +280,6 @@ fn train(
     let scoring_id = crate::dynamics_models::register_scoring(store, &scorer, ids)?;
     store.set_job_scoring(job_id, scoring_id)?;
     let action_norm = scorer.idm().meta.normalization.action.clone();
-    if partial.exists() {
-        std::fs::remove_dir_all(partial).with_context(|| format!("removing {}", partial.display()))?;
-    }
     let mut scored = Vec::with_capacity(settings.participants.len());
     for &participant in &settings.participants {
         ctx.send(JobEvent::Stage {

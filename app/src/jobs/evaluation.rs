@@ -34,20 +34,6 @@ pub struct EvaluationSettings {
     pub seed: u64,
 }
 
-/// The participants with a policy folder in `dir` (sorted).
-pub fn participants_in(dir: &Path) -> Vec<String> {
-    let mut out: Vec<String> = std::fs::read_dir(dir)
-        .map(|r| {
-            r.flatten()
-                .filter(|e| e.path().is_dir())
-                .filter_map(|e| e.file_name().to_str().map(str::to_owned))
-                .collect()
-        })
-        .unwrap_or_default();
-    out.sort();
-    out
-}
-
 /// Start an evaluation job. It records itself in the store at `store_path`.
 pub fn spawn(
     settings: EvaluationSettings,

@@ -186,8 +186,8 @@ mod tests {
     use rand::SeedableRng;
 
     use super::*;
+    use crate::jobs::{JobEnd, TrainingJob};
     use crate::store::JobKind;
-    use crate::training::{JobEnd, TrainingJob};
 
     /// A job that asks for one trial and then runs "steps" until the gate says stop; it ends
     /// with "<go> <steps>".

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use fabco_hw::BenchConfig;
-use fabco_learning::DynamicsPreset;
 use fabco_learning::backend::BackendChoice;
 use fabco_learning::pipeline::{DynamicsBuild, ModelSetDir, build_dynamics_set_into};
+use fabco_learning::{DynamicsPreset, DynamicsPresetName};
 use serde::{Deserialize, Serialize};
 
 use super::{JobContext, JobEnd, JobProgress, TrainingJob};
@@ -24,13 +24,24 @@ pub struct DynamicsJobSettings {
     pub seed: u64,
 }
 
+impl Default for DynamicsJobSettings {
+    /// The first start's job: the `starter` preset on the simulated bench, seed 0.
+    fn default() -> Self {
+        Self::from_preset(
+            crate::starter_models::STARTER_PRESET,
+            &BenchConfig::default_sim(),
+            0,
+        )
+    }
+}
+
 impl DynamicsJobSettings {
     /// A preset's sizes unchanged, for robot data at the bench's control period.
-    pub fn from_preset(name: &str, bench: &BenchConfig, seed: u64) -> Result<Self> {
-        Ok(Self {
-            preset: DynamicsPreset::by_name(name)?.with_control_period(bench.arm.control_period_secs),
+    pub fn from_preset(name: DynamicsPresetName, bench: &BenchConfig, seed: u64) -> Self {
+        Self {
+            preset: name.preset().with_control_period(bench.arm.control_period_secs),
             seed,
-        })
+        }
     }
 
     /// Epochs of both networks.
@@ -40,7 +51,8 @@ impl DynamicsJobSettings {
 
     /// True when the sizes are the named preset's (so the CLI makes the same models).
     pub fn is_unchanged_preset(&self, bench: &BenchConfig) -> bool {
-        Self::from_preset(&self.preset.name, bench, self.seed).is_ok_and(|p| &p == self)
+        DynamicsPresetName::parse(&self.preset.name)
+            .is_ok_and(|name| Self::from_preset(name, bench, self.seed) == *self)
     }
 
     /// Check what the form allows to be typed.
@@ -82,10 +94,9 @@ impl DynamicsJobSettings {
     }
 }
 
-/// Where a job's models go and where they are written until complete.
-fn folders(models_dir: &Path, job_id: i64, s: &DynamicsJobSettings) -> (PathBuf, PathBuf) {
-    let name = format!("job{job_id}-{}-seed{}", s.preset.name, s.seed);
-    (models_dir.join(&name), models_dir.join(format!("{name}.partial")))
+/// The name of a job's model-set folder (before [`super::claim_job_folders`] makes it unique).
+fn folder_name(job_id: i64, s: &DynamicsJobSettings) -> String {
+    format!("job{job_id}-{}-seed{}", s.preset.name, s.seed)
 }
 
 /// Start a dynamics job. It records itself in the store at `store_path`.
@@ -125,7 +136,10 @@ fn run(
             Ok(v) => v,
             Err(end) => return end,
         };
-    let (final_dir, partial) = folders(models_dir, job_id, settings);
+    let (final_dir, partial) = match super::claim_job_folders(models_dir, &folder_name(job_id, settings)) {
+        Ok(v) => v,
+        Err(e) => return super::end_job(ctx, &mut store, job_id, Path::new(""), Err(e)),
+    };
     let build = DynamicsBuild {
         preset: settings.preset.clone(),
         collection_seed: settings.seed,
@@ -133,23 +147,15 @@ fn run(
     };
     let made_by = settings.made_by(job_id, bench);
     let mut progress = JobProgress::new(ctx, &mut store, job_id);
-    let result = if partial.exists() {
-        std::fs::remove_dir_all(&partial).with_context(|| format!("removing {}", partial.display()))
-    } else {
-        Ok(())
-    }
-    .and_then(|()| {
-        let built = build_dynamics_set_into(
-            bench,
-            &build,
-            &selected,
-            &mut progress,
-            &ModelSetDir::new(&partial),
-            &made_by,
-        );
-        progress.finish(built).map(|_set| ())
-    })
-    .and_then(|()| {
+    let built = build_dynamics_set_into(
+        bench,
+        &build,
+        &selected,
+        &mut progress,
+        &ModelSetDir::new(&partial),
+        &made_by,
+    );
+    let result = progress.finish(built).map(|_set| ()).and_then(|()| {
         std::fs::rename(&partial, &final_dir)
             .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
     });
