@@ -69,7 +69,7 @@ timed "collect starter" "$FABCO" collect --preset starter --out "$WORK/starter.c
 timed "train-dynamics starter" "$FABCO" train-dynamics --preset starter --data "$WORK/starter.csv" --out "$WORK/starter"
 
 # The study and the experiment.
-timed "study smoke" "$FABCO" study --preset smoke --out "$WORK/smoke"
+timed "study smoke" "$FABCO" study --preset smoke --out "$WORK/smoke" --write-store --store "$WORK/smoke.sqlite3"
 timed "experiment weighting default, 1 seed, shipped participants, jobs 2 (trains the quick IDM/FDM)" \
   "$FABCO" experiment weighting --seeds 1 --jobs 2 --out "$WORK/experiment"
 timed "experiment weighting default, the same seed again (IDM/FDM and cells cached: the report only)" \
@@ -86,6 +86,13 @@ timed "app feedback view (--full-quality)" xvfb "$FABCO" --store "$WORK/b.sqlite
   --hold-feedback-secs 10 --frame-stats --full-quality --models "$WORK/starter"
 timed "app Training screen beside a quick training" xvfb "$FABCO" --store "$WORK/c.sqlite3" app --script train-quick \
   --hold-feedback-secs 25 --frame-stats
+# Every screen of the top bar held on the smoke study's store (its sessions, demonstrations, an
+# evaluation with Table I), drawing as fast as it can: each screen's frame times beside the
+# feedback view's.
+for screen in setup bench sessions training evaluate questionnaire results; do
+  timed "app $screen screen (smoke study's store)" xvfb "$FABCO" --store "$WORK/smoke.sqlite3" app \
+    --script "show-$screen" --hold-feedback-secs 8 --frame-stats --models "$WORK/starter"
+done
 timed "app vs CLI training rate (one round)" env FABCO="$FABCO" ROUNDS=1 CONTINUOUS=0 CLI_EPOCHS=12 HOLD_S=35 \
   scripts/bench_app_training.sh
 
