@@ -171,6 +171,8 @@ impl Screen for DemonstrateScreen {
 
     fn ui(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame, state: &mut AppState) -> Option<ScreenId> {
         let now = ui.input(|i| i.time);
+        let side_frame = state.panel_frame(egui::Frame::side_top_panel(ui.style()));
+        let central_frame = state.panel_frame(egui::Frame::central_panel(ui.style()));
         let Some(session) = &mut state.session else {
             // The form screens' margin (this screen draws its own panels once a session is open).
             return egui::Frame::central_panel(ui.style())
@@ -184,6 +186,7 @@ impl Screen for DemonstrateScreen {
         let mut error = None;
         let mut open_tlx = false;
         egui::Panel::left("demonstrate controls")
+            .frame(side_frame)
             .default_size(300.0)
             .show(ui, |ui| match controls_ui(ui, session, now) {
                 Ok(tlx) => open_tlx = tlx,
@@ -198,7 +201,7 @@ impl Screen for DemonstrateScreen {
         self.update_scene(state);
         state.scene_view.set_mouse_orbits(!teleop);
         let mut drag = Vec2::ZERO;
-        egui::CentralPanel::default().show(ui, |ui| {
+        egui::CentralPanel::default().frame(central_frame).show(ui, |ui| {
             let view = state.scene_view.ui(ui, frame, Vec2::new(200.0, 150.0));
             if teleop {
                 drag = view.response.drag_delta();

@@ -379,6 +379,7 @@ impl Screen for EvaluateScreen {
         self.refresh(state);
         let previous_hover = self.hovered.take();
         egui::Panel::left("evaluate-controls")
+            .frame(state.panel_frame(egui::Frame::side_top_panel(ui.style())))
             .resizable(true)
             .default_size(420.0)
             .show(ui, |ui| {
@@ -407,24 +408,26 @@ impl Screen for EvaluateScreen {
                 .collect(),
             _ => Vec::new(),
         };
-        egui::CentralPanel::default().show(ui, |ui| {
-            let view = state.scene_view.ui(ui, frame, Vec2::new(200.0, 150.0));
-            if let Some(pos) = view.response.hover_pos() {
-                let nearest = trials
-                    .iter()
-                    .enumerate()
-                    .flat_map(|(i, (pts, _))| pts.iter().map(move |p| (i, *p)))
-                    .filter_map(|(i, p)| state.scene_view.project(p).map(|s| (i, s.distance(pos))))
-                    .filter(|(_, d)| *d <= PICK_RADIUS)
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .map(|(i, _)| i);
-                if let Some(i) = nearest {
-                    self.hovered = Some(i);
-                    let text = trials[i].1.clone();
-                    view.response.clone().on_hover_text_at_pointer(text);
+        egui::CentralPanel::default()
+            .frame(state.panel_frame(egui::Frame::central_panel(ui.style())))
+            .show(ui, |ui| {
+                let view = state.scene_view.ui(ui, frame, Vec2::new(200.0, 150.0));
+                if let Some(pos) = view.response.hover_pos() {
+                    let nearest = trials
+                        .iter()
+                        .enumerate()
+                        .flat_map(|(i, (pts, _))| pts.iter().map(move |p| (i, *p)))
+                        .filter_map(|(i, p)| state.scene_view.project(p).map(|s| (i, s.distance(pos))))
+                        .filter(|(_, d)| *d <= PICK_RADIUS)
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .map(|(i, _)| i);
+                    if let Some(i) = nearest {
+                        self.hovered = Some(i);
+                        let text = trials[i].1.clone();
+                        view.response.clone().on_hover_text_at_pointer(text);
+                    }
                 }
-            }
-        });
+            });
         if self.hovered.is_none() && previous_hover.is_some() {
             ui.ctx().request_repaint();
         }
