@@ -155,9 +155,9 @@ fn run(
         &ModelSetDir::new(&partial),
         &made_by,
     );
-    let result = progress.finish(built).map(|_set| ()).and_then(|()| {
-        std::fs::rename(&partial, &final_dir)
-            .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
-    });
+    let result = progress
+        .finish(built)
+        .map(|_set| ())
+        .and_then(|()| super::complete_job_folder(&partial, &final_dir));
     super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
 }

@@ -17,7 +17,7 @@ pub mod operator;
 pub mod policies;
 pub mod replay;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
@@ -113,7 +113,7 @@ impl JobContext {
 /// tell the UI; a failure here is the job's end (nothing was recorded to end).
 pub(crate) fn begin_job(
     ctx: &JobContext,
-    store_path: &std::path::Path,
+    store_path: &Path,
     choice: fabco_learning::BackendChoice,
     kind: JobKind,
     settings: &impl serde::Serialize,
@@ -248,7 +248,7 @@ pub(crate) fn end_job(
     ctx: &JobContext,
     store: &mut Store,
     job_id: i64,
-    partial: &std::path::Path,
+    partial: &Path,
     result: Result<PathBuf>,
 ) -> JobEnd {
     let end = match result {
@@ -291,8 +291,9 @@ pub(crate) fn end_job(
 /// written in until complete, which this creates (claiming the name). The models folder is
 /// shared by every store on the machine, and job ids count per store, so where another store's
 /// job already took `<name>` (or is writing it now) the next free `<name>-2`, `<name>-3`, … is
-/// taken: a job never writes into, removes or renames onto another job's folder.
-pub(crate) fn claim_job_folders(models_dir: &std::path::Path, name: &str) -> Result<(PathBuf, PathBuf)> {
+/// taken: a job never writes into, removes or renames onto another job's folder. The `.partial`
+/// folder names this process in [`OWNER_FILE`] until [`complete_job_folder`] renames it.
+pub(crate) fn claim_job_folders(models_dir: &Path, name: &str) -> Result<(PathBuf, PathBuf)> {
     std::fs::create_dir_all(models_dir).with_context(|| format!("creating {}", models_dir.display()))?;
     for k in 1..=1000 {
         let name = if k == 1 {
@@ -306,7 +307,12 @@ pub(crate) fn claim_job_folders(models_dir: &std::path::Path, name: &str) -> Res
             continue;
         }
         match std::fs::create_dir(&partial) {
-            Ok(()) => return Ok((final_dir, partial)),
+            Ok(()) => {
+                let owner = partial.join(OWNER_FILE);
+                std::fs::write(&owner, std::process::id().to_string())
+                    .with_context(|| format!("writing {}", owner.display()))?;
+                return Ok((final_dir, partial));
+            }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
             Err(e) => return Err(e).with_context(|| format!("creating {}", partial.display())),
         }
@@ -317,14 +323,42 @@ pub(crate) fn claim_job_folders(models_dir: &std::path::Path, name: &str) -> Res
     )
 }
 
+/// The file in a `.partial` folder that holds the id of the process writing it.
+pub const OWNER_FILE: &str = "owner.pid";
+
+/// A finished job's `.partial` folder becomes its models folder: the owner file goes, then the
+/// rename (which fails rather than replace a folder that appeared meanwhile).
+pub(crate) fn complete_job_folder(partial: &Path, final_dir: &Path) -> Result<()> {
+    let owner = partial.join(OWNER_FILE);
+    if owner.exists() {
+        std::fs::remove_file(&owner).with_context(|| format!("removing {}", owner.display()))?;
+    }
+    std::fs::rename(partial, final_dir)
+        .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
+}
+
+/// Whether the process named in `partial`'s owner file is still running (another app training
+/// into the shared models folder). Where that cannot be known (no owner file, no `/proc`), no.
+fn owner_is_running(partial: &Path) -> bool {
+    std::fs::read_to_string(partial.join(OWNER_FILE))
+        .ok()
+        .and_then(|t| t.trim().parse::<u32>().ok())
+        .is_some_and(|pid| pid != std::process::id() && Path::new("/proc").join(pid.to_string()).exists())
+}
+
 /// Remove the `.partial` folders a cut-off job left in `models_dir` (call when no job of this
-/// app runs, i.e. when it starts). They never hold a model that was in use.
-pub fn remove_partial_folders(models_dir: &std::path::Path) {
+/// app runs, i.e. when it starts). They never hold a model that was in use. A folder whose
+/// owner process still runs (another app on another store, training now) is left alone.
+pub fn remove_partial_folders(models_dir: &Path) {
     let Ok(entries) = std::fs::read_dir(models_dir) else {
         return;
     };
     for p in entries.flatten().map(|e| e.path()) {
         if p.is_dir() && p.extension().is_some_and(|e| e == "partial") {
+            if owner_is_running(&p) {
+                log::info!("{} belongs to a training that is running: left", p.display());
+                continue;
+            }
             match std::fs::remove_dir_all(&p) {
                 Ok(()) => log::warn!("removed {}, left by a training that was cut off", p.display()),
                 Err(e) => log::warn!("could not remove {}: {e}", p.display()),
@@ -548,5 +582,52 @@ impl Drop for TrainingJob {
         // The app is closing: stop the job at its next epoch; its thread ends on its own
         // and removes its `.partial` folder.
         self.cancel();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_second_store_takes_the_next_name_and_a_start_keeps_a_running_owners_partial() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let models = dir.path().join("models");
+        // A cut-off job's folder: its owner (a process that has ended) is not running.
+        let mut ended = std::process::Command::new("true").spawn().expect("spawn");
+        let ended_pid = ended.id();
+        ended.wait().expect("wait");
+        let stale = models.join("job2-policies.partial");
+        std::fs::create_dir_all(&stale).expect("stale");
+        std::fs::write(stale.join(OWNER_FILE), ended_pid.to_string()).expect("owner");
+        // Another app's job, being written now: its owner runs (this test's parent stands in).
+        let running = models.join("job3-policies.partial");
+        std::fs::create_dir_all(&running).expect("running");
+        std::fs::write(
+            running.join(OWNER_FILE),
+            std::os::unix::process::parent_id().to_string(),
+        )
+        .expect("owner");
+        remove_partial_folders(&models);
+        assert!(!stale.exists(), "a cut-off job's folder is removed");
+        assert!(running.exists(), "a running job's folder is left");
+
+        // Another store's job 1, finished: this store's job 1 takes the next name.
+        std::fs::create_dir_all(models.join("job1-smoke-seed0")).expect("finished");
+        let (final_dir, partial) = claim_job_folders(&models, "job1-smoke-seed0").expect("claim");
+        assert_eq!(final_dir, models.join("job1-smoke-seed0-2"));
+        assert_eq!(partial, models.join("job1-smoke-seed0-2.partial"));
+        let (next, _) = claim_job_folders(&models, "job1-smoke-seed0").expect("claim again");
+        assert_eq!(
+            next,
+            models.join("job1-smoke-seed0-3"),
+            "a partial folder is taken too"
+        );
+        complete_job_folder(&partial, &final_dir).expect("complete");
+        assert!(final_dir.is_dir() && !partial.exists());
+        assert!(
+            !final_dir.join(OWNER_FILE).exists(),
+            "the owner file does not stay in the models"
+        );
     }
 }

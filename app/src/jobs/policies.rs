@@ -230,10 +230,7 @@ fn run(
         Err(e) => return super::end_job(ctx, &mut store, job_id, Path::new(""), Err(e)),
     };
     let result = train(ctx, settings, &mut store, job_id, &selected, period_s, &partial)
-        .and_then(|()| {
-            std::fs::rename(&partial, &final_dir)
-                .with_context(|| format!("renaming {} to {}", partial.display(), final_dir.display()))
-        })
+        .and_then(|()| super::complete_job_folder(&partial, &final_dir))
         .and_then(|()| register_policies(&mut store, &final_dir, job_id).map(|_| ()));
     super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
 }
