@@ -608,10 +608,10 @@ pub struct DetectArgs {
     #[arg(long, value_enum, default_value = "approach")]
     pub phase: fabco_hw::sim::InjectionPhase,
     /// Demonstrations per participant and habit.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = fabco_learning::experiment::DetectionSettings::default().demonstrations)]
     pub demonstrations: usize,
     /// Seed of the robot motion, the split, the starts and the capture.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = fabco_learning::experiment::DetectionSettings::default().seed)]
     pub seed: u64,
     /// Participant files (TOML); the four shipped participants when omitted.
     #[arg(long, num_args = 1..)]

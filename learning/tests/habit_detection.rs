@@ -5,7 +5,7 @@
 //! slow turn up to the limit too, rows that are still feasible.
 
 use fabco_hw::BenchConfig;
-use fabco_hw::sim::{HabitKind, HabitSizes, InjectionPhase, ParticipantConfig};
+use fabco_hw::sim::{HabitKind, InjectionPhase, ParticipantConfig};
 use fabco_learning::backend::{self, BackendChoice};
 use fabco_learning::experiment::{DetectionSettings, habit_detection};
 use fabco_learning::pipeline::{DynamicsBuild, Silent, build_dynamics_set};
@@ -30,15 +30,11 @@ fn spatial_habits_score_low_w_and_pauses_do_not() {
         .expect("preset")
         .with_control_period(bench.arm.control_period_secs);
     let scorer = scorer(&bench, preset);
-    let factors: Vec<_> = HabitKind::ALL
-        .iter()
-        .map(|&k| (k, InjectionPhase::Approach))
-        .collect();
+    // Every habit in the approach, at the default sizes.
     let s = DetectionSettings {
-        factors,
-        sizes: HabitSizes::default(),
         demonstrations: 3,
         seed: 1,
+        ..DetectionSettings::default()
     };
     let participants = ParticipantConfig::shipped();
     let rows = habit_detection(&bench, &scorer, &participants[..2], &s).expect("detection");
@@ -74,9 +70,8 @@ fn no_participant_is_a_clear_error() {
     let scorer = scorer(&bench, preset);
     let s = DetectionSettings {
         factors: vec![(HabitKind::Jump, InjectionPhase::Approach)],
-        sizes: HabitSizes::default(),
         demonstrations: 1,
-        seed: 0,
+        ..DetectionSettings::default()
     };
     let e = habit_detection(&bench, &scorer, &[], &s)
         .err()

@@ -20,7 +20,7 @@ pub fn run(bench: &BenchConfig, a: &ReportArgs, store_path: &Path) -> Result<()>
         println!("{}", tables.table1_markdown());
     }
     println!("{}", tables.feasibility_markdown());
-    let (mut written, notes) = results::write_study_tables(&store, bench, &a.out)?;
+    let (mut written, notes) = results::write_study_tables(&store, &tables, bench, &a.out)?;
     for n in notes {
         eprintln!("fabco report: {n}");
     }

@@ -138,7 +138,7 @@ fn run(
         };
     let (final_dir, partial) = match super::claim_job_folders(models_dir, &folder_name(job_id, settings)) {
         Ok(v) => v,
-        Err(e) => return super::end_job(ctx, &mut store, job_id, Path::new(""), Err(e)),
+        Err(e) => return super::end_job(ctx, &mut store, job_id, None, Err(e)),
     };
     let build = DynamicsBuild {
         preset: settings.preset.clone(),
@@ -159,5 +159,11 @@ fn run(
         .finish(built)
         .map(|_set| ())
         .and_then(|()| super::complete_job_folder(&partial, &final_dir));
-    super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
+    super::end_job(
+        ctx,
+        &mut store,
+        job_id,
+        Some(&partial),
+        result.map(|()| final_dir),
+    )
 }

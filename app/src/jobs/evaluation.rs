@@ -82,7 +82,7 @@ fn run(
     let result = evaluate(ctx, settings, bench, &mut store, job_id, &selected, operator)
         .map(|()| settings.policies_dir.clone());
     // No folder is written: the "models" of an evaluation are the policies it evaluated.
-    super::end_job(ctx, &mut store, job_id, Path::new(""), result)
+    super::end_job(ctx, &mut store, job_id, None, result)
 }
 
 fn evaluate(

@@ -242,19 +242,19 @@ impl fabco_learning::pipeline::PipelineProgress for JobProgress<'_> {
 }
 
 /// Close a job whose work gave `result` (the folder of its complete models): on an error its
-/// `.partial` folder is removed, a cancel (asked for, or the learning layer's) is told apart
+/// `.partial` folder (if it has one) is removed, a cancel (asked for, or the learning layer's) is told apart
 /// from a failure, and the end is recorded in the store.
 pub(crate) fn end_job(
     ctx: &JobContext,
     store: &mut Store,
     job_id: i64,
-    partial: &Path,
+    partial: Option<&Path>,
     result: Result<PathBuf>,
 ) -> JobEnd {
     let end = match result {
         Ok(dir) => JobEnd::Finished(dir),
         Err(e) => {
-            if partial.exists()
+            if let Some(partial) = partial.filter(|p| p.exists())
                 && let Err(rm) = std::fs::remove_dir_all(partial)
             {
                 log::warn!("could not remove {}: {rm}", partial.display());

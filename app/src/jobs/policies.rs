@@ -227,12 +227,18 @@ fn run(
         };
     let (final_dir, partial) = match super::claim_job_folders(models_dir, &format!("job{job_id}-policies")) {
         Ok(v) => v,
-        Err(e) => return super::end_job(ctx, &mut store, job_id, Path::new(""), Err(e)),
+        Err(e) => return super::end_job(ctx, &mut store, job_id, None, Err(e)),
     };
     let result = train(ctx, settings, &mut store, job_id, &selected, period_s, &partial)
         .and_then(|()| super::complete_job_folder(&partial, &final_dir))
         .and_then(|()| register_policies(&mut store, &final_dir, job_id).map(|_| ()));
-    super::end_job(ctx, &mut store, job_id, &partial, result.map(|()| final_dir))
+    super::end_job(
+        ctx,
+        &mut store,
+        job_id,
+        Some(&partial),
+        result.map(|()| final_dir),
+    )
 }
 
 /// Register every policy of a finished job's folder in the store's `models` table (by the hash

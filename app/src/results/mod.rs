@@ -16,7 +16,6 @@ use fabco_learning::study::{PolicyRollouts, SuccessCell};
 
 use fabco_hw::BenchConfig;
 
-use crate::domain::Condition;
 use crate::store::{JobKind, JobState, ScoringRow, Store};
 
 pub mod experiment_figure;
@@ -118,21 +117,17 @@ fn feasibility_rows_by(
     store: &Store,
     mean_w: impl Fn(&crate::store::DemonstrationRow) -> Option<f64>,
 ) -> Result<Vec<FeasibilityRow>> {
-    let mut out = Vec::new();
+    let mut values = Vec::new();
     for p in store.participants()? {
-        let mut sides = [Vec::new(), Vec::new()];
         for (condition, d) in store.accepted_demonstrations(p.id)? {
             if let Some(w) = mean_w(&d) {
-                sides[usize::from(condition == Condition::WithoutFeedback)].push(w);
+                values.push((p.code.clone(), condition, w));
             }
         }
-        if sides.iter().all(Vec::is_empty) {
-            continue;
-        }
-        let [with_feedback, without_feedback] = sides;
-        out.push(FeasibilityRow::new(p.code, with_feedback, without_feedback));
     }
-    Ok(out)
+    Ok(fabco_learning::report::feasibility_rows(
+        values.iter().map(|(p, c, w)| (p.as_str(), *c, *w)),
+    ))
 }
 
 /// Which scorings a report's w came from: the bench's (shown in the feasibility table), and
@@ -271,14 +266,14 @@ pub const TRAJECTORY_PANEL_PX: (u32, u32) = (640, 560);
 /// Write the report's tables (learning's [`StudyTables::write`]: `table1.md`/`.csv`,
 /// `feasibility.md`/`.csv`, `transition.md`/`.csv`), the transition figure
 /// (`transition.png`) and one trajectory figure per participant (`trajectories_<code>.png`)
-/// into `dir`. Returns the files written and notes on what could not be drawn (the trajectory
-/// figures need a wgpu adapter; the tables never do).
+/// into `dir`, from `tables` ([`study_tables`] of `store`). Returns the files written and notes
+/// on what could not be drawn (the trajectory figures need a wgpu adapter; the tables never do).
 pub fn write_study_tables(
     store: &Store,
+    tables: &StudyTables,
     bench: &BenchConfig,
     dir: &Path,
 ) -> Result<(Vec<PathBuf>, Vec<String>)> {
-    let tables = study_tables(store)?;
     let mut written = tables
         .write(dir)
         .with_context(|| format!("writing the report's tables into {}", dir.display()))?;

@@ -171,17 +171,6 @@ pub struct StudyResults {
 }
 
 impl StudyResults {
-    /// Participants in the order they demonstrated.
-    pub fn participants(&self) -> Vec<String> {
-        let mut out: Vec<String> = Vec::new();
-        for d in &self.demonstrations {
-            if !out.contains(&d.participant) {
-                out.push(d.participant.clone());
-            }
-        }
-        out
-    }
-
     /// The report's tables of this study (the adapter of `crate::report` for a study in
     /// memory): Table I of its rollouts, every demonstration's mean w under the study's one
     /// scoring, and that scoring.
@@ -194,7 +183,7 @@ impl StudyResults {
             scoring_lines: vec![format!(
                 "w of every demonstration, and so the labels and weights of every policy, from one scoring: {} (scoring {}).",
                 self.scoring.describe(),
-                &self.scoring.sha256()[..12.min(self.scoring.sha256().len())]
+                self.scoring.sha256().get(..12).unwrap_or_default()
             )],
             feasibility_source: "the study's one scoring".into(),
             feasibility: feasibility_rows(

@@ -189,8 +189,9 @@ impl ResultsScreen {
         }
         if export {
             let dir = std::path::Path::new(&self.export_dir);
-            let written =
-                write_study_tables(&state.store, &state.bench, dir).and_then(|(mut files, notes)| {
+            let written = crate::results::study_tables(&state.store)
+                .and_then(|tables| write_study_tables(&state.store, &tables, &state.bench, dir))
+                .and_then(|(mut files, notes)| {
                     for n in notes {
                         log::warn!("{n}");
                     }
