@@ -136,34 +136,30 @@ fn run(
             Ok(v) => v,
             Err(end) => return end,
         };
-    let (final_dir, partial) = match super::claim_job_folders(models_dir, &folder_name(job_id, settings)) {
-        Ok(v) => v,
-        Err(e) => return super::end_job(ctx, &mut store, job_id, None, Err(e)),
-    };
     let build = DynamicsBuild {
         preset: settings.preset.clone(),
         collection_seed: settings.seed,
         split_seed: settings.seed,
     };
     let made_by = settings.made_by(job_id, bench);
-    let mut progress = JobProgress::new(ctx, &mut store, job_id);
-    let built = build_dynamics_set_into(
-        bench,
-        &build,
-        &selected,
-        &mut progress,
-        &ModelSetDir::new(&partial),
-        &made_by,
-    );
-    let result = progress
-        .finish(built)
-        .map(|_set| ())
-        .and_then(|()| super::complete_job_folder(&partial, &final_dir));
-    super::end_job(
+    super::run_in_job_folder(
         ctx,
         &mut store,
         job_id,
-        Some(&partial),
-        result.map(|()| final_dir),
+        models_dir,
+        &folder_name(job_id, settings),
+        |store, partial| {
+            let mut progress = JobProgress::new(ctx, store, job_id);
+            let built = build_dynamics_set_into(
+                bench,
+                &build,
+                &selected,
+                &mut progress,
+                &ModelSetDir::new(partial),
+                &made_by,
+            );
+            progress.finish(built).map(|_set| ())
+        },
+        |_, _| Ok(()),
     )
 }

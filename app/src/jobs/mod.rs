@@ -323,6 +323,29 @@ pub(crate) fn claim_job_folders(models_dir: &Path, name: &str) -> Result<(PathBu
     )
 }
 
+/// A job that writes models: claim its folder `name` in `models_dir` ([`claim_job_folders`]),
+/// let `work` write into the `.partial` folder, rename it to its final name
+/// ([`complete_job_folder`]), let `after` register what is in it, and close the job
+/// ([`end_job`]: the `.partial` folder removed if anything failed).
+pub(crate) fn run_in_job_folder(
+    ctx: &JobContext,
+    store: &mut Store,
+    job_id: i64,
+    models_dir: &Path,
+    name: &str,
+    work: impl FnOnce(&mut Store, &Path) -> Result<()>,
+    after: impl FnOnce(&mut Store, &Path) -> Result<()>,
+) -> JobEnd {
+    let (final_dir, partial) = match claim_job_folders(models_dir, name) {
+        Ok(v) => v,
+        Err(e) => return end_job(ctx, store, job_id, None, Err(e)),
+    };
+    let result = work(store, &partial)
+        .and_then(|()| complete_job_folder(&partial, &final_dir))
+        .and_then(|()| after(store, &final_dir));
+    end_job(ctx, store, job_id, Some(&partial), result.map(|()| final_dir))
+}
+
 /// The file in a `.partial` folder that holds the id of the process writing it.
 pub const OWNER_FILE: &str = "owner.pid";
 

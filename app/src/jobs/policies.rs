@@ -225,19 +225,14 @@ fn run(
             Ok(v) => v,
             Err(end) => return end,
         };
-    let (final_dir, partial) = match super::claim_job_folders(models_dir, &format!("job{job_id}-policies")) {
-        Ok(v) => v,
-        Err(e) => return super::end_job(ctx, &mut store, job_id, None, Err(e)),
-    };
-    let result = train(ctx, settings, &mut store, job_id, &selected, period_s, &partial)
-        .and_then(|()| super::complete_job_folder(&partial, &final_dir))
-        .and_then(|()| register_policies(&mut store, &final_dir, job_id).map(|_| ()));
-    super::end_job(
+    super::run_in_job_folder(
         ctx,
         &mut store,
         job_id,
-        Some(&partial),
-        result.map(|()| final_dir),
+        models_dir,
+        &format!("job{job_id}-policies"),
+        |store, partial| train(ctx, settings, store, job_id, &selected, period_s, partial),
+        |store, dir| register_policies(store, dir, job_id).map(|_| ()),
     )
 }
 
